@@ -1,0 +1,27 @@
+//! The synthetic atmosphere (paper Section 2): von Karman turbulence on a periodic grid,
+//! a mean wind with shear, veer and a slow gust, and Taylor frozen advection.
+
+pub use estimator_core::WindNed;
+
+/// A wind field that vehicles fly through.
+pub trait WindField: Sync {
+    /// Total wind (mean + turbulence) in NED, m/s, at `north`, `east` (m), `height` above
+    /// ground (m, positive up) and time `t` (s, 0 at mission start).
+    fn wind_at(&self, north: f64, east: f64, height: f64, t: f64) -> WindNed<f64>;
+
+    /// The same, at a vehicle position given in NED (`down` is negative in flight).
+    /// This is the one place where the vehicle's down coordinate becomes the atmosphere's height.
+    fn wind_at_ned(&self, pos_ned: [f64; 3], t: f64) -> WindNed<f64> {
+        self.wind_at(pos_ned[0], pos_ned[1], -pos_ned[2], t)
+    }
+}
+
+/// A spatially and temporally constant wind, for tests and calibration flights.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct UniformWind(pub WindNed<f64>);
+
+impl WindField for UniformWind {
+    fn wind_at(&self, _north: f64, _east: f64, _height: f64, _t: f64) -> WindNed<f64> {
+        self.0
+    }
+}

@@ -1,0 +1,9 @@
+//! Host-side simulation for windswarm: the synthetic atmosphere the swarm flies through,
+//! the paper's quadrotor and controller, swarm missions, datasets and replay.
+//!
+//! Frames: vehicles live in NED (north, east, down); the atmosphere is indexed by height
+//! above ground (positive up). The conversion `height = -down` happens in exactly one place,
+//! [`atmosphere::WindField::wind_at_ned`].
+
+pub mod atmosphere;
+pub mod seed;

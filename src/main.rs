@@ -1,0 +1,2 @@
+//! windswarm: the end-to-end pipeline.
+fn main() {}
