@@ -1,7 +1,27 @@
 //! The synthetic atmosphere (paper Section 2): von Karman turbulence on a periodic grid,
 //! a mean wind with shear, veer and a slow gust, and Taylor frozen advection.
+//!
+//! Build one with [`Atmosphere::new`] from a [`WindConfig`] (drawn from a [`Regime`] and a seed,
+//! or read from TOML), then sample it through [`WindField`] or [`Atmosphere::sample_batch`].
 
+mod config;
+mod error;
+mod field;
+pub mod grid;
+pub mod mean;
+mod netcdf;
+pub mod spectrum;
+mod summary;
+pub mod synth;
+
+pub use config::{
+    GridConfig, IntensityProfile, MeanWindConfig, Regime, TurbulenceConfig, WindConfig,
+};
+pub use error::AtmosphereError;
 pub use estimator_core::WindNed;
+pub use field::{Atmosphere, Domain, SamplePoint};
+pub use netcdf::TruthExport;
+pub use summary::{LevelSummary, summarize_levels};
 
 /// A wind field that vehicles fly through.
 pub trait WindField: Sync {

@@ -2,6 +2,8 @@
 
 use clap::{Parser, Subcommand};
 
+mod wind;
+
 #[derive(Parser)]
 #[command(
     name = "sim-host",
@@ -14,9 +16,14 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Synthesise an atmosphere, print its summary and optionally export the truth field (NetCDF).
+    Wind(wind::WindArgs),
+}
 
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
-    match cli.command {}
+    match cli.command {
+        Command::Wind(args) => wind::run(args),
+    }
 }
