@@ -228,13 +228,7 @@ impl Atmosphere {
     /// Total wind (mean + advected turbulence) at one point, NED m/s.
     #[inline]
     pub fn sample(&self, p: SamplePoint) -> WindNed<f64> {
-        let gust = self.mean.gust(p.t);
-        let gust_int = self.mean.gust_integral(p.t);
-        self.sample_with_gust(p, gust, gust_int)
-    }
-
-    #[inline(always)]
-    fn sample_with_gust(&self, p: SamplePoint, gust: f64, gust_int: f64) -> WindNed<f64> {
+        let (gust, gust_int) = self.table.gust_terms(p.t);
         let [an, ae, c, s] = self.profiles(p.height);
         let shift_n = an * p.t + gust_int * c;
         let shift_e = ae * p.t + gust_int * s;
@@ -244,8 +238,7 @@ impl Atmosphere {
         WindNed::new(an + gust * c + tn, ae + gust * s + te, td)
     }
 
-    /// Samples every point of `points` into `out`, allocating nothing. Consecutive points that
-    /// share a time share the gust evaluation, so batches ordered by time are cheapest.
+    /// Samples every point of `points` into `out`, allocating nothing.
     ///
     /// # Panics
     /// When `out` and `points` differ in length.
@@ -255,15 +248,8 @@ impl Atmosphere {
             out.len(),
             "sample_batch: points and out differ in length"
         );
-        let mut t_last = f64::NAN;
-        let (mut gust, mut gust_int) = (0.0, 0.0);
         for (p, o) in points.iter().zip(out.iter_mut()) {
-            if p.t != t_last {
-                t_last = p.t;
-                gust = self.mean.gust(p.t);
-                gust_int = self.mean.gust_integral(p.t);
-            }
-            *o = self.sample_with_gust(*p, gust, gust_int);
+            *o = self.sample(*p);
         }
     }
 }

@@ -16,6 +16,10 @@ pub struct TurbulenceGrid {
     inv_dx: f64,
     inv_dy: f64,
     inv_dz: f64,
+    /// Periodic cell counts and their inverses as floats, and the top level, for the hot path.
+    nx_f: [f64; 2],
+    ny_f: [f64; 2],
+    top_f: f64,
     data: Vec<[f32; 4]>,
 }
 
@@ -57,9 +61,16 @@ impl GridGeometry {
 
 /// floor() for values well inside the i64 range, without a libm call.
 #[inline(always)]
-fn floor_i64(x: f64) -> i64 {
+pub(crate) fn floor_i64(x: f64) -> i64 {
     let i = x as i64;
     if (i as f64) > x { i - 1 } else { i }
+}
+
+/// Cell index of a coordinate `u >= 0` measured in cells, at most `max`. Goes through i64:
+/// converting f64 to usize directly costs about three times as many instructions on x86-64.
+#[inline(always)]
+pub(crate) fn cell_index(u: f64, max: usize) -> usize {
+    (u as i64).clamp(0, max as i64) as usize
 }
 
 impl TurbulenceGrid {
@@ -95,6 +106,9 @@ impl TurbulenceGrid {
             inv_dx: 1.0 / geom.dx,
             inv_dy: 1.0 / geom.dy,
             inv_dz: 1.0 / geom.dz,
+            nx_f: [nx as f64, 1.0 / nx as f64],
+            ny_f: [ny as f64, 1.0 / ny as f64],
+            top_f: (nz - 1) as f64,
             data,
         }
     }
@@ -106,48 +120,50 @@ impl TurbulenceGrid {
     }
 
     /// Trilinear interpolation at (north, east, height); periodic in north and east, clamped in height.
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, north: f64, east: f64, height: f64) -> [f64; 3] {
-        let (ix, fx) = wrap(north, self.x0, self.inv_dx, self.nx);
-        let (iy, fy) = wrap(east, self.y0, self.inv_dy, self.ny);
-        let zmax = (self.nz - 1) as f64;
-        let u = (height * self.inv_dz).clamp(0.0, zmax);
+        let (ix, fx) = wrap((north - self.x0) * self.inv_dx, self.nx_f, self.nx);
+        let (iy, fy) = wrap((east - self.y0) * self.inv_dy, self.ny_f, self.ny);
+        let u = (height * self.inv_dz).clamp(0.0, self.top_f);
         // Keep iz + 1 inside the grid; at the top level fz becomes 1.
-        let iz = (u as usize).min(self.nz.saturating_sub(2));
-        let fz = (u - iz as f64) as f32;
-        let (fx, fy) = (fx as f32, fy as f32);
-        let row = self.ny + 1;
-        let nz = self.nz;
-        let c00 = (ix * row + iy) * nz + iz;
-        let c01 = c00 + nz;
-        let c10 = c00 + row * nz;
-        let c11 = c10 + nz;
-        let lerp_z = |c: usize| -> [f32; 4] {
-            let (a, b) = (self.data[c], self.data[c + 1]);
-            std::array::from_fn(|k| a[k] + fz * (b[k] - a[k]))
+        let iz = cell_index(u, self.nz.saturating_sub(2));
+        let (fx, fy, fz) = (fx as f32, fy as f32, (u - iz as f64) as f32);
+        let stride_y = self.nz;
+        let stride_x = (self.ny + 1) * self.nz;
+        let c00 = ix * stride_x + iy * stride_y + iz;
+        // Each vertical pair (iz, iz + 1) is adjacent in memory: four pair loads, four checks.
+        let pair = |c: usize| -> [f32; 4] {
+            match self.data.get(c..c + 2) {
+                Some(&[a, b]) => lerp4(a, b, fz),
+                _ => [0.0; 4],
+            }
         };
-        let (p00, p01, p10, p11) = (lerp_z(c00), lerp_z(c01), lerp_z(c10), lerp_z(c11));
-        std::array::from_fn(|k| {
-            let y0 = p00[k] + fy * (p01[k] - p00[k]);
-            let y1 = p10[k] + fy * (p11[k] - p10[k]);
-            (y0 + fx * (y1 - y0)) as f64
-        })
+        let y0 = lerp4(pair(c00), pair(c00 + stride_y), fy);
+        let y1 = lerp4(pair(c00 + stride_x), pair(c00 + stride_x + stride_y), fy);
+        let v = lerp4(y0, y1, fx);
+        [v[0] as f64, v[1] as f64, v[2] as f64]
     }
 }
 
-/// Periodic cell index and fraction of coordinate `x` on an axis starting at `x0`.
+/// Lane-wise a + f (b - a): one SSE multiply-add pair for all four lanes.
 #[inline(always)]
-fn wrap(x: f64, x0: f64, inv_dx: f64, n: usize) -> (usize, f64) {
-    let u = (x - x0) * inv_dx;
-    let nf = n as f64;
-    // Finite inputs only reach here through the public API; a NaN maps to cell 0.
-    let q = floor_i64(u * (1.0 / nf));
-    let mut r = u - q as f64 * nf;
-    if !(r >= 0.0 && r < nf) {
-        r = if r >= nf { r - nf } else { 0.0 };
+fn lerp4(a: [f32; 4], b: [f32; 4], f: f32) -> [f32; 4] {
+    let mut out = [0.0f32; 4];
+    for k in 0..4 {
+        out[k] = a[k] + f * (b[k] - a[k]);
     }
-    let i = (r as usize).min(n - 1);
-    (i, r - i as f64)
+    out
+}
+
+/// Periodic cell index and fraction of coordinate `u` (in cells from point 0) on an axis of
+/// `n` cells; `n_f` is `[n, 1 / n]` as floats.
+#[inline(always)]
+fn wrap(u: f64, n_f: [f64; 2], n: usize) -> (usize, f64) {
+    let q = floor_i64(u * n_f[1]);
+    let r = u - q as f64 * n_f[0];
+    // Rounding can leave r at nf (or, for NaN, anything): the index is clamped.
+    let i = cell_index(r, n - 1);
+    (i, (r - i as f64).clamp(0.0, 1.0))
 }
 
 #[cfg(test)]

@@ -55,6 +55,11 @@ impl MeanWind {
         self.gust_amplitude * (1.0 - (self.gust_omega * t).cos()) / self.gust_omega
     }
 
+    /// Gust period T_gust, s.
+    pub fn gust_period(&self) -> f64 {
+        2.0 * PI / self.gust_omega
+    }
+
     /// U_eff(z, t) = U(z) + Delta_U sin(2 pi t / T_gust), m/s.
     pub fn effective_speed(&self, height: f64, t: f64) -> f64 {
         self.speed(height) + self.gust(t)
@@ -104,6 +109,9 @@ impl MeanWind {
 /// Node spacing of [`MeanTable`] is at most this, m.
 const TABLE_MAX_STEP: f64 = 1.0;
 
+/// Nodes per gust period of the gust table (Hermite error on sin and cos: (2 pi / N)^4 / 384 < 4e-12).
+const GUST_NODES: usize = 1024;
+
 /// The mean wind tabulated over height with cubic Hermite segments, so sampling needs no
 /// transcendental function per point.
 ///
@@ -119,6 +127,13 @@ pub struct MeanTable {
     top: f64,
     /// Per segment, per profile, cubic coefficients in s = (z - z_j) / step: c0 + s(c1 + s(c2 + s c3)).
     segments: Vec<[[f64; 4]; 4]>,
+    /// 1 / T_gust, 1/s.
+    inv_period: f64,
+    /// Delta_U and Delta_U T_gust / (2 pi): the gust is amp * sin(phase), its integral int_amp (1 - cos(phase)).
+    gust_amp: f64,
+    gust_int_amp: f64,
+    /// Per node j of one period: [sin, cos] at phase 2 pi j / N.
+    gust_nodes: Vec<[f64; 2]>,
 }
 
 impl MeanTable {
@@ -141,12 +156,45 @@ impl MeanTable {
                 })
             })
             .collect();
+        let gust_nodes = (0..=GUST_NODES)
+            .map(|j| {
+                let (s, c) = (2.0 * PI * j as f64 / GUST_NODES as f64).sin_cos();
+                [s, c]
+            })
+            .collect();
         Self {
             step,
             inv_step: 1.0 / step,
             top: n as f64 * step,
             segments,
+            inv_period: 1.0 / mean.gust_period(),
+            gust_amp: mean.gust_amplitude,
+            gust_int_amp: mean.gust_amplitude / mean.gust_omega,
+            gust_nodes,
         }
+    }
+
+    /// The gust term and its time integral, (Delta_U sin(w t), Delta_U (1 - cos(w t)) / w), from a
+    /// periodic Hermite table: no transcendental function per call.
+    #[inline]
+    pub fn gust_terms(&self, t: f64) -> (f64, f64) {
+        let cycles = t * self.inv_period;
+        let frac = cycles - super::grid::floor_i64(cycles) as f64;
+        let u = frac * GUST_NODES as f64;
+        let j = super::grid::cell_index(u, GUST_NODES - 1);
+        let s = u - j as f64;
+        let (a, b) = (self.gust_nodes[j], self.gust_nodes[j + 1]);
+        // d/dphase sin = cos, d/dphase cos = -sin; Hermite in s with step h = 2 pi / N.
+        let h = 2.0 * PI / GUST_NODES as f64;
+        let hermite = |y0: f64, y1: f64, d0: f64, d1: f64| {
+            let (m0, m1) = (d0 * h, d1 * h);
+            let c2 = 3.0 * (y1 - y0) - 2.0 * m0 - m1;
+            let c3 = 2.0 * (y0 - y1) + m0 + m1;
+            y0 + s * (m0 + s * (c2 + s * c3))
+        };
+        let sin = hermite(a[0], b[0], a[1], b[1]);
+        let cos = hermite(a[1], b[1], -a[0], -b[0]);
+        (self.gust_amp * sin, self.gust_int_amp * (1.0 - cos))
     }
 
     /// The four profiles [A_N, A_E, C, S] at `height`, or `None` outside the table.
@@ -156,7 +204,7 @@ impl MeanTable {
             return None;
         }
         let u = height * self.inv_step;
-        let j = (u as usize).min(self.segments.len() - 1);
+        let j = super::grid::cell_index(u, self.segments.len() - 1);
         let s = u - j as f64;
         let seg = &self.segments[j];
         Some(std::array::from_fn(|p| {
@@ -203,6 +251,15 @@ mod tests {
         assert!(worst < 2e-6, "worst table error {worst}");
         assert!(table.profiles(-0.1).is_none());
         assert!(table.profiles(1e4).is_none());
+        let mut worst_gust: f64 = 0.0;
+        for i in 0..200_000 {
+            let t = i as f64 * 0.0123 - 5.0;
+            let (g, gi) = table.gust_terms(t);
+            worst_gust = worst_gust
+                .max((g - m.gust(t)).abs())
+                .max((gi - m.gust_integral(t)).abs());
+        }
+        assert!(worst_gust < 1e-9, "worst gust table error {worst_gust}");
     }
 
     #[test]

@@ -1,0 +1,232 @@
+//! The truth-field NetCDF export: content, CF attributes, determinism, xarray, and the CLI.
+
+use std::path::Path;
+use std::process::Command;
+
+use netcdf3::FileReader;
+use sim_host::atmosphere::{Atmosphere, Regime, SamplePoint, TruthExport, WindConfig};
+
+const SMALL: TruthExport = TruthExport {
+    t_end: 20.0,
+    t_step: 10.0,
+    stride: 4,
+};
+
+fn write(seed: u64, path: &Path) -> Atmosphere {
+    let atmo = Atmosphere::new(&WindConfig::draw(Regime::Moderate, seed)).expect("valid");
+    atmo.write_truth_netcdf(path, &SMALL).expect("export");
+    atmo
+}
+
+#[test]
+fn export_holds_the_sampled_field_with_cf_metadata() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("truth.nc");
+    let atmo = write(7, &path);
+    let mut r = FileReader::open(&path).expect("readable NetCDF-3");
+    let ds = r.data_set();
+    assert_eq!(ds.dim_size("t"), Some(3));
+    assert_eq!(ds.dim_size("z"), Some(32));
+    assert_eq!(ds.dim_size("y"), Some(16));
+    assert_eq!(ds.dim_size("x"), Some(16));
+    assert_eq!(
+        ds.get_var_attr_as_string("z", "positive").as_deref(),
+        Some("up")
+    );
+    assert_eq!(
+        ds.get_var_attr_as_string("U_N", "units").as_deref(),
+        Some("m s-1")
+    );
+    assert_eq!(
+        ds.get_var_attr_as_string("U_E", "standard_name").as_deref(),
+        Some("eastward_wind")
+    );
+    assert!(ds.get_var_attr_as_string("U_D_mean", "long_name").is_some());
+    assert_eq!(
+        ds.get_var_attr_as_string("t", "units").as_deref(),
+        Some("s")
+    );
+    // The stored config rebuilds the same atmosphere.
+    let stored = ds
+        .get_global_attr_as_string("windswarm_config")
+        .expect("config attribute");
+    assert_eq!(
+        &WindConfig::from_toml_str(&stored).expect("toml"),
+        atmo.config()
+    );
+
+    let x = r.read_var_f64("x").expect("x");
+    let y = r.read_var_f64("y").expect("y");
+    let z = r.read_var_f64("z").expect("z");
+    let t = r.read_var_f64("t").expect("t");
+    assert_eq!(t, vec![0.0, 10.0, 20.0]);
+    assert_eq!(x[0], -105.0);
+    assert!((z[1] - 4.0 * 1010.0 / 127.0).abs() < 1e-9);
+    let u_d = r.read_var_f32("U_D").expect("U_D");
+    let u_n_mean = r.read_var_f32("U_N_mean").expect("U_N_mean");
+    for (it, iz, iy, ix) in [
+        (0usize, 0usize, 0usize, 0usize),
+        (1, 7, 3, 11),
+        (2, 31, 15, 15),
+    ] {
+        let p = SamplePoint {
+            north: x[ix],
+            east: y[iy],
+            height: z[iz],
+            t: t[it],
+        };
+        let i = ((it * z.len() + iz) * y.len() + iy) * x.len() + ix;
+        assert_eq!(u_d[i], atmo.sample(p).d as f32);
+        assert_eq!(
+            u_n_mean[it * z.len() + iz],
+            atmo.mean_wind().at(z[iz], t[it]).n as f32
+        );
+    }
+}
+
+#[test]
+fn same_seed_gives_identical_bytes() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (a, b, c) = (
+        dir.path().join("a.nc"),
+        dir.path().join("b.nc"),
+        dir.path().join("c.nc"),
+    );
+    write(7, &a);
+    write(7, &b);
+    write(8, &c);
+    let (ba, bb, bc) = (
+        std::fs::read(a).expect("a"),
+        std::fs::read(b).expect("b"),
+        std::fs::read(c).expect("c"),
+    );
+    assert_eq!(ba, bb);
+    assert_ne!(ba, bc);
+}
+
+#[test]
+fn failed_export_leaves_nothing_behind() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let atmo = Atmosphere::new(&WindConfig::draw(Regime::Low, 1)).expect("valid");
+    let bad = dir.path().join("missing-dir").join("truth.nc");
+    let err = atmo
+        .write_truth_netcdf(&bad, &SMALL)
+        .expect_err("no such directory");
+    assert!(err.to_string().contains("truth.nc"), "{err}");
+    let bad_step = TruthExport {
+        t_step: 0.0,
+        ..SMALL
+    };
+    let err = atmo
+        .write_truth_netcdf(&dir.path().join("x.nc"), &bad_step)
+        .expect_err("zero step");
+    assert!(err.to_string().contains("t_step"), "{err}");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).expect("list").count(),
+        0,
+        "partial files left behind"
+    );
+}
+
+/// Opens the file with xarray, as a user would. Required when WINDSWARM_REQUIRE_XARRAY is set
+/// (CI installs xarray); otherwise skipped when python3 or xarray is missing.
+#[test]
+fn xarray_opens_the_truth_field() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("truth.nc");
+    write(7, &path);
+    let script = r#"
+import sys, xarray as xr, numpy as np
+ds = xr.open_dataset(sys.argv[1])
+assert ds.U_N.dims == ("t", "z", "y", "x"), ds.U_N.dims
+assert ds.z.attrs["positive"] == "up" and ds.U_N.attrs["units"] == "m s-1"
+assert ds.U_N_mean.dims == ("t", "z")
+turb = (ds.U_E - ds.U_E_mean).isel(t=0)
+assert np.isfinite(turb.values).all() and float(turb.std()) > 0.05
+print("xarray ok", dict(ds.sizes))
+"#;
+    let required = std::env::var_os("WINDSWARM_REQUIRE_XARRAY").is_some();
+    match Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .arg(&path)
+        .output()
+    {
+        Ok(out) if out.status.success() => {}
+        Ok(out) => {
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            let missing = stderr.contains("No module named");
+            assert!(
+                !required && missing,
+                "xarray could not open the file:\n{stderr}"
+            );
+            eprintln!("skipped: xarray is not installed");
+        }
+        Err(e) => {
+            assert!(!required, "python3 not runnable: {e}");
+            eprintln!("skipped: python3 not found");
+        }
+    }
+}
+
+fn sim_host(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_sim-host"))
+        .args(args)
+        .output()
+        .expect("run sim-host")
+}
+
+#[test]
+fn wind_command_prints_summary_and_writes_file() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("truth.nc");
+    let cfg = dir.path().join("drawn.toml");
+    let o = sim_host(&[
+        "wind",
+        "--regime",
+        "moderate",
+        "--seed",
+        "7",
+        "--out",
+        out.to_str().expect("utf8"),
+        "--t-end",
+        "20",
+        "--stride",
+        "4",
+        "--save-config",
+        cfg.to_str().expect("utf8"),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout.contains("regime moderate, seed 7"), "{stdout}");
+    for h in ["   10 m", "  100 m", "  500 m", " 1000 m"] {
+        assert!(stdout.contains(h), "summary lacks height {h}:\n{stdout}");
+    }
+    assert!(out.exists());
+    // The saved parameters reproduce the same atmosphere through --config.
+    let again = dir.path().join("again.nc");
+    let o = sim_host(&[
+        "wind",
+        "--config",
+        cfg.to_str().expect("utf8"),
+        "--out",
+        again.to_str().expect("utf8"),
+        "--t-end",
+        "20",
+        "--stride",
+        "4",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(&out).expect("a"),
+        std::fs::read(&again).expect("b")
+    );
+
+    // Bad input: a clear error naming the value, nonzero exit.
+    let o = sim_host(&["wind", "--t-step", "0"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("t_step"));
+    let o = sim_host(&["wind", "--regime", "stormy"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("stormy"));
+}
