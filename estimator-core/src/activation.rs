@@ -1,0 +1,146 @@
+//! Gate activations (sigmoid, tanh): exact libm versions and a faster version with a tested bound.
+//!
+//! At small hidden sizes the transcendentals cost as much as the matrix products, so the core
+//! offers [`Activation::Fast`]: `exp` by Cody-Waite range reduction to `r` in [-ln2/2, ln2/2]
+//! and a degree-6 Taylor polynomial (truncation below 1.7e-7 relative), scaled by `2^k`
+//! through the exponent bits. Inputs are clamped first (sigmoid to +-30, tanh to +-15, where
+//! the exact functions are within 1e-13 of their limits), so `2^k` is always a normal number;
+//! NaN passes the clamp and comes out as NaN. Measured bounds against `f64`, checked by the
+//! tests over a dense grid: `|sigmoid error| <= 1.5e-7`, `|tanh error| <= 3.0e-7` (absolute).
+//! [`Activation::Libm`] uses `libm::expf` and `libm::tanhf` (about 1 ulp).
+//! Both are pure `f32` software, so host and Cortex-M4F give identical bits.
+
+/// Which implementation of the gate activations inference uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Activation {
+    /// Range-reduced polynomial `exp` (bounds in the module docs). Default.
+    #[default]
+    Fast,
+    /// `libm::expf`-based sigmoid and `libm::tanhf`.
+    Libm,
+}
+
+impl Activation {
+    /// Logistic sigmoid 1 / (1 + e^-x).
+    pub fn sigmoid(self, x: f32) -> f32 {
+        match self {
+            Self::Fast => FastAct::sigmoid(x),
+            Self::Libm => LibmAct::sigmoid(x),
+        }
+    }
+
+    /// Hyperbolic tangent.
+    pub fn tanh(self, x: f32) -> f32 {
+        match self {
+            Self::Fast => FastAct::tanh(x),
+            Self::Libm => LibmAct::tanh(x),
+        }
+    }
+}
+
+/// Static activation pair, so the LSTM cell loop is monomorphised per implementation.
+pub(crate) trait ActivationFns {
+    fn sigmoid(x: f32) -> f32;
+    fn tanh(x: f32) -> f32;
+}
+
+/// [`Activation::Libm`].
+pub(crate) struct LibmAct;
+
+impl ActivationFns for LibmAct {
+    #[inline]
+    fn sigmoid(x: f32) -> f32 {
+        1.0 / (1.0 + libm::expf(-x))
+    }
+    #[inline]
+    fn tanh(x: f32) -> f32 {
+        libm::tanhf(x)
+    }
+}
+
+/// [`Activation::Fast`].
+pub(crate) struct FastAct;
+
+impl ActivationFns for FastAct {
+    #[inline]
+    fn sigmoid(x: f32) -> f32 {
+        let e = exp_clamped(-clamp_keep_nan(x, 30.0));
+        1.0 / (1.0 + e)
+    }
+    #[inline]
+    fn tanh(x: f32) -> f32 {
+        let e = exp_clamped(2.0 * clamp_keep_nan(x, 15.0));
+        1.0 - 2.0 / (1.0 + e)
+    }
+}
+
+/// Clamps to [-limit, limit]; NaN stays NaN (both comparisons are false).
+#[inline]
+fn clamp_keep_nan(x: f32, limit: f32) -> f32 {
+    if x < -limit {
+        -limit
+    } else if x > limit {
+        limit
+    } else {
+        x
+    }
+}
+
+const LOG2_E: f32 = core::f32::consts::LOG2_E;
+/// ln 2 split so that `k * LN2_HI` is exact for |k| < 256 (16 significant bits).
+const LN2_HI: f32 = 0.693_145_75;
+const LN2_LO: f32 = 1.428_606_8e-6;
+/// Adding and subtracting 1.5 * 2^23 rounds to the nearest integer (ties to even).
+const ROUND_MAGIC: f32 = 12_582_912.0;
+
+/// e^x for x in [-30, 30] (or NaN), see the module docs.
+#[inline]
+pub(crate) fn exp_clamped(x: f32) -> f32 {
+    let k = (x * LOG2_E + ROUND_MAGIC) - ROUND_MAGIC;
+    let r = (x - k * LN2_HI) - k * LN2_LO;
+    let p = 1.0
+        + r * (1.0
+            + r * (1.0 / 2.0
+                + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0))))));
+    // |k| <= 44 here, so the biased exponent is in 83..=171; NaN casts to 0 (scale 1).
+    let biased = (k as i32 + 127).clamp(1, 254) as u32;
+    p * f32::from_bits(biased << 23)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sweep(lo: f32, hi: f32, n: usize) -> impl Iterator<Item = f32> {
+        (0..=n).map(move |i| lo + (hi - lo) * (i as f32 / n as f32))
+    }
+
+    #[test]
+    fn fast_activations_meet_stated_bounds() {
+        let (mut es, mut et) = (0.0f64, 0.0f64);
+        let special = [0.0, -0.0, 1e-30, -1e-30, 1e-6, 29.9, 30.0, 31.0, -31.0, 88.0, -89.0, 1e30];
+        for x in sweep(-40.0, 40.0, 2_000_000).chain(special) {
+            let xd = f64::from(x);
+            let s = 1.0 / (1.0 + (-xd).exp());
+            es = es.max((f64::from(FastAct::sigmoid(x)) - s).abs());
+            et = et.max((f64::from(FastAct::tanh(x)) - xd.tanh()).abs());
+        }
+        std::println!("fast activations: max |error| sigmoid {es:e}, tanh {et:e}");
+        assert!(es <= 1.5e-7, "sigmoid max abs error {es:e}");
+        assert!(et <= 3.0e-7, "tanh max abs error {et:e}");
+        assert_eq!(FastAct::sigmoid(f32::INFINITY), 1.0);
+        assert!(FastAct::sigmoid(f32::NEG_INFINITY) < 1e-13);
+        assert_eq!(FastAct::tanh(f32::NEG_INFINITY), -1.0);
+        assert!(FastAct::sigmoid(f32::NAN).is_nan() && FastAct::tanh(f32::NAN).is_nan());
+    }
+
+    #[test]
+    fn libm_activations_are_close_to_f64() {
+        for x in sweep(-20.0, 20.0, 100_000) {
+            let xd = f64::from(x);
+            let s = 1.0 / (1.0 + (-xd).exp());
+            assert!((f64::from(LibmAct::sigmoid(x)) - s).abs() < 1.2e-7);
+            assert!((f64::from(LibmAct::tanh(x)) - xd.tanh()).abs() < 1.2e-7);
+        }
+    }
+}

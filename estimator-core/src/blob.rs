@@ -1,0 +1,271 @@
+//! The weight blob: postcard header, f32 tensors, CRC32; one checked parse step and an encoder.
+//!
+//! Layout (all little-endian; `README.md` has the full specification):
+//! `postcard(Header) | 0..=3 zero bytes to a 4-byte boundary | param_count f32 | CRC32`,
+//! the CRC covering every byte before it.
+
+use crate::arch::Arch;
+use crate::crc::crc32;
+use crate::error::{BlobError, Field, ValueLocation};
+use crate::lstm::BiLstmModel;
+use crate::norm::NormStats;
+use crate::weights::{LeF32, WeightSlice};
+
+/// First 8 bytes of every blob.
+pub const MAGIC: [u8; 8] = *b"WSWINDNN";
+/// The format version this core reads and writes.
+pub const FORMAT_VERSION: u16 = 1;
+/// Upper bound of the encoded header length (fixed-size fields plus maximal varints).
+pub const MAX_HEADER_LEN: usize = 160;
+
+/// Blob header, postcard-encoded at the start of the blob.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Header {
+    /// [`MAGIC`].
+    pub magic: [u8; 8],
+    /// [`FORMAT_VERSION`].
+    pub version: u16,
+    /// Network shape.
+    pub arch: Arch,
+    /// Feature and target statistics.
+    pub norm: NormStats,
+    /// Number of f32 tensor values; must equal `arch.param_count()`.
+    pub param_count: u32,
+}
+
+/// A validated weight blob borrowed in place (e.g. from `&'static [u8]` in flash).
+#[derive(Clone, Copy, Debug)]
+pub struct Blob<'a> {
+    header: Header,
+    tensors: LeF32<'a>,
+}
+
+/// Byte offsets of a blob's parts, derived from the header length and the architecture.
+struct Layout {
+    tensor_start: usize,
+    crc_start: usize,
+    total: usize,
+}
+
+fn layout(header_len: usize, param_count: usize) -> Layout {
+    let tensor_start = header_len.next_multiple_of(4);
+    let crc_start = tensor_start + 4 * param_count;
+    Layout {
+        tensor_start,
+        crc_start,
+        total: crc_start + 4,
+    }
+}
+
+impl<'a> Blob<'a> {
+    /// Parses and validates a blob: magic, header, version, shapes and format limits,
+    /// length, padding, CRC, then finiteness and positive deviations of every value.
+    pub fn new_checked(bytes: &'a [u8]) -> Result<Self, BlobError> {
+        let magic = bytes.first_chunk::<8>().ok_or(BlobError::Truncated {
+            needed: MAGIC.len(),
+            got: bytes.len(),
+        })?;
+        if *magic != MAGIC {
+            return Err(BlobError::BadMagic);
+        }
+        let (header, rest) = match postcard::take_from_bytes::<Header>(bytes) {
+            Ok(v) => v,
+            Err(postcard::Error::DeserializeUnexpectedEnd) => {
+                return Err(BlobError::Truncated {
+                    needed: bytes.len() + 1,
+                    got: bytes.len(),
+                });
+            }
+            Err(_) => return Err(BlobError::MalformedHeader),
+        };
+        if header.version != FORMAT_VERSION {
+            return Err(BlobError::UnsupportedVersion {
+                found: header.version,
+                supported: FORMAT_VERSION,
+            });
+        }
+        header.arch.validate()?;
+        let params = header.arch.param_count();
+        if header.param_count as usize != params {
+            return Err(BlobError::ShapeMismatch {
+                field: Field::ParamCount,
+                found: header.param_count,
+                expected: params as u32,
+            });
+        }
+        let lay = layout(bytes.len() - rest.len(), params);
+        if bytes.len() < lay.total {
+            return Err(BlobError::Truncated {
+                needed: lay.total,
+                got: bytes.len(),
+            });
+        }
+        if bytes.len() > lay.total {
+            return Err(BlobError::TrailingBytes {
+                extra: bytes.len() - lay.total,
+            });
+        }
+        let padding = bytes.get(bytes.len() - rest.len()..lay.tensor_start).unwrap_or(&[]);
+        if let Some(b) = padding.iter().find(|b| **b != 0) {
+            return Err(BlobError::ShapeMismatch {
+                field: Field::Padding,
+                found: u32::from(*b),
+                expected: 0,
+            });
+        }
+        let (body, crc) = bytes.split_at_checked(lay.crc_start).ok_or(BlobError::Truncated {
+            needed: lay.total,
+            got: bytes.len(),
+        })?;
+        let stored = crc
+            .first_chunk::<4>()
+            .map(|c| u32::from_le_bytes(*c))
+            .unwrap_or(0);
+        let computed = crc32(body);
+        if stored != computed {
+            return Err(BlobError::BadCrc { stored, computed });
+        }
+        check_norm(&header.norm)?;
+        let tensors = LeF32::new(body.get(lay.tensor_start..).unwrap_or(&[]));
+        check_finite(&header.arch, tensors)?;
+        Ok(Self { header, tensors })
+    }
+
+    /// The decoded header.
+    pub fn header(&self) -> &Header {
+        &self.header
+    }
+
+    /// The architecture.
+    pub fn arch(&self) -> &Arch {
+        &self.header.arch
+    }
+
+    /// The tensor section, borrowed.
+    pub fn tensors(&self) -> LeF32<'a> {
+        self.tensors
+    }
+
+    /// A model reading its weights in place from the blob's bytes.
+    pub fn model(&self) -> BiLstmModel<LeF32<'a>> {
+        BiLstmModel::from_validated(self.header.arch, self.header.norm, self.tensors)
+    }
+
+    /// Copies the tensors into caller storage (at least `param_count` values) and returns a
+    /// model reading them from there.
+    pub fn copy_into<'s>(
+        &self,
+        storage: &'s mut [f32],
+    ) -> Result<BiLstmModel<&'s [f32]>, BlobError> {
+        let n = self.tensors.len();
+        let capacity = storage.len();
+        let dst = storage
+            .get_mut(..n)
+            .ok_or(BlobError::CapacityExceeded {
+                field: Field::WeightStorage,
+                value: n as u32,
+                capacity: capacity as u32,
+            })?;
+        for (d, v) in dst.iter_mut().zip(self.tensors.values()) {
+            *d = v;
+        }
+        Ok(BiLstmModel::from_validated(self.header.arch, self.header.norm, &*dst))
+    }
+}
+
+fn check_norm(norm: &NormStats) -> Result<(), BlobError> {
+    let Some(i) = norm.first_invalid() else {
+        return Ok(());
+    };
+    let n = crate::frame::N_FEATURES;
+    let (m, s) = if i < n {
+        (norm.feature_mean.get(i), norm.feature_std.get(i))
+    } else {
+        (norm.target_mean.get(i - n), norm.target_std.get(i - n))
+    };
+    let finite = m.is_some_and(|v| v.is_finite()) && s.is_some_and(|v| v.is_finite());
+    let index = i as u8;
+    Err(if finite {
+        BlobError::BadNormalisation { index }
+    } else {
+        BlobError::NonFinite(ValueLocation::NormStats { index })
+    })
+}
+
+fn check_finite(arch: &Arch, tensors: LeF32<'_>) -> Result<(), BlobError> {
+    let Some(i) = tensors.values().position(|v| !v.is_finite()) else {
+        return Ok(());
+    };
+    let (spec, within) = arch.locate(i).ok_or(BlobError::ShapeMismatch {
+        field: Field::ParamCount,
+        found: i as u32,
+        expected: arch.param_count() as u32,
+    })?;
+    Err(BlobError::NonFinite(ValueLocation::Tensor {
+        kind: spec.kind,
+        layer: spec.layer,
+        reverse: spec.reverse,
+        index: within as u32,
+    }))
+}
+
+/// Bytes [`encode`] writes for `arch` and `norm`.
+pub fn encoded_len(arch: &Arch, norm: &NormStats) -> Result<usize, BlobError> {
+    arch.validate()?;
+    let mut buf = [0u8; MAX_HEADER_LEN];
+    let header = make_header(arch, norm);
+    let used = postcard::to_slice(&header, &mut buf)
+        .map_err(|_| BlobError::MalformedHeader)?
+        .len();
+    Ok(layout(used, arch.param_count()).total)
+}
+
+fn make_header(arch: &Arch, norm: &NormStats) -> Header {
+    Header {
+        magic: MAGIC,
+        version: FORMAT_VERSION,
+        arch: *arch,
+        norm: *norm,
+        param_count: arch.param_count() as u32,
+    }
+}
+
+/// Writes a blob for `arch`, `norm` and the flat `tensors` (in [`Arch::tensors`] order) into
+/// `out`, returning the bytes written. Checks shapes and sizes, not values: run
+/// [`Blob::new_checked`] on the result before shipping it.
+pub fn encode(
+    arch: &Arch,
+    norm: &NormStats,
+    tensors: &[f32],
+    out: &mut [u8],
+) -> Result<usize, BlobError> {
+    let total = encoded_len(arch, norm)?;
+    if tensors.len() != arch.param_count() {
+        return Err(BlobError::ShapeMismatch {
+            field: Field::ParamCount,
+            found: tensors.len() as u32,
+            expected: arch.param_count() as u32,
+        });
+    }
+    let capacity = out.len();
+    let out = out.get_mut(..total).ok_or(BlobError::CapacityExceeded {
+        field: Field::OutputBuffer,
+        value: total as u32,
+        capacity: capacity as u32,
+    })?;
+    out.fill(0);
+    let header_len = postcard::to_slice(&make_header(arch, norm), out)
+        .map_err(|_| BlobError::MalformedHeader)?
+        .len();
+    let lay = layout(header_len, tensors.len());
+    let (body, crc) = out.split_at_mut(lay.crc_start.min(total));
+    let dst = body.get_mut(lay.tensor_start..).unwrap_or(&mut []);
+    for (chunk, v) in dst.chunks_exact_mut(4).zip(tensors) {
+        chunk.copy_from_slice(&v.to_le_bytes());
+    }
+    let c = crc32(body).to_le_bytes();
+    for (d, s) in crc.iter_mut().zip(c) {
+        *d = s;
+    }
+    Ok(total)
+}

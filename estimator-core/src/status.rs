@@ -1,0 +1,117 @@
+//! Why an estimate is (or is not) trustworthy: EKF2-style status flags and the estimate record.
+
+use crate::frame::WindNed;
+
+/// Bit set of reasons qualifying an [`Estimate`] (a small `bitflags`-like newtype).
+///
+/// An empty set means the wind came from the configured primary estimator on a clean,
+/// full window.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Status(u8);
+
+impl Status {
+    /// Fewer frames than the model's window have been pushed since start or reset.
+    pub const WARMING_UP: Self = Self(1 << 0);
+    /// The current window holds a frame with a NaN or infinite feature (it leaves the window
+    /// after `window` further pushes); the network is not run on it.
+    pub const INPUT_NOT_FINITE: Self = Self(1 << 1);
+    /// The network (or the physics estimator) produced a NaN or infinite wind; it was discarded.
+    pub const OUTPUT_NOT_FINITE: Self = Self(1 << 2);
+    /// A network is configured, but this wind comes from the physics (drag-inversion) estimator.
+    pub const FALLBACK_USED: Self = Self(1 << 3);
+    /// Nothing could be computed this step: the wind repeats the last valid estimate
+    /// (zero before the first one).
+    pub const HELD: Self = Self(1 << 4);
+
+    /// All defined flags.
+    pub const ALL: Self = Self(0b1_1111);
+
+    /// No flag set.
+    pub const fn empty() -> Self {
+        Self(0)
+    }
+
+    /// The raw bits (stable across versions: bit 0 `WARMING_UP` ... bit 4 `HELD`).
+    pub const fn bits(self) -> u8 {
+        self.0
+    }
+
+    /// Builds from raw bits, dropping undefined ones.
+    pub const fn from_bits_truncate(bits: u8) -> Self {
+        Self(bits & Self::ALL.0)
+    }
+
+    /// True when every flag of `other` is set in `self`.
+    pub const fn contains(self, other: Self) -> bool {
+        self.0 & other.0 == other.0
+    }
+
+    /// True when no flag is set.
+    pub const fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+
+    /// Sets the flags of `other`.
+    pub fn insert(&mut self, other: Self) {
+        self.0 |= other.0;
+    }
+}
+
+impl core::ops::BitOr for Status {
+    type Output = Self;
+    fn bitor(self, rhs: Self) -> Self {
+        Self(self.0 | rhs.0)
+    }
+}
+
+impl core::ops::BitOrAssign for Status {
+    fn bitor_assign(&mut self, rhs: Self) {
+        self.0 |= rhs.0;
+    }
+}
+
+/// Which estimator produced an [`Estimate`]'s wind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Source {
+    /// The Bi-LSTM on the current window.
+    Network,
+    /// The drag-inversion (physics) estimator on the current frame.
+    Physics,
+    /// Neither: the last valid wind repeated (see [`Status::HELD`]).
+    Held,
+}
+
+/// One output of [`crate::WindEstimator::push`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimate {
+    /// Estimated wind (U_N, U_E, U_D), m/s, NED (U_D positive down).
+    pub wind: WindNed,
+    /// Flags qualifying `wind`.
+    pub status: Status,
+    /// Which estimator produced `wind`.
+    pub source: Source,
+}
+
+impl Estimate {
+    /// True when `wind` was computed this step (not held over).
+    pub fn is_fresh(&self) -> bool {
+        self.source != Source::Held
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flags_combine_and_test() {
+        let mut s = Status::empty();
+        assert!(s.is_empty());
+        s.insert(Status::WARMING_UP);
+        s |= Status::FALLBACK_USED;
+        assert!(s.contains(Status::WARMING_UP | Status::FALLBACK_USED));
+        assert!(!s.contains(Status::HELD));
+        assert_eq!(s.bits(), 0b1001);
+        assert_eq!(Status::from_bits_truncate(0xff), Status::ALL);
+    }
+}
