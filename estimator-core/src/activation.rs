@@ -118,7 +118,9 @@ mod tests {
     #[test]
     fn fast_activations_meet_stated_bounds() {
         let (mut es, mut et) = (0.0f64, 0.0f64);
-        let special = [0.0, -0.0, 1e-30, -1e-30, 1e-6, 29.9, 30.0, 31.0, -31.0, 88.0, -89.0, 1e30];
+        let special = [
+            0.0, -0.0, 1e-30, -1e-30, 1e-6, 29.9, 30.0, 31.0, -31.0, 88.0, -89.0, 1e30,
+        ];
         for x in sweep(-40.0, 40.0, 2_000_000).chain(special) {
             let xd = f64::from(x);
             let s = 1.0 / (1.0 + (-xd).exp());

@@ -158,10 +158,26 @@ impl Arch {
             }
         }
         let sizes = [
-            (Field::Hidden, u32::from(self.hidden), u32::from(FORMAT_MAX.hidden)),
-            (Field::Layers, u32::from(self.layers), u32::from(FORMAT_MAX.layers)),
-            (Field::Window, u32::from(self.window), u32::from(FORMAT_MAX.window)),
-            (Field::HeadHidden, u32::from(self.head_hidden), u32::from(FORMAT_MAX.head_hidden)),
+            (
+                Field::Hidden,
+                u32::from(self.hidden),
+                u32::from(FORMAT_MAX.hidden),
+            ),
+            (
+                Field::Layers,
+                u32::from(self.layers),
+                u32::from(FORMAT_MAX.layers),
+            ),
+            (
+                Field::Window,
+                u32::from(self.window),
+                u32::from(FORMAT_MAX.window),
+            ),
+            (
+                Field::HeadHidden,
+                u32::from(self.head_hidden),
+                u32::from(FORMAT_MAX.head_hidden),
+            ),
         ];
         for (field, value, capacity) in sizes {
             if value == 0 {
@@ -307,7 +323,10 @@ mod tests {
     fn locate_names_the_tensor() {
         let a = Arch::DEFAULT;
         let (t, i) = a.locate(a.direction_params(0) + 3).unwrap();
-        assert_eq!((t.kind, t.layer, t.reverse, i), (TensorKind::InputWeight, 0, true, 3));
+        assert_eq!(
+            (t.kind, t.layer, t.reverse, i),
+            (TensorKind::InputWeight, 0, true, 3)
+        );
         let (t, _) = a.locate(a.param_count() - 1).unwrap();
         assert_eq!(t.kind, TensorKind::HeadBias2);
         assert!(a.locate(a.param_count()).is_none());
@@ -318,12 +337,30 @@ mod tests {
         assert!(Arch::PAPER.validate().is_ok());
         let mut a = Arch::DEFAULT;
         a.inputs = 10;
-        assert!(matches!(a.validate(), Err(BlobError::ShapeMismatch { field: Field::Inputs, .. })));
+        assert!(matches!(
+            a.validate(),
+            Err(BlobError::ShapeMismatch {
+                field: Field::Inputs,
+                ..
+            })
+        ));
         let mut a = Arch::DEFAULT;
         a.hidden = 2000;
-        assert!(matches!(a.validate(), Err(BlobError::CapacityExceeded { field: Field::Hidden, .. })));
+        assert!(matches!(
+            a.validate(),
+            Err(BlobError::CapacityExceeded {
+                field: Field::Hidden,
+                ..
+            })
+        ));
         let mut a = Arch::DEFAULT;
         a.layers = 0;
-        assert!(matches!(a.validate(), Err(BlobError::ShapeMismatch { field: Field::Layers, .. })));
+        assert!(matches!(
+            a.validate(),
+            Err(BlobError::ShapeMismatch {
+                field: Field::Layers,
+                ..
+            })
+        ));
     }
 }

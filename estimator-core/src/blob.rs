@@ -105,7 +105,9 @@ impl<'a> Blob<'a> {
                 extra: bytes.len() - lay.total,
             });
         }
-        let padding = bytes.get(bytes.len() - rest.len()..lay.tensor_start).unwrap_or(&[]);
+        let padding = bytes
+            .get(bytes.len() - rest.len()..lay.tensor_start)
+            .unwrap_or(&[]);
         if let Some(b) = padding.iter().find(|b| **b != 0) {
             return Err(BlobError::ShapeMismatch {
                 field: Field::Padding,
@@ -113,10 +115,12 @@ impl<'a> Blob<'a> {
                 expected: 0,
             });
         }
-        let (body, crc) = bytes.split_at_checked(lay.crc_start).ok_or(BlobError::Truncated {
-            needed: lay.total,
-            got: bytes.len(),
-        })?;
+        let (body, crc) = bytes
+            .split_at_checked(lay.crc_start)
+            .ok_or(BlobError::Truncated {
+                needed: lay.total,
+                got: bytes.len(),
+            })?;
         let stored = crc
             .first_chunk::<4>()
             .map(|c| u32::from_le_bytes(*c))
@@ -159,17 +163,19 @@ impl<'a> Blob<'a> {
     ) -> Result<BiLstmModel<&'s [f32]>, BlobError> {
         let n = self.tensors.len();
         let capacity = storage.len();
-        let dst = storage
-            .get_mut(..n)
-            .ok_or(BlobError::CapacityExceeded {
-                field: Field::WeightStorage,
-                value: n as u32,
-                capacity: capacity as u32,
-            })?;
+        let dst = storage.get_mut(..n).ok_or(BlobError::CapacityExceeded {
+            field: Field::WeightStorage,
+            value: n as u32,
+            capacity: capacity as u32,
+        })?;
         for (d, v) in dst.iter_mut().zip(self.tensors.values()) {
             *d = v;
         }
-        Ok(BiLstmModel::from_validated(self.header.arch, self.header.norm, &*dst))
+        Ok(BiLstmModel::from_validated(
+            self.header.arch,
+            self.header.norm,
+            &*dst,
+        ))
     }
 }
 

@@ -139,7 +139,10 @@ impl core::fmt::Display for BlobError {
             Self::BadMagic => write!(f, "not a windswarm weight blob (bad magic)"),
             Self::MalformedHeader => write!(f, "weight blob header cannot be decoded"),
             Self::UnsupportedVersion { found, supported } => {
-                write!(f, "weight blob format version {found}, this core reads {supported}")
+                write!(
+                    f,
+                    "weight blob format version {found}, this core reads {supported}"
+                )
             }
             Self::ShapeMismatch {
                 field,

@@ -109,7 +109,9 @@ impl<const L: usize, const S: usize, W: WeightSlice> WindEstimator<L, S, W> {
             }
             if status.is_empty() {
                 match model.infer(self.window.iter(), &mut self.scratch) {
-                    Ok(wind) if is_finite(&wind) => return self.emit(wind, status, Source::Network),
+                    Ok(wind) if is_finite(&wind) => {
+                        return self.emit(wind, status, Source::Network);
+                    }
                     _ => status |= Status::OUTPUT_NOT_FINITE,
                 }
             }

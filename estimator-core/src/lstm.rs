@@ -144,7 +144,11 @@ impl<W: WeightSlice> BiLstmModel<W> {
         I: IntoIterator<Item = &'f [f32; N_FEATURES]>,
     {
         let arch = &self.arch;
-        let (h, len, n_in) = (arch.hidden as usize, arch.window as usize, arch.inputs as usize);
+        let (h, len, n_in) = (
+            arch.hidden as usize,
+            arch.window as usize,
+            arch.inputs as usize,
+        );
         let needed = arch.scratch_len();
         if scratch.len() < needed {
             return Err(InferError::ScratchTooSmall {
@@ -192,8 +196,26 @@ impl<W: WeightSlice> BiLstmModel<W> {
                 _ => (seq_b, seq_a),
             };
             if layer + 1 < layers {
-                run_direction::<A, W>(&fwd, input, width, len, false, len, Some((&mut *out, 0)), &mut state);
-                run_direction::<A, W>(&rev, input, width, len, true, len, Some((out, h)), &mut state);
+                run_direction::<A, W>(
+                    &fwd,
+                    input,
+                    width,
+                    len,
+                    false,
+                    len,
+                    Some((&mut *out, 0)),
+                    &mut state,
+                );
+                run_direction::<A, W>(
+                    &rev,
+                    input,
+                    width,
+                    len,
+                    true,
+                    len,
+                    Some((out, h)),
+                    &mut state,
+                );
             } else {
                 run_direction::<A, W>(&fwd, input, width, len, false, len, None, &mut state);
                 copy_into(head_in, 0, state.h_prev);

@@ -166,6 +166,10 @@ impl DragInversion {
         } else {
             [0.0; 3]
         };
-        WindNed::new(frame.vn - v_air[0], frame.ve - v_air[1], frame.vd - v_air[2])
+        WindNed::new(
+            frame.vn - v_air[0],
+            frame.ve - v_air[1],
+            frame.vd - v_air[2],
+        )
     }
 }

@@ -69,7 +69,11 @@ impl WeightSlice for LeF32<'_> {
         self.0.chunks_exact(4 * cols.max(1)).map(Self)
     }
     fn values(self) -> impl Iterator<Item = f32> {
-        self.0.as_chunks::<4>().0.iter().map(|b| f32::from_le_bytes(*b))
+        self.0
+            .as_chunks::<4>()
+            .0
+            .iter()
+            .map(|b| f32::from_le_bytes(*b))
     }
 }
 
@@ -157,7 +161,11 @@ mod tests {
         let le = LeF32::new(&bytes[1..]);
         assert_eq!(le.len(), 37);
         assert_eq!(le.dot(&x).to_bits(), dot_f32(&w, &x).to_bits());
-        let exact: f64 = w.iter().zip(&x).map(|(a, b)| f64::from(*a) * f64::from(*b)).sum();
+        let exact: f64 = w
+            .iter()
+            .zip(&x)
+            .map(|(a, b)| f64::from(*a) * f64::from(*b))
+            .sum();
         assert!((f64::from(dot_f32(&w, &x)) - exact).abs() < 1e-5);
         let (a, b) = le.split_at(5).unwrap();
         assert_eq!((a.len(), b.len()), (5, 32));

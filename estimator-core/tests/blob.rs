@@ -1,0 +1,320 @@
+//! Weight blob: round trip, and every refusal reachable from a corrupted blob.
+#![allow(clippy::unwrap_used, clippy::indexing_slicing, clippy::panic)]
+
+mod common;
+
+use common::{make_blob, norm_stats, random_tensors};
+use estimator_core::blob::{FORMAT_VERSION, MAGIC, encode, encoded_len};
+use estimator_core::crc::crc32;
+use estimator_core::{
+    Arch, Blob, BlobError, Field, LeF32, NormStats, TensorKind, ValueLocation, WeightSlice,
+    WindEstimator,
+};
+
+fn default_blob() -> (Vec<f32>, Vec<u8>) {
+    let arch = Arch::DEFAULT;
+    let t = random_tensors(&arch, 42);
+    let b = make_blob(&arch, &norm_stats(), &t);
+    (t, b)
+}
+
+/// Rewrites the trailing CRC so that a deliberate edit reaches the checks behind it.
+fn fix_crc(bytes: &mut [u8]) {
+    let n = bytes.len() - 4;
+    let c = crc32(&bytes[..n]);
+    bytes[n..].copy_from_slice(&c.to_le_bytes());
+}
+
+fn header_len(bytes: &[u8]) -> usize {
+    let (_, rest) = postcard::take_from_bytes::<estimator_core::Header>(bytes).unwrap();
+    bytes.len() - rest.len()
+}
+
+/// A blob for `arch` with tensors whose count matches, written by hand around the encoder's
+/// own size checks (for architectures the encoder refuses).
+fn raw_blob(arch: Arch, param_count: u32) -> Vec<u8> {
+    let header = estimator_core::Header {
+        magic: MAGIC,
+        version: FORMAT_VERSION,
+        arch,
+        norm: NormStats::IDENTITY,
+        param_count,
+    };
+    let mut buf = [0u8; 256];
+    let mut bytes = postcard::to_slice(&header, &mut buf).unwrap().to_vec();
+    while bytes.len() % 4 != 0 {
+        bytes.push(0);
+    }
+    bytes.extend(std::iter::repeat_n(0u8, 4 * param_count as usize + 4));
+    fix_crc(&mut bytes);
+    bytes
+}
+
+#[test]
+fn round_trip_keeps_header_and_every_value() {
+    let (t, bytes) = default_blob();
+    let blob = Blob::new_checked(&bytes).unwrap();
+    assert_eq!(blob.header().magic, MAGIC);
+    assert_eq!(blob.header().version, FORMAT_VERSION);
+    assert_eq!(*blob.arch(), Arch::DEFAULT);
+    assert_eq!(blob.header().norm, norm_stats());
+    let back: Vec<f32> = blob.tensors().values().collect();
+    assert_eq!(back, t);
+    // Tensors start 4-byte aligned within the blob.
+    assert_eq!((bytes.len() - 4 - 4 * t.len()) % 4, 0);
+    assert_eq!(&bytes[..8], b"WSWINDNN");
+    // Encoding is deterministic.
+    assert_eq!(make_blob(&Arch::DEFAULT, &norm_stats(), &t), bytes);
+    // The borrowed view works at any alignment of the blob.
+    let mut shifted = vec![0u8; 3];
+    shifted.extend_from_slice(&bytes);
+    let b2 = Blob::new_checked(&shifted[3..]).unwrap();
+    let v: Vec<f32> = b2.tensors().values().collect();
+    assert_eq!(v, t);
+    let _ = LeF32::new(&shifted);
+}
+
+#[test]
+fn flipped_tensor_byte_is_bad_crc() {
+    let (_, mut bytes) = default_blob();
+    let i = bytes.len() / 2;
+    bytes[i] ^= 0x10;
+    assert!(matches!(
+        Blob::new_checked(&bytes),
+        Err(BlobError::BadCrc { .. })
+    ));
+    // Flipping the CRC itself too.
+    let (_, mut bytes) = default_blob();
+    let n = bytes.len();
+    bytes[n - 1] ^= 1;
+    assert!(matches!(
+        Blob::new_checked(&bytes),
+        Err(BlobError::BadCrc { .. })
+    ));
+}
+
+#[test]
+fn wrong_magic_is_bad_magic() {
+    let (_, mut bytes) = default_blob();
+    bytes[0] = b'X';
+    assert_eq!(Blob::new_checked(&bytes).unwrap_err(), BlobError::BadMagic);
+    assert_eq!(
+        Blob::new_checked(b"PK\x03\x04 not a blob").unwrap_err(),
+        BlobError::BadMagic
+    );
+}
+
+#[test]
+fn wrong_version_is_unsupported_version() {
+    let (_, mut bytes) = default_blob();
+    // Version is the varint right after the magic: 1 fits one byte.
+    assert_eq!(bytes[8], FORMAT_VERSION as u8);
+    bytes[8] = 2;
+    fix_crc(&mut bytes);
+    assert_eq!(
+        Blob::new_checked(&bytes).unwrap_err(),
+        BlobError::UnsupportedVersion {
+            found: 2,
+            supported: FORMAT_VERSION
+        }
+    );
+}
+
+#[test]
+fn too_large_hidden_is_capacity_exceeded() {
+    // Beyond the format limit: refused at parse.
+    let mut arch = Arch::DEFAULT;
+    arch.hidden = 2000;
+    let bytes = raw_blob(arch, 0);
+    assert!(matches!(
+        Blob::new_checked(&bytes),
+        Err(BlobError::CapacityExceeded {
+            field: Field::Hidden,
+            value: 2000,
+            capacity: 1024
+        })
+    ));
+    // Within the format but beyond a build's storage: refused when binding.
+    let arch = Arch {
+        hidden: 24,
+        ..Arch::DEFAULT
+    };
+    let bytes = make_blob(&arch, &norm_stats(), &random_tensors(&arch, 1));
+    let blob = Blob::new_checked(&bytes).unwrap();
+    const L: usize = Arch::DEFAULT.window as usize;
+    const S: usize = Arch::DEFAULT.scratch_len();
+    let err = WindEstimator::<L, S, LeF32<'_>>::new(blob.model(), &Default::default()).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            BlobError::CapacityExceeded {
+                field: Field::Scratch,
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+    let long = Arch {
+        window: 41,
+        ..Arch::DEFAULT
+    };
+    let bytes = make_blob(&long, &norm_stats(), &random_tensors(&long, 1));
+    let blob = Blob::new_checked(&bytes).unwrap();
+    let err =
+        WindEstimator::<L, 4096, LeF32<'_>>::new(blob.model(), &Default::default()).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            BlobError::CapacityExceeded {
+                field: Field::Window,
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+    // Copy storage too small.
+    let mut small = vec![0.0f32; 10];
+    assert!(matches!(
+        blob.copy_into(&mut small),
+        Err(BlobError::CapacityExceeded {
+            field: Field::WeightStorage,
+            ..
+        })
+    ));
+}
+
+#[test]
+fn wrong_shapes_are_shape_mismatch() {
+    let mut arch = Arch::DEFAULT;
+    arch.inputs = 12;
+    let bytes = raw_blob(arch, 0);
+    assert!(matches!(
+        Blob::new_checked(&bytes),
+        Err(BlobError::ShapeMismatch {
+            field: Field::Inputs,
+            found: 12,
+            expected: 11
+        })
+    ));
+    let bytes = raw_blob(Arch::DEFAULT, Arch::DEFAULT.param_count() as u32 - 1);
+    assert!(matches!(
+        Blob::new_checked(&bytes),
+        Err(BlobError::ShapeMismatch {
+            field: Field::ParamCount,
+            ..
+        })
+    ));
+    // Non-zero padding.
+    let (_, mut bytes) = default_blob();
+    let h = header_len(&bytes);
+    assert_ne!(h % 4, 0, "the default header is followed by padding");
+    {
+        bytes[h] = 7;
+        fix_crc(&mut bytes);
+        assert!(matches!(
+            Blob::new_checked(&bytes),
+            Err(BlobError::ShapeMismatch {
+                field: Field::Padding,
+                found: 7,
+                ..
+            })
+        ));
+    }
+    // The encoder refuses a wrong number of tensor values and a short buffer.
+    let t = random_tensors(&Arch::DEFAULT, 3);
+    let mut out = vec![0u8; encoded_len(&Arch::DEFAULT, &norm_stats()).unwrap()];
+    assert!(matches!(
+        encode(&Arch::DEFAULT, &norm_stats(), &t[1..], &mut out),
+        Err(BlobError::ShapeMismatch {
+            field: Field::ParamCount,
+            ..
+        })
+    ));
+    let n = out.len();
+    assert!(matches!(
+        encode(&Arch::DEFAULT, &norm_stats(), &t, &mut out[..n - 1]),
+        Err(BlobError::CapacityExceeded {
+            field: Field::OutputBuffer,
+            ..
+        })
+    ));
+}
+
+#[test]
+fn nan_tensor_is_non_finite_and_located() {
+    let arch = Arch::DEFAULT;
+    let mut t = random_tensors(&arch, 5);
+    let spec = arch
+        .tensors()
+        .find(|s| s.kind == TensorKind::HiddenWeight && s.layer == 1)
+        .unwrap();
+    t[spec.offset + 17] = f32::NAN;
+    let bytes = make_blob(&arch, &norm_stats(), &t);
+    assert_eq!(
+        Blob::new_checked(&bytes).unwrap_err(),
+        BlobError::NonFinite(ValueLocation::Tensor {
+            kind: TensorKind::HiddenWeight,
+            layer: 1,
+            reverse: false,
+            index: 17
+        })
+    );
+    let mut t = random_tensors(&arch, 5);
+    *t.last_mut().unwrap() = f32::INFINITY;
+    let bytes = make_blob(&arch, &norm_stats(), &t);
+    assert!(matches!(
+        Blob::new_checked(&bytes),
+        Err(BlobError::NonFinite(ValueLocation::Tensor {
+            kind: TensorKind::HeadBias2,
+            index: 2,
+            ..
+        }))
+    ));
+    let mut norm = norm_stats();
+    norm.feature_std[4] = f32::NAN;
+    let bytes = make_blob(&arch, &norm, &random_tensors(&arch, 5));
+    assert_eq!(
+        Blob::new_checked(&bytes).unwrap_err(),
+        BlobError::NonFinite(ValueLocation::NormStats { index: 4 })
+    );
+    let mut norm = norm_stats();
+    norm.target_std[1] = 0.0;
+    let bytes = make_blob(&arch, &norm, &random_tensors(&arch, 5));
+    assert_eq!(
+        Blob::new_checked(&bytes).unwrap_err(),
+        BlobError::BadNormalisation { index: 12 }
+    );
+}
+
+#[test]
+fn truncated_and_extended_blobs_are_refused() {
+    let (_, bytes) = default_blob();
+    for cut in [0, 3, 8, 12, 40, bytes.len() / 2, bytes.len() - 1] {
+        let err = Blob::new_checked(&bytes[..cut]).unwrap_err();
+        assert!(
+            matches!(err, BlobError::Truncated { .. }),
+            "cut {cut}: {err:?}"
+        );
+    }
+    let mut longer = bytes.clone();
+    longer.push(0);
+    assert_eq!(
+        Blob::new_checked(&longer).unwrap_err(),
+        BlobError::TrailingBytes { extra: 1 }
+    );
+}
+
+#[test]
+fn errors_say_what_was_expected() {
+    let e = BlobError::CapacityExceeded {
+        field: Field::Hidden,
+        value: 2000,
+        capacity: 1024,
+    };
+    assert_eq!(e.to_string(), "arch.hidden needs 2000, capacity is 1024");
+    let e = BlobError::UnsupportedVersion {
+        found: 2,
+        supported: 1,
+    };
+    assert!(e.to_string().contains("version 2"));
+}
