@@ -15,12 +15,26 @@ use crate::weights::WeightSlice;
 use crate::window::Window;
 
 /// Parameters of a [`WindEstimator`].
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EstimatorParams {
     /// The drag-inversion estimator (airframe and sample period; the paper's by default).
     pub physics: PhysicsParams,
     /// Gate activations of the network ([`Activation::Fast`] by default).
     pub activation: Activation,
+}
+
+impl EstimatorParams {
+    /// The paper's vehicle at 10 Hz, fast activations.
+    pub const DEFAULT: Self = Self {
+        physics: PhysicsParams::DEFAULT,
+        activation: Activation::Fast,
+    };
+}
+
+impl Default for EstimatorParams {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
 }
 
 /// Local wind estimator with storage fixed at compile time: a window of up to `L` frames and
@@ -38,7 +52,35 @@ pub struct WindEstimator<const L: usize, const S: usize, W: WeightSlice> {
 impl<const L: usize, const S: usize, W: WeightSlice> WindEstimator<L, S, W> {
     /// An estimator running `model`, with the physics estimator as fallback. Fails with
     /// [`BlobError::CapacityExceeded`] when the model's window exceeds `L` or its scratch `S`.
+    ///
+    /// Returns the estimator by value; firmware that wants no stack temporary of this size
+    /// puts [`WindEstimator::physics_only`] in a `static` and calls
+    /// [`WindEstimator::set_model`] on it.
     pub fn new(model: BiLstmModel<W>, params: &EstimatorParams) -> Result<Self, BlobError> {
+        let mut est = Self::physics_only(params);
+        est.set_model(model, params)?;
+        Ok(est)
+    }
+
+    /// An estimator using the drag inversion alone (no network; `FALLBACK_USED` never set).
+    /// `const`, so it can initialise a `static`.
+    pub const fn physics_only(params: &EstimatorParams) -> Self {
+        Self {
+            model: None,
+            window: Window::with_len_clamped(1),
+            scratch: [0.0; S],
+            physics: DragInversion::new(&params.physics),
+            last: WindNed::new(0.0, 0.0, 0.0),
+        }
+    }
+
+    /// Installs `model` in place (and `params`), emptying the window and the motor state.
+    /// On [`BlobError::CapacityExceeded`] the estimator is left unchanged.
+    pub fn set_model(
+        &mut self,
+        model: BiLstmModel<W>,
+        params: &EstimatorParams,
+    ) -> Result<(), BlobError> {
         let arch = model.arch();
         let scratch = arch.scratch_len();
         if scratch > S {
@@ -48,29 +90,17 @@ impl<const L: usize, const S: usize, W: WeightSlice> WindEstimator<L, S, W> {
                 capacity: S as u32,
             });
         }
-        let window = Window::new(arch.window as usize).ok_or(BlobError::CapacityExceeded {
-            field: Field::Window,
-            value: u32::from(arch.window),
-            capacity: L as u32,
-        })?;
-        Ok(Self {
-            model: Some(model.with_activation(params.activation)),
-            window,
-            scratch: [0.0; S],
-            physics: DragInversion::new(&params.physics),
-            last: WindNed::default(),
-        })
-    }
-
-    /// An estimator using the drag inversion alone (no network; `FALLBACK_USED` never set).
-    pub fn physics_only(params: &EstimatorParams) -> Self {
-        Self {
-            model: None,
-            window: Window::with_len_clamped(1),
-            scratch: [0.0; S],
-            physics: DragInversion::new(&params.physics),
-            last: WindNed::default(),
+        if !self.window.set_len(arch.window as usize) {
+            return Err(BlobError::CapacityExceeded {
+                field: Field::Window,
+                value: u32::from(arch.window),
+                capacity: L as u32,
+            });
         }
+        self.model = Some(model.with_activation(params.activation));
+        self.physics = DragInversion::new(&params.physics);
+        self.last = WindNed::new(0.0, 0.0, 0.0);
+        Ok(())
     }
 
     /// The network, if any.

@@ -26,12 +26,17 @@ pub struct PhysicsParams {
     pub sample_period: f32,
 }
 
+impl PhysicsParams {
+    /// The paper's vehicle logged at 10 Hz.
+    pub const DEFAULT: Self = Self {
+        airframe: AirframeParams::PAPER,
+        sample_period: 0.1,
+    };
+}
+
 impl Default for PhysicsParams {
     fn default() -> Self {
-        Self {
-            airframe: AirframeParams::PAPER,
-            sample_period: 0.1,
-        }
+        Self::DEFAULT
     }
 }
 
@@ -48,7 +53,8 @@ pub struct DragInversion {
     k_xy: f32,
     k_z: f32,
     dt: f32,
-    /// exp(-dt / tau), for the usual one-sample interval.
+    /// exp(-dt / tau), for the usual one-sample interval (computed at the first frame, so
+    /// that construction is `const`).
     decay_one: f32,
     /// Collective rotor speed at the last used sample, rad/s.
     omega: f32,
@@ -61,8 +67,9 @@ pub struct DragInversion {
 }
 
 impl DragInversion {
-    /// Converts the parameters to `f32` once.
-    pub fn new(params: &PhysicsParams) -> Self {
+    /// Converts the parameters to `f32` once (`const`, so an estimator can live in a
+    /// `static` without a stack temporary).
+    pub const fn new(params: &PhysicsParams) -> Self {
         let a = &params.airframe;
         let tau = a.motor_tau as f32;
         let dt = params.sample_period;
@@ -76,7 +83,7 @@ impl DragInversion {
             k_xy: (0.5 * a.air_density * a.cd_xy) as f32,
             k_z: (0.5 * a.air_density * a.cd_z) as f32,
             dt,
-            decay_one: libm::expf(-dt / tau),
+            decay_one: 0.0,
             omega: 0.0,
             omega_cmd: 0.0,
             samples_since: 1,
@@ -123,6 +130,7 @@ impl DragInversion {
             let lag = self.tau * (u1 - u0) / span;
             self.omega = (u1 - lag) + ((self.omega - u0) + lag) * decay;
         } else {
+            self.decay_one = libm::expf(-self.dt / self.tau);
             self.omega = u1;
             self.initialised = true;
         }

@@ -47,6 +47,17 @@ impl<const CAP: usize> Window<CAP> {
         }
     }
 
+    /// Changes the active length in place and empties the window; false (and unchanged)
+    /// unless `1 <= len <= CAP`.
+    pub fn set_len(&mut self, len: usize) -> bool {
+        if len == 0 || len > CAP {
+            return false;
+        }
+        self.len = len;
+        self.clear();
+        true
+    }
+
     /// Active window length.
     pub const fn len(&self) -> usize {
         self.len

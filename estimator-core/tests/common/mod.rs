@@ -8,6 +8,8 @@
     clippy::panic
 )]
 
+pub mod golden;
+
 use estimator_core::blob::{encode, encoded_len};
 use estimator_core::{Arch, N_FEATURES, NormStats};
 
