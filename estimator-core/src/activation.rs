@@ -102,8 +102,9 @@ pub(crate) fn exp_clamped(x: f32) -> f32 {
         + r * (1.0
             + r * (1.0 / 2.0
                 + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0))))));
-    // |k| <= 44 here, so the biased exponent is in 83..=171; NaN casts to 0 (scale 1).
-    let biased = (k as i32 + 127).clamp(1, 254) as u32;
+    // The callers clamp x to [-30, 30], so |k| <= 44 and the biased exponent is in 83..=171
+    // (a normal number); NaN casts to 0 (scale 1) and stays NaN through `p`.
+    let biased = (k as i32 + 127) as u32;
     p * f32::from_bits(biased << 23)
 }
 

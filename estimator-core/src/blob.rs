@@ -155,6 +155,24 @@ impl<'a> Blob<'a> {
         BiLstmModel::from_validated(self.header.arch, self.header.norm, self.tensors)
     }
 
+    /// A model reading its weights in place as `&[f32]`, when the tensor section is 4-byte
+    /// aligned in memory (the format aligns it relative to the blob's start, so a blob placed
+    /// at a 4-byte-aligned address qualifies) on a little-endian target; `None` otherwise.
+    ///
+    /// Same bits as [`Blob::model`], about a third fewer instructions per multiply-add on a
+    /// Cortex-M4F (one `vldr` instead of `ldr` + `vmov` per weight).
+    pub fn model_aligned(&self) -> Option<BiLstmModel<&'a [f32]>> {
+        if cfg!(target_endian = "big") {
+            return None;
+        }
+        let values: &'a [f32] = bytemuck::try_cast_slice(self.tensors.bytes()).ok()?;
+        Some(BiLstmModel::from_validated(
+            self.header.arch,
+            self.header.norm,
+            values,
+        ))
+    }
+
     /// Copies the tensors into caller storage (at least `param_count` values) and returns a
     /// model reading them from there.
     pub fn copy_into<'s>(

@@ -156,7 +156,12 @@ impl DragInversion {
         let thrust = self.advance_motor(frame.thrust_cmd);
         let (sr, cr) = libm::sincosf(frame.roll);
         let (sp, cp) = libm::sincosf(frame.pitch);
-        let (sy, cy) = libm::sincosf(yaw);
+        // Yaw 0 (the usual case) skips a sincos: sin 0 = 0 and cos 0 = 1 exactly.
+        let (sy, cy) = if yaw == 0.0 {
+            (0.0, 1.0)
+        } else {
+            libm::sincosf(yaw)
+        };
         // Third column of R_zyx: the body z axis in NED.
         let zb = [cy * sp * cr + sy * sr, sy * sp * cr - cy * sr, cp * cr];
         let m = self.mass;

@@ -12,8 +12,11 @@ pub trait WeightSlice: Copy {
     }
     /// The first `mid` values and the rest; `None` if `mid > len`.
     fn split_at(self, mid: usize) -> Option<(Self, Self)>;
-    /// Dot product with `x` over the common length, in the fixed order of [`dot_f32`].
+    /// Dot product with `x` over the common length, in the order of [`dot_f32`].
     fn dot(self, x: &[f32]) -> f32;
+    /// Dot products of the first four rows (of `x.len()` values each) with `x`, each in the
+    /// order of [`dot_f32`]: sharing the loads of `x` across rows, bit-identical to `dot`.
+    fn dot4(self, x: &[f32]) -> [f32; 4];
     /// Consecutive rows of `cols` values (a trailing partial row is dropped).
     fn rows(self, cols: usize) -> impl Iterator<Item = Self>;
     /// The values in order.
@@ -37,6 +40,101 @@ impl<'a> LeF32<'a> {
     }
 }
 
+/// One block of 4 weights, however stored.
+trait Lanes: Copy {
+    fn lane(&self, k: usize) -> f32;
+}
+
+impl Lanes for [f32; 4] {
+    #[inline(always)]
+    fn lane(&self, k: usize) -> f32 {
+        self.get(k).copied().unwrap_or(0.0)
+    }
+}
+
+impl Lanes for [u8; 16] {
+    #[inline(always)]
+    fn lane(&self, k: usize) -> f32 {
+        match self.get(4 * k..4 * k + 4) {
+            Some(&[a, b, c, d]) => f32::from_le_bytes([a, b, c, d]),
+            _ => 0.0,
+        }
+    }
+}
+
+/// `acc[k] += w[k] * x[k]` for the four lanes (fully unrolled; constant indices).
+#[inline(always)]
+fn mac4<B: Lanes>(acc: &mut [f32; 4], w: &B, x: &[f32; 4]) {
+    acc[0] += w.lane(0) * x[0];
+    acc[1] += w.lane(1) * x[1];
+    acc[2] += w.lane(2) * x[2];
+    acc[3] += w.lane(3) * x[3];
+}
+
+#[inline(always)]
+fn finish(acc: [f32; 4], tail: f32) -> f32 {
+    let [a0, a1, a2, a3] = acc;
+    ((a0 + a1) + (a2 + a3)) + tail
+}
+
+/// One row: lanes over whole blocks of 4, then the sequential tail.
+#[inline(always)]
+fn dot_blocks<B: Lanes>(wb: &[B], wt: impl Iterator<Item = f32>, x: &[f32]) -> f32 {
+    let (xb, xt) = x.as_chunks::<4>();
+    let mut acc = [0.0f32; 4];
+    for (w, xv) in wb.iter().zip(xb) {
+        mac4(&mut acc, w, xv);
+    }
+    let mut tail = 0.0f32;
+    for (w, xv) in wt.zip(xt) {
+        tail += w * *xv;
+    }
+    finish(acc, tail)
+}
+
+/// Four rows at once, each summed exactly as [`dot_blocks`] would.
+#[inline(always)]
+fn dot4_blocks<B: Lanes, T: Iterator<Item = f32>>(rows: [(&[B], T); 4], x: &[f32]) -> [f32; 4] {
+    let (xb, xt) = x.as_chunks::<4>();
+    let [(b0, t0), (b1, t1), (b2, t2), (b3, t3)] = rows;
+    let mut acc = [[0.0f32; 4]; 4];
+    let blocks = xb.iter().zip(b0).zip(b1).zip(b2).zip(b3);
+    for ((((xv, w0), w1), w2), w3) in blocks {
+        let [a0, a1, a2, a3] = &mut acc;
+        mac4(a0, w0, xv);
+        mac4(a1, w1, xv);
+        mac4(a2, w2, xv);
+        mac4(a3, w3, xv);
+    }
+    let tail = |t: T| {
+        let mut s = 0.0f32;
+        for (w, xv) in t.zip(xt) {
+            s += w * *xv;
+        }
+        s
+    };
+    let [a0, a1, a2, a3] = acc;
+    [
+        finish(a0, tail(t0)),
+        finish(a1, tail(t1)),
+        finish(a2, tail(t2)),
+        finish(a3, tail(t3)),
+    ]
+}
+
+fn le_values(b: &[u8]) -> impl Iterator<Item = f32> + '_ {
+    b.as_chunks::<4>().0.iter().map(|v| f32::from_le_bytes(*v))
+}
+
+impl LeF32<'_> {
+    /// Row `r` of `n` values split into whole 16-byte blocks and the tail bytes.
+    #[inline(always)]
+    fn row_parts(&self, r: usize, n: usize) -> (&[[u8; 16]], &[u8]) {
+        let row = self.0.get(4 * n * r..4 * n * (r + 1)).unwrap_or(&[]);
+        row.as_chunks::<16>()
+    }
+}
+
 impl WeightSlice for LeF32<'_> {
     fn len(&self) -> usize {
         self.0.len() / 4
@@ -48,32 +146,23 @@ impl WeightSlice for LeF32<'_> {
     #[inline]
     fn dot(self, x: &[f32]) -> f32 {
         let n = x.len().min(self.len());
-        let w = self.0.get(..4 * n).unwrap_or(&[]);
-        let x = x.get(..n).unwrap_or(&[]);
-        let (wc, wr) = w.as_chunks::<32>();
-        let (xc, xr) = x.as_chunks::<8>();
-        let mut acc = [0.0f32; 8];
-        for (w8, x8) in wc.iter().zip(xc) {
-            let (lanes, _) = w8.as_chunks::<4>();
-            for ((a, wb), xv) in acc.iter_mut().zip(lanes).zip(x8) {
-                *a += f32::from_le_bytes(*wb) * *xv;
-            }
-        }
-        let mut tail = 0.0f32;
-        for (wb, xv) in wr.as_chunks::<4>().0.iter().zip(xr) {
-            tail += f32::from_le_bytes(*wb) * *xv;
-        }
-        combine(acc) + tail
+        let (wb, wt) = self.row_parts(0, n);
+        dot_blocks(wb, le_values(wt), x.get(..n).unwrap_or(&[]))
+    }
+    #[inline(always)]
+    fn dot4(self, x: &[f32]) -> [f32; 4] {
+        let n = x.len();
+        let rows = [0, 1, 2, 3].map(|r| {
+            let (b, t) = self.row_parts(r, n);
+            (b, le_values(t))
+        });
+        dot4_blocks(rows, x)
     }
     fn rows(self, cols: usize) -> impl Iterator<Item = Self> {
         self.0.chunks_exact(4 * cols.max(1)).map(Self)
     }
     fn values(self) -> impl Iterator<Item = f32> {
-        self.0
-            .as_chunks::<4>()
-            .0
-            .iter()
-            .map(|b| f32::from_le_bytes(*b))
+        le_values(self.0)
     }
 }
 
@@ -88,6 +177,15 @@ impl WeightSlice for &[f32] {
     fn dot(self, x: &[f32]) -> f32 {
         dot_f32(self, x)
     }
+    #[inline(always)]
+    fn dot4(self, x: &[f32]) -> [f32; 4] {
+        let n = x.len();
+        let rows = [0, 1, 2, 3].map(|r| {
+            let (b, t) = self.get(n * r..n * (r + 1)).unwrap_or(&[]).as_chunks::<4>();
+            (b, t.iter().copied())
+        });
+        dot4_blocks(rows, x)
+    }
     fn rows(self, cols: usize) -> impl Iterator<Item = Self> {
         self.chunks_exact(cols.max(1))
     }
@@ -96,50 +194,56 @@ impl WeightSlice for &[f32] {
     }
 }
 
-/// Dot product over the common length: eight interleaved partial sums (lane `k` takes
-/// elements `k, k + 8, ...` of whole blocks of 8), combined pairwise, plus the sequential tail.
+/// Dot product over the common length: four interleaved partial sums (lane `k` takes
+/// elements `k, k + 4, ...` of whole blocks of 4), combined as `(a0 + a1) + (a2 + a3)`, plus
+/// the sequential tail.
 ///
 /// The order is fixed and free of fused multiply-add, so every target gives the same bits;
 /// independent lanes let the host compiler use SIMD without reassociating.
 #[inline]
 pub fn dot_f32(w: &[f32], x: &[f32]) -> f32 {
     let n = x.len().min(w.len());
-    let w = w.get(..n).unwrap_or(&[]);
-    let x = x.get(..n).unwrap_or(&[]);
-    let (wc, wr) = w.as_chunks::<8>();
-    let (xc, xr) = x.as_chunks::<8>();
-    let mut acc = [0.0f32; 8];
-    for (w8, x8) in wc.iter().zip(xc) {
-        for ((a, wv), xv) in acc.iter_mut().zip(w8).zip(x8) {
-            *a += *wv * *xv;
-        }
-    }
-    let mut tail = 0.0f32;
-    for (wv, xv) in wr.iter().zip(xr) {
-        tail += *wv * *xv;
-    }
-    combine(acc) + tail
+    let (wb, wt) = w.get(..n).unwrap_or(&[]).as_chunks::<4>();
+    dot_blocks(wb, wt.iter().copied(), x.get(..n).unwrap_or(&[]))
 }
 
-#[inline]
-fn combine(a: [f32; 8]) -> f32 {
-    let [a0, a1, a2, a3, a4, a5, a6, a7] = a;
-    ((a0 + a1) + (a2 + a3)) + ((a4 + a5) + (a6 + a7))
-}
-
-/// `out[r] = dot(w_r, x) + b[r]` for the rows of `w` (row length `x.len()`).
-#[inline]
+/// `out[r] = dot(w_r, x) + b[r]` for the rows of `w` (row length `x.len()`), four rows at a
+/// time. Not inlined: one call per matrix keeps the kernel's setup out of the callers.
+#[inline(never)]
 pub(crate) fn affine<W: WeightSlice>(w: W, b: W, x: &[f32], out: &mut [f32]) {
-    for ((row, bias), o) in w.rows(x.len()).zip(b.values()).zip(out.iter_mut()) {
-        *o = row.dot(x) + bias;
-    }
+    rows_apply(w, b, x, out, |o, v| *o = v);
 }
 
 /// `out[r] = out[r] + (dot(w_r, x) + b[r])`: burn adds the hidden transform to the input one.
-#[inline]
+#[inline(never)]
 pub(crate) fn affine_add<W: WeightSlice>(w: W, b: W, x: &[f32], out: &mut [f32]) {
-    for ((row, bias), o) in w.rows(x.len()).zip(b.values()).zip(out.iter_mut()) {
-        *o += row.dot(x) + bias;
+    rows_apply(w, b, x, out, |o, v| *o += v);
+}
+
+#[inline(always)]
+fn rows_apply<W: WeightSlice>(
+    w: W,
+    b: W,
+    x: &[f32],
+    out: &mut [f32],
+    apply: impl Fn(&mut f32, f32),
+) {
+    let n = x.len();
+    let mut rest_w = w;
+    let mut biases = b.values();
+    let (groups, tail) = out.as_chunks_mut::<4>();
+    for o4 in groups {
+        let Some((w4, rest)) = rest_w.split_at(4 * n) else {
+            return;
+        };
+        rest_w = rest;
+        let d = w4.dot4(x);
+        for (o, d) in o4.iter_mut().zip(d) {
+            apply(o, d + biases.next().unwrap_or(0.0));
+        }
+    }
+    for (o, row) in tail.iter_mut().zip(rest_w.rows(n)) {
+        apply(o, row.dot(x) + biases.next().unwrap_or(0.0));
     }
 }
 
@@ -161,6 +265,15 @@ mod tests {
         let le = LeF32::new(&bytes[1..]);
         assert_eq!(le.len(), 37);
         assert_eq!(le.dot(&x).to_bits(), dot_f32(&w, &x).to_bits());
+        // Four rows at once give each row's single-row bits, for both storages.
+        let x9 = &x[..9];
+        let d4 = le.dot4(x9);
+        let f4 = (&w[..]).dot4(x9);
+        for r in 0..4 {
+            let single = dot_f32(&w[9 * r..9 * (r + 1)], x9);
+            assert_eq!(d4[r].to_bits(), single.to_bits());
+            assert_eq!(f4[r].to_bits(), single.to_bits());
+        }
         let exact: f64 = w
             .iter()
             .zip(&x)

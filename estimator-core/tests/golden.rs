@@ -1,7 +1,12 @@
 //! The committed golden vectors are what the generator produces, and the host core's output on
 //! them is the committed expectation (so a numeric change in the core is never silent).
 //! `WINDSWARM_BLESS=1 cargo test -p estimator-core --test golden` rewrites them.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
 
 mod common;
 

@@ -18,8 +18,7 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 use estimator_core::activation::Activation;
 use estimator_core::{
-    Arch, Blob, DragInversion, EstimatorParams, FeatureFrame, LeF32, N_FEATURES, Source,
-    WindEstimator,
+    Arch, Blob, DragInversion, EstimatorParams, FeatureFrame, N_FEATURES, Source, WindEstimator,
 };
 
 #[repr(C, align(4))]
@@ -36,7 +35,7 @@ const L: usize = Arch::DEFAULT.window as usize;
 const S: usize = Arch::DEFAULT.scratch_len();
 const PAINT: u32 = 0xA5A5_5A5A;
 
-type Estimator = WindEstimator<L, S, LeF32<'static>>;
+type Estimator = WindEstimator<L, S, &'static [f32]>;
 
 /// The estimator lives in a static (as in a flight controller), initialised at compile time,
 /// so neither its window nor its scratch is ever a stack temporary.
@@ -117,7 +116,12 @@ fn golden(blob: &Blob<'static>) {
             ..EstimatorParams::default()
         };
         let est = estimator();
-        if est.set_model(blob.model(), &params).is_err() {
+        let Some(model) = blob.model_aligned() else {
+            hprintln!("FAIL blob not 4-byte aligned");
+            debug::exit(debug::EXIT_FAILURE);
+            return;
+        };
+        if est.set_model(model, &params).is_err() {
             hprintln!("FAIL estimator capacity");
             debug::exit(debug::EXIT_FAILURE);
             return;
@@ -152,7 +156,20 @@ fn bench(blob: &Blob<'static>, what: &str, n: usize) -> bool {
             } else {
                 Activation::Libm
             };
-            let model = blob.model().with_activation(act);
+            let Some(model) = blob.model_aligned() else {
+                return false;
+            };
+            let model = model.with_activation(act);
+            let mut scratch = [0.0f32; S];
+            for _ in 0..n {
+                if let Ok(w) = model.infer(black_box(&frames).iter(), &mut scratch) {
+                    sink += w.n;
+                }
+            }
+        }
+        "infer-bytes" => {
+            // Unaligned-safe borrowed bytes (LeF32), for comparison with the aligned view.
+            let model = blob.model();
             let mut scratch = [0.0f32; S];
             for _ in 0..n {
                 if let Ok(w) = model.infer(black_box(&frames).iter(), &mut scratch) {
@@ -162,10 +179,10 @@ fn bench(blob: &Blob<'static>, what: &str, n: usize) -> bool {
         }
         "push" => {
             let est = estimator();
-            if est
-                .set_model(blob.model(), &EstimatorParams::DEFAULT)
-                .is_err()
-            {
+            let Some(model) = blob.model_aligned() else {
+                return false;
+            };
+            if est.set_model(model, &EstimatorParams::DEFAULT).is_err() {
                 return false;
             }
             for f in &frames {
