@@ -40,15 +40,23 @@ impl<'a> LeF32<'a> {
     }
 }
 
-/// One block of 4 weights, however stored.
+/// One block of 4 weights, however stored (16 bytes, little-endian f32 lanes).
 trait Lanes: Copy {
     fn lane(&self, k: usize) -> f32;
+    /// Address of the 16 bytes (for unaligned SIMD loads on x86_64).
+    #[cfg(target_arch = "x86_64")]
+    fn as_f32_ptr(&self) -> *const f32;
 }
 
 impl Lanes for [f32; 4] {
     #[inline(always)]
     fn lane(&self, k: usize) -> f32 {
         self.get(k).copied().unwrap_or(0.0)
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn as_f32_ptr(&self) -> *const f32 {
+        self.as_ptr()
     }
 }
 
@@ -59,6 +67,11 @@ impl Lanes for [u8; 16] {
             Some(&[a, b, c, d]) => f32::from_le_bytes([a, b, c, d]),
             _ => 0.0,
         }
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn as_f32_ptr(&self) -> *const f32 {
+        self.as_ptr().cast()
     }
 }
 
@@ -97,15 +110,7 @@ fn dot_blocks<B: Lanes>(wb: &[B], wt: impl Iterator<Item = f32>, x: &[f32]) -> f
 fn dot4_blocks<B: Lanes, T: Iterator<Item = f32>>(rows: [(&[B], T); 4], x: &[f32]) -> [f32; 4] {
     let (xb, xt) = x.as_chunks::<4>();
     let [(b0, t0), (b1, t1), (b2, t2), (b3, t3)] = rows;
-    let mut acc = [[0.0f32; 4]; 4];
-    let blocks = xb.iter().zip(b0).zip(b1).zip(b2).zip(b3);
-    for ((((xv, w0), w1), w2), w3) in blocks {
-        let [a0, a1, a2, a3] = &mut acc;
-        mac4(a0, w0, xv);
-        mac4(a1, w1, xv);
-        mac4(a2, w2, xv);
-        mac4(a3, w3, xv);
-    }
+    let acc = block_sums([b0, b1, b2, b3], xb);
     let tail = |t: T| {
         let mut s = 0.0f32;
         for (w, xv) in t.zip(xt) {
@@ -120,6 +125,53 @@ fn dot4_blocks<B: Lanes, T: Iterator<Item = f32>>(rows: [(&[B], T); 4], x: &[f32
         finish(a2, tail(t2)),
         finish(a3, tail(t3)),
     ]
+}
+
+/// Per-row lane sums over the whole blocks: `acc[r][k] += w_r[i][k] * x[i][k]` in order of i.
+#[cfg(not(target_arch = "x86_64"))]
+#[inline(always)]
+fn block_sums<B: Lanes>(w: [&[B]; 4], xb: &[[f32; 4]]) -> [[f32; 4]; 4] {
+    let [b0, b1, b2, b3] = w;
+    let mut acc = [[0.0f32; 4]; 4];
+    for ((((xv, w0), w1), w2), w3) in xb.iter().zip(b0).zip(b1).zip(b2).zip(b3) {
+        let [a0, a1, a2, a3] = &mut acc;
+        mac4(a0, w0, xv);
+        mac4(a1, w1, xv);
+        mac4(a2, w2, xv);
+        mac4(a3, w3, xv);
+    }
+    acc
+}
+
+/// The same sums with one SSE register per row: `mulps`/`addps` are the lane-wise IEEE
+/// single-precision operations of the scalar version (no FMA, round to nearest), so the bits
+/// are those of every other target. (The compiler's own vectoriser transposed across rows.)
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn block_sums<B: Lanes>(w: [&[B]; 4], xb: &[[f32; 4]]) -> [[f32; 4]; 4] {
+    use core::arch::x86_64::{
+        __m128, _mm_add_ps, _mm_loadu_ps, _mm_mul_ps, _mm_setzero_ps, _mm_storeu_ps,
+    };
+    let [b0, b1, b2, b3] = w;
+    // SAFETY: SSE is part of the x86_64 baseline.
+    let mut a: [__m128; 4] = [unsafe { _mm_setzero_ps() }; 4];
+    for ((((xv, w0), w1), w2), w3) in xb.iter().zip(b0).zip(b1).zip(b2).zip(b3) {
+        // SAFETY: every pointer addresses 16 readable bytes (a `[f32; 4]` or `[u8; 16]`
+        // borrowed for the call); `loadu` has no alignment requirement.
+        unsafe {
+            let x = _mm_loadu_ps(xv.as_ptr());
+            a[0] = _mm_add_ps(a[0], _mm_mul_ps(_mm_loadu_ps(w0.as_f32_ptr()), x));
+            a[1] = _mm_add_ps(a[1], _mm_mul_ps(_mm_loadu_ps(w1.as_f32_ptr()), x));
+            a[2] = _mm_add_ps(a[2], _mm_mul_ps(_mm_loadu_ps(w2.as_f32_ptr()), x));
+            a[3] = _mm_add_ps(a[3], _mm_mul_ps(_mm_loadu_ps(w3.as_f32_ptr()), x));
+        }
+    }
+    let mut acc = [[0.0f32; 4]; 4];
+    for (out, v) in acc.iter_mut().zip(a) {
+        // SAFETY: `out` is 16 writable bytes; `storeu` has no alignment requirement.
+        unsafe { _mm_storeu_ps(out.as_mut_ptr(), v) };
+    }
+    acc
 }
 
 fn le_values(b: &[u8]) -> impl Iterator<Item = f32> + '_ {

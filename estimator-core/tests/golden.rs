@@ -19,7 +19,8 @@ fn bless() -> bool {
 fn write_atomic(name: &str, bytes: &[u8]) {
     let path = golden::data_path(name);
     // Unique per thread: both tests bless the inputs concurrently.
-    let tag = format!("{:?}", std::thread::current().id()).replace(|c: char| !c.is_alphanumeric(), "");
+    let tag =
+        format!("{:?}", std::thread::current().id()).replace(|c: char| !c.is_alphanumeric(), "");
     let tmp = path.with_extension(format!("tmp{tag}"));
     std::fs::write(&tmp, bytes).unwrap();
     std::fs::rename(&tmp, &path).unwrap();

@@ -32,7 +32,10 @@ fn check(data: &[u8]) {
     let a = blob.model().forward_normalised(frames.iter(), &mut scratch);
     if let Some(m) = blob.model_aligned() {
         let b = m.forward_normalised(frames.iter(), &mut scratch);
-        assert_eq!(a.map(|y| y.map(f32::to_bits)), b.map(|y| y.map(f32::to_bits)));
+        assert_eq!(
+            a.map(|y| y.map(f32::to_bits)),
+            b.map(|y| y.map(f32::to_bits))
+        );
     }
     let est = WindEstimator::<L, S, LeF32<'_>>::new(blob.model(), &Default::default());
     if let Ok(mut est) = est {
