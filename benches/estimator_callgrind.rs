@@ -31,29 +31,47 @@ fn splitmix(state: &mut u64) -> f32 {
 fn blob(arch: Arch) -> (Blob<'static>, Vec<[f32; N_FEATURES]>) {
     let mut s = 7u64;
     let scale = 1.0 / (arch.hidden as f32).sqrt();
-    let tensors: Vec<f32> = (0..arch.param_count()).map(|_| splitmix(&mut s) * scale).collect();
+    let tensors: Vec<f32> = (0..arch.param_count())
+        .map(|_| splitmix(&mut s) * scale)
+        .collect();
     let norm = NormStats::IDENTITY;
     let mut bytes = vec![0u8; encoded_len(&arch, &norm).expect("valid arch")];
     encode(&arch, &norm, &tensors, &mut bytes).expect("encode");
     let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-    let frames = (0..arch.window).map(|_| core::array::from_fn(|_| splitmix(&mut s))).collect();
+    let frames = (0..arch.window)
+        .map(|_| core::array::from_fn(|_| splitmix(&mut s)))
+        .collect();
     (Blob::new_checked(bytes).expect("blob"), frames)
 }
 
 fn borrowed(arch: Arch) -> Case<LeF32<'static>> {
     let (blob, frames) = blob(arch);
-    Case { model: blob.model(), frames, scratch: vec![0.0; arch.scratch_len()] }
+    Case {
+        model: blob.model(),
+        frames,
+        scratch: vec![0.0; arch.scratch_len()],
+    }
 }
 
 fn copied(arch: Arch, activation: Activation) -> Case<&'static [f32]> {
     let (blob, frames) = blob(arch);
     let storage: &'static mut [f32] = Box::leak(vec![0.0; arch.param_count()].into_boxed_slice());
-    let model = blob.copy_into(storage).expect("copy").with_activation(activation);
-    Case { model, frames, scratch: vec![0.0; arch.scratch_len()] }
+    let model = blob
+        .copy_into(storage)
+        .expect("copy")
+        .with_activation(activation);
+    Case {
+        model,
+        frames,
+        scratch: vec![0.0; arch.scratch_len()],
+    }
 }
 
 fn run<W: WeightSlice>(mut c: Case<W>) -> f32 {
-    let w = c.model.infer(black_box(&c.frames).iter(), &mut c.scratch).expect("infer");
+    let w = c
+        .model
+        .infer(black_box(&c.frames).iter(), &mut c.scratch)
+        .expect("infer");
     black_box(w.n)
 }
 
@@ -73,5 +91,8 @@ fn infer_copied(c: Case<&'static [f32]>) -> f32 {
     run(c)
 }
 
-library_benchmark_group!(name = inference, benchmarks = [infer_borrowed, infer_copied]);
+library_benchmark_group!(
+    name = inference,
+    benchmarks = [infer_borrowed, infer_copied]
+);
 main!(library_benchmark_groups = inference);

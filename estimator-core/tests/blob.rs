@@ -105,6 +105,18 @@ fn wrong_magic_is_bad_magic() {
 }
 
 #[test]
+fn undecodable_header_is_malformed_header() {
+    // Right magic, then a version varint longer than a u16 allows.
+    let mut bytes = MAGIC.to_vec();
+    bytes.extend_from_slice(&[0xff, 0xff, 0xff, 0xff, 0x0f]);
+    bytes.extend_from_slice(&[0u8; 200]);
+    assert_eq!(
+        Blob::new_checked(&bytes).unwrap_err(),
+        BlobError::MalformedHeader
+    );
+}
+
+#[test]
 fn wrong_version_is_unsupported_version() {
     let (_, mut bytes) = default_blob();
     // Version is the varint right after the magic: 1 fits one byte.
