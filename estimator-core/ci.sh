@@ -63,17 +63,22 @@ nostd_proof() {
 }
 
 FW=$T-firmware/thumbv7em-none-eabihf/release/windswarm-firmware
+# Kept after the run, so a later `cargo test` under CI can point WINDSWARM_FIRMWARE_OUT here.
+GOLDEN_OUT=$T-firmware/firmware-golden.txt
 firmware_golden() {
     (cd firmware && CARGO_TARGET_DIR=$T-firmware cargo build --release --quiet) || return 1
+    rm -f "$GOLDEN_OUT"
     timeout 300 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -display none -serial null \
         -monitor none -semihosting-config enable=on,target=native,arg=fw,arg=golden \
         -kernel "$FW" >"$OUT/firmware-golden.txt" || { tail -5 "$OUT/firmware-golden.txt"; return 1; }
-    grep -E '^(STACK|DONE)' "$OUT/firmware-golden.txt"
+    mv "$OUT/firmware-golden.txt" "$GOLDEN_OUT"
+    grep -E '^(STACK|DONE)' "$GOLDEN_OUT"
+    echo "firmware output: $GOLDEN_OUT"
 }
 
 host_tests() {
     # Includes tests/firmware_bits.rs, which compares the QEMU output with the host bit for bit.
-    WINDSWARM_FIRMWARE_OUT=$OUT/firmware-golden.txt cargo test --release -p estimator-core --quiet
+    WINDSWARM_FIRMWARE_OUT=$GOLDEN_OUT cargo test --release -p estimator-core --quiet
 }
 
 m4f_budgets() {
