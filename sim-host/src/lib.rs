@@ -6,4 +6,12 @@
 //! [`atmosphere::WindField::wind_at_ned`].
 
 pub mod atmosphere;
+pub mod control;
+pub mod flight_config;
+pub mod flightlog;
+pub mod mission;
+pub mod output;
 pub mod seed;
+pub mod sensors;
+pub mod swarm;
+pub mod vehicle;

@@ -1,0 +1,173 @@
+//! The paper's cascaded controller (Section 4) in NED: horizontal position PID, velocity-limited
+//! altitude loop, thrust direction from the acceleration command, attitude PD and allocation.
+//!
+//! The paper writes the vertical channel with z up. Here it is computed on height `h = -d` and
+//! climb rate `-v_d`, exactly as printed, and the resulting upward acceleration is turned into a
+//! NED thrust direction once, in [`Controller::update`].
+
+mod params;
+
+pub use params::{ControllerError, ControllerParams};
+
+use crate::vehicle::{VehicleModel, VehicleState};
+
+/// Position the controller is asked to hold at this instant (NED, m).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PositionRef {
+    /// North reference n_ref, m.
+    pub n: f64,
+    /// East reference e_ref, m.
+    pub e: f64,
+    /// Down reference d_ref = -h_ref, m.
+    pub d: f64,
+}
+
+/// Integrator memory of one vehicle's controller.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ControllerState {
+    /// Integral of the north and east position errors, m s.
+    pub int_xy: [f64; 2],
+    /// Integral of the height error h_ref - h, m s.
+    pub int_h: f64,
+}
+
+/// What the controller commands for the coming step (held constant over it).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ControlOutput {
+    /// Collective thrust command T_cmd, N (before allocation clipping): the logged feature.
+    pub thrust_cmd: f64,
+    /// Saturated body torque command (tau_x, tau_y, tau_z), N m.
+    pub torque_cmd: [f64; 3],
+    /// Commanded rotor speeds after clipping and saturation, rad/s.
+    pub rotor_cmd: [f64; 4],
+    /// Commanded NED acceleration (a_n, a_e, a_d) after the limits, m/s^2.
+    pub accel_cmd: [f64; 3],
+    /// Desired roll and pitch extracted from the thrust direction, rad.
+    pub attitude_des: [f64; 2],
+}
+
+/// The cascaded controller with its gains and the derived limits.
+#[derive(Clone, Debug)]
+pub struct Controller {
+    /// The gains and limits in use.
+    pub params: ControllerParams,
+    a_xy_max: f64,
+}
+
+impl Controller {
+    /// A controller with `params` (validated by [`ControllerParams::validate`]).
+    pub fn new(params: ControllerParams, gravity: f64) -> Result<Self, ControllerError> {
+        params.validate()?;
+        let a_xy_max =
+            params.lateral_accel_g_fraction * gravity * params.lateral_tilt_deg.to_radians().tan();
+        Ok(Self { params, a_xy_max })
+    }
+
+    /// The lateral acceleration limit a_xy,max = 0.95 g tan(35 deg) with the paper's values, m/s^2.
+    pub fn lateral_accel_limit(&self) -> f64 {
+        self.a_xy_max
+    }
+
+    /// One controller update at the integration rate: reads the state and reference, advances
+    /// the integrators by `dt` and returns the rotor commands to hold over the next step.
+    pub fn update(
+        &self,
+        model: &VehicleModel,
+        mem: &mut ControllerState,
+        state: &VehicleState,
+        reference: &PositionRef,
+        dt: f64,
+    ) -> ControlOutput {
+        let p = &self.params;
+        let g = model.airframe.gravity;
+        let m = model.airframe.mass;
+
+        // Horizontal PID on position errors, lateral limit, back-calculation anti-windup.
+        let e_xy = [reference.n - state.pos[0], reference.e - state.pos[1]];
+        let mut a_pid = [0.0; 2];
+        for i in 0..2 {
+            mem.int_xy[i] += e_xy[i] * dt;
+            a_pid[i] =
+                p.kp_xy[i] * e_xy[i] + p.ki_xy[i] * mem.int_xy[i] - p.kd_xy[i] * state.vel[i];
+        }
+        let a_norm = a_pid[0].hypot(a_pid[1]);
+        let mut a_xy = a_pid;
+        if a_norm > self.a_xy_max {
+            let scale = self.a_xy_max / a_norm;
+            for i in 0..2 {
+                a_xy[i] = a_pid[i] * scale;
+                // As printed: a discrete correction per controller update (no dt factor).
+                if p.ki_xy[i] != 0.0 {
+                    mem.int_xy[i] -= p.ki_back_xy * (a_pid[i] - a_xy[i]) / p.ki_xy[i];
+                }
+            }
+        }
+
+        // Vertical: the paper's z-up channel on height h = -d and climb rate -v_d.
+        let h = -state.pos[2];
+        let h_ref = -reference.d;
+        let climb = -state.vel[2];
+        let e_h = h_ref - h;
+        mem.int_h += e_h * dt;
+        let v_ref = (p.k_v * e_h).clamp(-p.vz_max, p.vz_max);
+        let a_up_raw = p.kp_v * (v_ref - climb) + p.ki_v * mem.int_h - p.kd_v * climb;
+        let a_up = a_up_raw.clamp(-p.az_max, p.az_max);
+        if a_up != a_up_raw && p.ki_v != 0.0 {
+            mem.int_h -= p.ki_back_z * (a_up_raw - a_up) / p.ki_v;
+        }
+
+        // Thrust direction: the specific force m (a - g e_down) must point along -z_body, so the
+        // desired body z axis is (-a_n, -a_e, g + a_up) / norm. With yaw 0 the body z axis of
+        // R_zyx is (s_theta c_phi, -s_phi, c_theta c_phi).
+        let zb = [-a_xy[0], -a_xy[1], g + a_up];
+        let zn = (zb[0] * zb[0] + zb[1] * zb[1] + zb[2] * zb[2]).sqrt();
+        let roll_des = (-zb[1] / zn).clamp(-1.0, 1.0).asin();
+        let pitch_des = zb[0].atan2(zb[2]);
+        let yaw_des = 0.0;
+
+        // Attitude PD with torque limits.
+        let err = [
+            roll_des - state.euler[0],
+            pitch_des - state.euler[1],
+            wrap_pi(yaw_des - state.euler[2]),
+        ];
+        let torque_cmd: [f64; 3] = core::array::from_fn(|i| {
+            (p.kp_att[i] * err[i] - p.kd_att[i] * state.rate[i])
+                .clamp(-p.torque_max[i], p.torque_max[i])
+        });
+
+        // Collective thrust; z_b,z of the paper (the body thrust axis' vertical part) is
+        // cos(phi) cos(theta) in NED.
+        let tilt_cos = state.euler[0].cos() * state.euler[1].cos();
+        let thrust_cmd = m * (g + a_up) / tilt_cos.max(p.min_tilt_cos);
+
+        let wrench = [thrust_cmd, torque_cmd[0], torque_cmd[1], torque_cmd[2]];
+        let rotor_cmd = model
+            .allocation
+            .rotor_thrusts(&wrench)
+            .map(|f| model.rotor_speed_for_thrust(f));
+
+        ControlOutput {
+            thrust_cmd,
+            torque_cmd,
+            rotor_cmd,
+            accel_cmd: [a_xy[0], a_xy[1], -a_up],
+            attitude_des: [roll_des, pitch_des],
+        }
+    }
+}
+
+/// Wraps an angle to (-pi, pi].
+#[inline]
+pub fn wrap_pi(a: f64) -> f64 {
+    use core::f64::consts::{PI, TAU};
+    if a > -PI && a <= PI {
+        a
+    } else {
+        let w = a - TAU * ((a + PI) / TAU).floor();
+        if w <= -PI { w + TAU } else { w }
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,152 @@
+//! Gains and limits of the cascaded controller, defaulting to the paper's (Section 4).
+
+use serde::{Deserialize, Serialize};
+
+/// Why a controller configuration was refused.
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[error("controller parameter `{field}` = {value}: expected {expected}")]
+pub struct ControllerError {
+    /// Field name in [`ControllerParams`] (with an index for arrays).
+    pub field: String,
+    /// The offending value.
+    pub value: f64,
+    /// What the field must be.
+    pub expected: &'static str,
+}
+
+/// The cascaded controller's gains. [`ControllerParams::PAPER`] (also `Default`) is the paper's
+/// Section 4 exactly; every field can be overridden from a config file's `[controller]` table.
+///
+/// With these gains the closed loop is stable but the horizontal loop is barely damped
+/// (a 5 m step overshoots by about 58 %; see `sim-host/FLIGHT.md`). They are kept as printed.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerParams {
+    /// Horizontal proportional gains (K_p,x, K_p,y), 1/s^2. Paper: (1.3, 1.3).
+    pub kp_xy: [f64; 2],
+    /// Horizontal integral gains (K_i,x, K_i,y), 1/s^3. Paper: (0.15, 0.08).
+    pub ki_xy: [f64; 2],
+    /// Horizontal derivative (velocity) gains (K_d,x, K_d,y), 1/s. Paper: (1.4, 1.4).
+    pub kd_xy: [f64; 2],
+    /// Lateral acceleration limit as a fraction of g tan(tilt). Paper: 0.95.
+    pub lateral_accel_g_fraction: f64,
+    /// Tilt angle in the lateral acceleration limit, deg. Paper: 35.
+    pub lateral_tilt_deg: f64,
+    /// Horizontal back-calculation anti-windup gain K_i,back,xy. Paper: 0.5.
+    pub ki_back_xy: f64,
+    /// Height error to climb-rate gain k_v, 1/s. Paper: 1.1.
+    pub k_v: f64,
+    /// Climb/descent rate limit V_z,max, m/s. Paper: 4.
+    pub vz_max: f64,
+    /// Vertical velocity gain K_pv, 1/s. Paper: 5.0.
+    pub kp_v: f64,
+    /// Vertical velocity damping K_dv, 1/s. Paper: 0.20.
+    pub kd_v: f64,
+    /// Gain K_iv on the integral of the height error, 1/s^3. Paper: 0.04.
+    pub ki_v: f64,
+    /// Vertical acceleration limit a_z,max, m/s^2. Paper: 5.
+    pub az_max: f64,
+    /// Vertical back-calculation anti-windup gain K_i,back,z. Paper: 0.3.
+    pub ki_back_z: f64,
+    /// Attitude proportional gains K_p,att (roll, pitch, yaw), N m / rad. Paper: (1.3, 1.3, 1.2).
+    pub kp_att: [f64; 3],
+    /// Attitude rate damping K_d,att (roll, pitch, yaw), N m s / rad. Paper: (0.9, 0.9, 0.7).
+    pub kd_att: [f64; 3],
+    /// Body torque limits tau_max, N m. Paper: (4, 4, 3).
+    pub torque_max: [f64; 3],
+    /// Floor of the tilt compensation: T_cmd = m (g + a_z) / max(this, cos phi cos theta). Paper: 0.2.
+    pub min_tilt_cos: f64,
+}
+
+impl ControllerParams {
+    /// The paper's gains, as printed in Section 4.
+    pub const PAPER: Self = Self {
+        kp_xy: [1.3, 1.3],
+        ki_xy: [0.15, 0.08],
+        kd_xy: [1.4, 1.4],
+        lateral_accel_g_fraction: 0.95,
+        lateral_tilt_deg: 35.0,
+        ki_back_xy: 0.5,
+        k_v: 1.1,
+        vz_max: 4.0,
+        kp_v: 5.0,
+        kd_v: 0.20,
+        ki_v: 0.04,
+        az_max: 5.0,
+        ki_back_z: 0.3,
+        kp_att: [1.3, 1.3, 1.2],
+        kd_att: [0.9, 0.9, 0.7],
+        torque_max: [4.0, 4.0, 3.0],
+        min_tilt_cos: 0.2,
+    };
+
+    /// Checks every gain is finite and non-negative and every limit positive.
+    pub fn validate(&self) -> Result<(), ControllerError> {
+        let arrays: [(&str, &[f64]); 6] = [
+            ("kp_xy", &self.kp_xy),
+            ("ki_xy", &self.ki_xy),
+            ("kd_xy", &self.kd_xy),
+            ("kp_att", &self.kp_att),
+            ("kd_att", &self.kd_att),
+            ("torque_max", &self.torque_max),
+        ];
+        let scalars = [
+            ("lateral_accel_g_fraction", self.lateral_accel_g_fraction),
+            ("lateral_tilt_deg", self.lateral_tilt_deg),
+            ("ki_back_xy", self.ki_back_xy),
+            ("k_v", self.k_v),
+            ("vz_max", self.vz_max),
+            ("kp_v", self.kp_v),
+            ("kd_v", self.kd_v),
+            ("ki_v", self.ki_v),
+            ("az_max", self.az_max),
+            ("ki_back_z", self.ki_back_z),
+            ("min_tilt_cos", self.min_tilt_cos),
+        ];
+        let bad = |field: String, value: f64, expected| {
+            Err(ControllerError {
+                field,
+                value,
+                expected,
+            })
+        };
+        for (name, values) in arrays {
+            for (i, &value) in values.iter().enumerate() {
+                if !(value.is_finite() && value >= 0.0) {
+                    return bad(format!("{name}[{i}]"), value, "a finite value >= 0");
+                }
+            }
+        }
+        for (name, value) in scalars {
+            if !(value.is_finite() && value >= 0.0) {
+                return bad(name.to_string(), value, "a finite value >= 0");
+            }
+        }
+        for (name, value) in [("vz_max", self.vz_max), ("az_max", self.az_max)] {
+            if value <= 0.0 {
+                return bad(name.to_string(), value, "a limit > 0");
+            }
+        }
+        if !(self.min_tilt_cos > 0.0 && self.min_tilt_cos <= 1.0) {
+            return bad(
+                "min_tilt_cos".into(),
+                self.min_tilt_cos,
+                "a value in (0, 1]",
+            );
+        }
+        if !(self.lateral_tilt_deg > 0.0 && self.lateral_tilt_deg < 90.0) {
+            return bad(
+                "lateral_tilt_deg".into(),
+                self.lateral_tilt_deg,
+                "an angle in (0, 90) deg",
+            );
+        }
+        Ok(())
+    }
+}
+
+impl Default for ControllerParams {
+    fn default() -> Self {
+        Self::PAPER
+    }
+}

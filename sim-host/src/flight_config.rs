@@ -1,0 +1,245 @@
+//! Everything a flight needs besides the wind and the mission: airframe, controller gains,
+//! integration step and sensor noise, with the paper's values as defaults and partial
+//! overrides from a TOML file.
+
+use crate::control::{ControllerError, ControllerParams};
+use crate::sensors::{NoiseError, NoiseMode, SensorNoiseParams};
+use crate::vehicle::{VehicleError, WindSampling};
+use estimator_core::AirframeParams;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Fixed-step integration and logging rates.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntegrationParams {
+    /// RK4 step, s; the controller runs once per step (zero-order hold). Default 0.002.
+    /// 1 / step_s must be a whole number of steps per second.
+    pub step_s: f64,
+    /// Log rows per second. Default 10 (the paper's feature rate); must divide 1 / step_s.
+    pub log_rate_hz: f64,
+    /// Where in the step the wind is sampled. Default once per step.
+    pub wind_sampling: WindSampling,
+}
+
+impl IntegrationParams {
+    /// 2 ms RK4, 10 Hz log, wind once per step.
+    pub const DEFAULT: Self = Self {
+        step_s: 0.002,
+        log_rate_hz: 10.0,
+        wind_sampling: WindSampling::PerStep,
+    };
+
+    /// (steps per second, steps per log row), checked to be whole numbers.
+    pub fn rates(&self) -> Result<(u32, u32), ConfigError> {
+        let bad = |field: &'static str, value: f64, expected: &'static str| ConfigError::Invalid {
+            field,
+            value,
+            expected,
+        };
+        let sps = 1.0 / self.step_s;
+        if !(self.step_s.is_finite()
+            && self.step_s > 0.0
+            && sps <= 1e7
+            && (sps - sps.round()).abs() < 1e-6)
+        {
+            return Err(bad(
+                "integration.step_s",
+                self.step_s,
+                "a step > 0 s with a whole number of steps per second",
+            ));
+        }
+        let sps = sps.round();
+        let per_log = sps / self.log_rate_hz;
+        if !(self.log_rate_hz.is_finite()
+            && self.log_rate_hz > 0.0
+            && per_log >= 1.0
+            && (per_log - per_log.round()).abs() < 1e-6)
+        {
+            return Err(bad(
+                "integration.log_rate_hz",
+                self.log_rate_hz,
+                "a rate that divides the steps per second",
+            ));
+        }
+        Ok((sps as u32, per_log.round() as u32))
+    }
+}
+
+impl Default for IntegrationParams {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// Why a flight configuration was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// Not valid TOML, a key the schema does not have, or a value of the wrong type.
+    #[error("{path}: {message}")]
+    Parse {
+        /// The file.
+        path: String,
+        /// What is wrong, naming the key.
+        message: String,
+    },
+    /// An integration parameter is out of range.
+    #[error("`{field}` = {value}: expected {expected}")]
+    Invalid {
+        /// The field.
+        field: &'static str,
+        /// The offending value.
+        value: f64,
+        /// What it must be.
+        expected: &'static str,
+    },
+    /// The airframe is not flyable.
+    #[error("airframe: {0}")]
+    Vehicle(#[from] VehicleError),
+    /// A controller gain is out of range.
+    #[error(transparent)]
+    Controller(#[from] ControllerError),
+    /// A noise parameter is out of range.
+    #[error(transparent)]
+    Noise(#[from] NoiseError),
+}
+
+/// The configuration of a flight. `Default` is the paper's vehicle and controller, 2 ms RK4,
+/// 10 Hz logging and exact states.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlightConfig {
+    /// Airframe constants (`[airframe]`).
+    pub airframe: AirframeParams,
+    /// Controller gains (`[controller]`).
+    pub controller: ControllerParams,
+    /// Step and rates (`[integration]`).
+    pub integration: IntegrationParams,
+    /// Noise mode (`noise_mode = "none" | "typical"`).
+    pub noise_mode: NoiseMode,
+    /// Noise values used in `typical` mode (`[noise]`).
+    pub noise: SensorNoiseParams,
+}
+
+impl FlightConfig {
+    /// The defaults with the keys of `path` overriding them: a file need only name what it
+    /// changes (e.g. `[controller] kp_att = [2.6, 2.6, 1.2]`). Unknown keys are errors.
+    pub fn from_toml_file(path: &Path) -> Result<Self, ConfigError> {
+        let p = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            path: p.clone(),
+            source,
+        })?;
+        Self::from_toml_str(&text, &p)
+    }
+
+    /// As [`FlightConfig::from_toml_file`], from text; `source` names it in errors.
+    pub fn from_toml_str(text: &str, source: &str) -> Result<Self, ConfigError> {
+        let parse = |message: String| ConfigError::Parse {
+            path: source.to_string(),
+            message,
+        };
+        let user: toml::Table = toml::from_str(text).map_err(|e| parse(e.to_string()))?;
+        let mut merged =
+            toml::Table::try_from(Self::default()).map_err(|e| parse(e.to_string()))?;
+        merge(&mut merged, user, "").map_err(parse)?;
+        let config: Self = toml::Value::Table(merged)
+            .try_into()
+            .map_err(|e: toml::de::Error| parse(e.to_string()))?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Checks every part.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        crate::vehicle::VehicleModel::new(self.airframe)?;
+        self.controller.validate()?;
+        self.integration.rates()?;
+        self.noise.validate()?;
+        Ok(())
+    }
+}
+
+/// Overwrites `base` with `user`, table by table; a key `base` lacks is an error naming it.
+fn merge(base: &mut toml::Table, user: toml::Table, prefix: &str) -> Result<(), String> {
+    for (key, value) in user {
+        let path = if prefix.is_empty() {
+            key.clone()
+        } else {
+            format!("{prefix}.{key}")
+        };
+        match (base.get_mut(&key), value) {
+            (None, _) => {
+                let known: Vec<&str> = base.keys().map(String::as_str).collect();
+                return Err(format!(
+                    "unknown key `{path}` (known here: {})",
+                    known.join(", ")
+                ));
+            }
+            (Some(toml::Value::Table(b)), toml::Value::Table(u)) => merge(b, u, &path)?,
+            (Some(slot), value) => *slot = value,
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_file_is_the_paper() {
+        let c = FlightConfig::from_toml_str("", "t").unwrap();
+        assert_eq!(c, FlightConfig::default());
+        assert_eq!(c.airframe, AirframeParams::PAPER);
+        assert_eq!(c.controller, ControllerParams::PAPER);
+    }
+
+    #[test]
+    fn partial_override() {
+        let c = FlightConfig::from_toml_str(
+            "noise_mode = \"typical\"\n[controller]\nkp_att = [2.6, 2.6, 1.2]\n[noise.velocity]\nwhite = [0.1, 0.1, 0.1]\n",
+            "t",
+        )
+        .unwrap();
+        assert_eq!(c.controller.kp_att, [2.6, 2.6, 1.2]);
+        assert_eq!(c.controller.kd_att, ControllerParams::PAPER.kd_att);
+        assert_eq!(c.noise.velocity.white, [0.1; 3]);
+        assert_eq!(c.noise_mode, NoiseMode::Typical);
+    }
+
+    #[test]
+    fn errors_name_the_key() {
+        let e = FlightConfig::from_toml_str("[controller]\nkp_xyz = 1.0\n", "cfg.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("cfg.toml") && e.contains("controller.kp_xyz"),
+            "{e}"
+        );
+        let e = FlightConfig::from_toml_str("[controller]\nkp_v = \"fast\"\n", "cfg.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("kp_v") || e.contains("invalid type"), "{e}");
+        let e = FlightConfig::from_toml_str("[controller]\nkp_v = -1.0\n", "cfg.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("kp_v"), "{e}");
+        let e = FlightConfig::from_toml_str("[integration]\nstep_s = 0.003\n", "cfg.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("step_s"), "{e}");
+        let e = FlightConfig::from_toml_str("[airframe]\nmass = 0.0\n", "cfg.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("mass"), "{e}");
+    }
+}

@@ -1,0 +1,304 @@
+//! Swarm missions: formations, per-vehicle reference patterns (the paper's profile, descents,
+//! repeated up-down profiles, timed waypoints, start delays) and the mission file that
+//! combines them.
+
+mod formation;
+mod pattern;
+mod track;
+
+pub use formation::{Formation, FormationPreset};
+pub use pattern::{Pattern, Waypoint};
+pub use track::{Knot, Track, TrackPoint};
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Why a mission or formation cannot be flown.
+#[derive(Debug, thiserror::Error)]
+pub enum MissionError {
+    /// The file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML for this schema (the message names line, column and key).
+    #[error("{path}: {message}")]
+    Parse {
+        /// The file.
+        path: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// A formation name that is not a preset and not a file.
+    #[error("unknown formation `{name}`: expected one of {known}, or a formation .toml file")]
+    UnknownPreset {
+        /// What was asked for.
+        name: String,
+        /// The preset names.
+        known: String,
+    },
+    /// A field holds a value the schema does not allow.
+    #[error("{file}: `{field}` = {value}: expected {expected}")]
+    Invalid {
+        /// The file or preset.
+        file: String,
+        /// The field, with indices.
+        field: String,
+        /// The offending value.
+        value: String,
+        /// What the field must be.
+        expected: String,
+    },
+    /// A vehicle's reference leaves the atmosphere's domain.
+    #[error(
+        "uas {uas} ({formation}) would fly outside the wind domain: reference (n, e, h) = \
+         ({n}, {e}, {h}) m at t = {t} s; domain north {north:?}, east {east:?}, height {height:?} m"
+    )]
+    OutsideDomain {
+        /// Vehicle index.
+        uas: usize,
+        /// Formation name.
+        formation: String,
+        /// Time of the offending knot, s.
+        t: f64,
+        /// North, m.
+        n: f64,
+        /// East, m.
+        e: f64,
+        /// Height, m.
+        h: f64,
+        /// Domain north bounds, m.
+        north: [f64; 2],
+        /// Domain east bounds, m.
+        east: [f64; 2],
+        /// Domain height bounds, m.
+        height: [f64; 2],
+    },
+}
+
+impl MissionError {
+    pub(crate) fn invalid(source: &str, field: &str, value: &str, expected: &str) -> Self {
+        Self::Invalid {
+            file: source.into(),
+            field: field.into(),
+            value: value.into(),
+            expected: expected.into(),
+        }
+    }
+}
+
+pub(crate) fn read_text(path: &Path) -> Result<String, MissionError> {
+    std::fs::read_to_string(path).map_err(|source| MissionError::Io {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
+pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    text: &str,
+) -> Result<T, MissionError> {
+    toml::from_str(text).map_err(|e| MissionError::Parse {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+/// Axis-aligned bounds a mission must stay inside (the atmosphere's domain), m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds {
+    /// North interval.
+    pub north: [f64; 2],
+    /// East interval.
+    pub east: [f64; 2],
+    /// Height-above-ground interval.
+    pub height: [f64; 2],
+}
+
+impl Bounds {
+    /// True when (n, e, h) lies inside (edges included).
+    pub fn contains(&self, n: f64, e: f64, h: f64) -> bool {
+        let inside = |x: f64, b: [f64; 2]| b[0] <= x && x <= b[1];
+        inside(n, self.north) && inside(e, self.east) && inside(h, self.height)
+    }
+}
+
+/// Per-vehicle overrides in a mission file (`[[vehicles]]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleOverride {
+    /// The vehicle indices (0-based, formation order) this entry applies to.
+    pub uas: Vec<usize>,
+    /// Extra start delay for these vehicles, s (added to the staggered delay).
+    #[serde(default)]
+    pub delay_s: f64,
+    /// Their pattern, replacing the mission's default.
+    pub pattern: Option<Pattern>,
+}
+
+/// A mission: how long it lasts and what each vehicle's reference does.
+///
+/// Vehicle `i` flies `pattern` (or its `[[vehicles]]` override) shifted later by
+/// `i * delay_step_s` plus its own `delay_s`, around its formation slot.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mission {
+    /// Mission length, s; t runs from 0 to this (inclusive) at the log rate. Default 400.
+    #[serde(default = "default_duration")]
+    pub duration_s: f64,
+    /// Vehicle `i` is delayed by `i * delay_step_s`, s. Default 0.
+    #[serde(default)]
+    pub delay_step_s: f64,
+    /// The pattern every vehicle flies unless overridden. Default: the paper's profile.
+    #[serde(default)]
+    pub pattern: Pattern,
+    /// Per-vehicle overrides.
+    #[serde(default)]
+    pub vehicles: Vec<VehicleOverride>,
+}
+
+fn default_duration() -> f64 {
+    400.0
+}
+
+impl Default for Mission {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+impl Mission {
+    /// The paper's mission: every vehicle on the profiling trajectory for 400 s.
+    pub fn paper() -> Self {
+        Self {
+            duration_s: default_duration(),
+            delay_step_s: 0.0,
+            pattern: Pattern::default(),
+            vehicles: Vec::new(),
+        }
+    }
+
+    /// Reads and checks a mission file (schema in `sim-host/FLIGHT.md`, examples in
+    /// `examples/missions/`).
+    pub fn from_toml_file(path: &Path) -> Result<Self, MissionError> {
+        let text = read_text(path)?;
+        let mission: Self = parse_toml(path, &text)?;
+        mission.validate(&path.display().to_string())?;
+        Ok(mission)
+    }
+
+    /// Checks durations, delays and every pattern; `source` names the file in errors.
+    pub fn validate(&self, source: &str) -> Result<(), MissionError> {
+        if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
+            let v = self.duration_s.to_string();
+            return Err(MissionError::invalid(
+                source,
+                "duration_s",
+                &v,
+                "a duration > 0 s",
+            ));
+        }
+        if !(self.delay_step_s.is_finite() && self.delay_step_s >= 0.0) {
+            let v = self.delay_step_s.to_string();
+            return Err(MissionError::invalid(
+                source,
+                "delay_step_s",
+                &v,
+                "a delay >= 0 s",
+            ));
+        }
+        self.pattern.track(source, "pattern")?;
+        for (k, o) in self.vehicles.iter().enumerate() {
+            if o.uas.is_empty() {
+                let f = format!("vehicles[{k}].uas");
+                return Err(MissionError::invalid(
+                    source,
+                    &f,
+                    "[]",
+                    "at least one vehicle index",
+                ));
+            }
+            if !(o.delay_s.is_finite() && o.delay_s >= 0.0) {
+                let f = format!("vehicles[{k}].delay_s");
+                return Err(MissionError::invalid(
+                    source,
+                    &f,
+                    &o.delay_s.to_string(),
+                    "a delay >= 0 s",
+                ));
+            }
+            if let Some(p) = &o.pattern {
+                p.track(source, &format!("vehicles[{k}].pattern"))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The reference track of every vehicle of `formation`, checked against `bounds` when
+    /// given. Errors name `source` (the mission file) for per-vehicle entries that do not
+    /// match the formation.
+    pub fn tracks(
+        &self,
+        formation: &Formation,
+        bounds: Option<&Bounds>,
+        source: &str,
+    ) -> Result<Vec<Track>, MissionError> {
+        self.validate(source)?;
+        let count = formation.len();
+        let mut delay: Vec<f64> = (0..count).map(|i| i as f64 * self.delay_step_s).collect();
+        let mut pattern: Vec<(&Pattern, String)> = vec![(&self.pattern, "pattern".into()); count];
+        for (k, o) in self.vehicles.iter().enumerate() {
+            for (j, &uas) in o.uas.iter().enumerate() {
+                if uas >= count {
+                    let field = format!("vehicles[{k}].uas[{j}]");
+                    let expected = format!(
+                        "a vehicle index below {count} (formation `{}` has {count} vehicles)",
+                        formation.name
+                    );
+                    return Err(MissionError::invalid(
+                        source,
+                        &field,
+                        &uas.to_string(),
+                        &expected,
+                    ));
+                }
+                delay[uas] += o.delay_s;
+                if let Some(p) = &o.pattern {
+                    pattern[uas] = (p, format!("vehicles[{k}].pattern"));
+                }
+            }
+        }
+        let mut tracks = Vec::with_capacity(count);
+        for uas in 0..count {
+            let (p, field) = &pattern[uas];
+            let track = p.track(source, field)?.delayed(delay[uas]);
+            if let Some(b) = bounds {
+                let [n0, e0] = formation.slots[uas];
+                for k in track.knots() {
+                    let (n, e) = (n0 + k.dn, e0 + k.de);
+                    if !b.contains(n, e, k.h) {
+                        return Err(MissionError::OutsideDomain {
+                            uas,
+                            formation: formation.name.clone(),
+                            t: k.t,
+                            n,
+                            e,
+                            h: k.h,
+                            north: b.north,
+                            east: b.east,
+                            height: b.height,
+                        });
+                    }
+                }
+            }
+            tracks.push(track);
+        }
+        Ok(tracks)
+    }
+}
+
+#[cfg(test)]
+mod tests;

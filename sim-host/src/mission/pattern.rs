@@ -1,0 +1,226 @@
+//! Reference patterns a vehicle can fly, as written in mission files (`kind = "..."`), and
+//! their compilation to a piecewise-linear [`Track`].
+
+use super::{Knot, MissionError, Track};
+use serde::{Deserialize, Serialize};
+
+/// One timed waypoint of a [`Pattern::Waypoints`] list.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Waypoint {
+    /// Time since mission start (before any delay), s.
+    pub t: f64,
+    /// Height above ground, m.
+    pub h: f64,
+    /// North offset from the formation slot, m. Default 0.
+    #[serde(default)]
+    pub dn: f64,
+    /// East offset from the formation slot, m. Default 0.
+    #[serde(default)]
+    pub de: f64,
+}
+
+/// What a vehicle's reference does over the mission (heights above ground, m; times, s).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Pattern {
+    /// Hold `from_m` until `start_s`, move linearly to `to_m` by `end_s`, hold. The defaults
+    /// are the paper's profiling trajectory (0 m until 10 s, 1000 m at 350 s); `from_m > to_m`
+    /// is a descent.
+    Profile {
+        /// Height before the climb, m. Default 0.
+        #[serde(default)]
+        from_m: f64,
+        /// Height after the climb, m. Default 1000.
+        #[serde(default = "default_top")]
+        to_m: f64,
+        /// Climb start, s. Default 10.
+        #[serde(default = "default_start")]
+        start_s: f64,
+        /// Climb end, s. Default 350.
+        #[serde(default = "default_end")]
+        end_s: f64,
+    },
+    /// Repeated profiles: from `bottom_m` at `start_s`, climb at `rate_m_s` to `top_m`, hold
+    /// `hold_s`, descend at the same rate, hold `hold_s`; `cycles` times.
+    UpDown {
+        /// Lower turning height, m. Default 0.
+        #[serde(default)]
+        bottom_m: f64,
+        /// Upper turning height, m.
+        top_m: f64,
+        /// First climb start, s. Default 10.
+        #[serde(default = "default_start")]
+        start_s: f64,
+        /// Climb and descent rate, m/s (the paper climbs at 2.94 m/s).
+        rate_m_s: f64,
+        /// Hold at each turning height, s. Default 0.
+        #[serde(default)]
+        hold_s: f64,
+        /// Number of up-down cycles.
+        cycles: u32,
+    },
+    /// A timed waypoint list, linear between points, held before the first and after the last.
+    Waypoints {
+        /// The points, in strictly increasing time.
+        points: Vec<Waypoint>,
+    },
+    /// Hold a constant height at the slot.
+    Hold {
+        /// Height above ground, m.
+        h_m: f64,
+    },
+}
+
+fn default_top() -> f64 {
+    1000.0
+}
+fn default_start() -> f64 {
+    10.0
+}
+fn default_end() -> f64 {
+    350.0
+}
+
+impl Default for Pattern {
+    /// The paper's profiling trajectory.
+    fn default() -> Self {
+        Self::Profile {
+            from_m: 0.0,
+            to_m: default_top(),
+            start_s: default_start(),
+            end_s: default_end(),
+        }
+    }
+}
+
+impl Pattern {
+    /// The piecewise-linear track this pattern describes (before any start delay). Errors name
+    /// `source` and `field` (e.g. `vehicles[2].pattern`).
+    pub fn track(&self, source: &str, field: &str) -> Result<Track, MissionError> {
+        let bad = |name: &str, value: f64, expected: &str| -> Result<Track, MissionError> {
+            Err(MissionError::invalid(
+                source,
+                &format!("{field}.{name}"),
+                &value.to_string(),
+                expected,
+            ))
+        };
+        let height = |name: &str, h: f64| -> Result<(), MissionError> {
+            if h.is_finite() && h >= 0.0 {
+                Ok(())
+            } else {
+                bad(name, h, "a height >= 0 m").map(|_| ())
+            }
+        };
+        let knot = |t, h| Knot {
+            t,
+            dn: 0.0,
+            de: 0.0,
+            h,
+        };
+        let knots = match *self {
+            Self::Profile {
+                from_m,
+                to_m,
+                start_s,
+                end_s,
+            } => {
+                height("from_m", from_m)?;
+                height("to_m", to_m)?;
+                if !(start_s.is_finite() && start_s >= 0.0) {
+                    return bad("start_s", start_s, "a time >= 0 s");
+                }
+                if !(end_s.is_finite() && end_s > start_s) {
+                    return bad("end_s", end_s, "a time after start_s");
+                }
+                vec![knot(start_s, from_m), knot(end_s, to_m)]
+            }
+            Self::UpDown {
+                bottom_m,
+                top_m,
+                start_s,
+                rate_m_s,
+                hold_s,
+                cycles,
+            } => {
+                height("bottom_m", bottom_m)?;
+                height("top_m", top_m)?;
+                if top_m <= bottom_m {
+                    return bad("top_m", top_m, "a height above bottom_m");
+                }
+                if !(start_s.is_finite() && start_s >= 0.0) {
+                    return bad("start_s", start_s, "a time >= 0 s");
+                }
+                if !(rate_m_s.is_finite() && rate_m_s > 0.0) {
+                    return bad("rate_m_s", rate_m_s, "a rate > 0 m/s");
+                }
+                if !(hold_s.is_finite() && hold_s >= 0.0) {
+                    return bad("hold_s", hold_s, "a hold time >= 0 s");
+                }
+                if cycles == 0 {
+                    return bad("cycles", 0.0, "at least 1 cycle");
+                }
+                let leg = (top_m - bottom_m) / rate_m_s;
+                let mut t = start_s;
+                let mut k = vec![knot(t, bottom_m)];
+                for _ in 0..cycles {
+                    for h in [top_m, bottom_m] {
+                        t += leg;
+                        k.push(knot(t, h));
+                        if hold_s > 0.0 {
+                            t += hold_s;
+                            k.push(knot(t, h));
+                        }
+                    }
+                }
+                k
+            }
+            Self::Waypoints { ref points } => {
+                if points.is_empty() {
+                    let f = format!("{field}.points");
+                    return Err(MissionError::invalid(
+                        source,
+                        &f,
+                        "[]",
+                        "at least one waypoint",
+                    ));
+                }
+                for (i, p) in points.iter().enumerate() {
+                    height(&format!("points[{i}].h"), p.h)?;
+                    if !(p.t.is_finite() && p.t >= 0.0) {
+                        return bad(&format!("points[{i}].t"), p.t, "a time >= 0 s");
+                    }
+                    if i > 0 && p.t <= points[i - 1].t {
+                        return bad(
+                            &format!("points[{i}].t"),
+                            p.t,
+                            "a time after the previous point's",
+                        );
+                    }
+                    if !(p.dn.is_finite() && p.de.is_finite()) {
+                        let v = p.dn + p.de;
+                        return bad(&format!("points[{i}].dn/de"), v, "finite offsets in m");
+                    }
+                }
+                points
+                    .iter()
+                    .map(|p| Knot {
+                        t: p.t,
+                        dn: p.dn,
+                        de: p.de,
+                        h: p.h,
+                    })
+                    .collect()
+            }
+            Self::Hold { h_m } => {
+                height("h_m", h_m)?;
+                vec![knot(0.0, h_m)]
+            }
+        };
+        // The checks above make the knots valid; keep the track constructor the one authority.
+        Track::new(knots).ok_or_else(|| {
+            MissionError::invalid(source, field, "(knots)", "finite knots in increasing time")
+        })
+    }
+}

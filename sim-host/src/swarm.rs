@@ -1,0 +1,326 @@
+//! The swarm pipeline: a set of vehicles stepped together through one wind field with an
+//! explicit [`Swarm::step`], logging every vehicle at the log rate.
+//!
+//! One step: for every vehicle, the reference at t, the wind at the vehicle, the controller
+//! update (zero-order hold over the step), a log row if t is a sample instant, then the RK4 step.
+
+use crate::atmosphere::WindField;
+use crate::control::{ControlOutput, Controller, ControllerState, PositionRef};
+use crate::flight_config::{ConfigError, FlightConfig};
+use crate::flightlog::FlightLogRow;
+use crate::mission::{Bounds, Formation, Track};
+use crate::seed;
+use crate::sensors::{NavErrorSource, NoiseMode};
+use crate::vehicle::{VehicleModel, VehicleState, WindSampling, rk4_step};
+use estimator_core::WindNed;
+
+/// Why a flight stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum FlightError {
+    /// The configuration is not flyable.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// Formation and tracks do not match.
+    #[error("{slots} formation slots but {tracks} reference tracks")]
+    TrackCount {
+        /// Slots in the formation.
+        slots: usize,
+        /// Tracks given.
+        tracks: usize,
+    },
+    /// The mission length is not a whole number of log intervals.
+    #[error(
+        "mission duration {duration_s} s is not a whole number of {interval_s} s log intervals"
+    )]
+    Duration {
+        /// Requested length, s.
+        duration_s: f64,
+        /// Log interval, s.
+        interval_s: f64,
+    },
+    /// A state became NaN or infinite (the wind field returned non-finite values or the
+    /// configuration diverged).
+    #[error("uas {uas}: non-finite state at t = {t} s (wind {wind:?})")]
+    NonFinite {
+        /// Vehicle.
+        uas: usize,
+        /// Time, s.
+        t: f64,
+        /// The wind it saw, m/s.
+        wind: [f64; 3],
+    },
+    /// A vehicle flew out of the wind field's domain.
+    #[error("uas {uas} left the wind domain at t = {t} s: (n, e, h) = ({n:.2}, {e:.2}, {h:.2}) m")]
+    LeftDomain {
+        /// Vehicle.
+        uas: usize,
+        /// Time, s.
+        t: f64,
+        /// North, m.
+        n: f64,
+        /// East, m.
+        e: f64,
+        /// Height, m.
+        h: f64,
+    },
+    /// The log sink failed (e.g. a write error).
+    #[error("writing the flight log: {0}")]
+    Sink(#[from] std::io::Error),
+}
+
+/// Vehicles, their controllers and references: data-oriented, one plain record per vehicle.
+pub struct Swarm {
+    model: VehicleModel,
+    controller: Controller,
+    sampling: WindSampling,
+    steps_per_second: u32,
+    steps_per_log: u32,
+    step_s: f64,
+    slots: Vec<[f64; 2]>,
+    tracks: Vec<Track>,
+    cursors: Vec<usize>,
+    states: Vec<VehicleState>,
+    memory: Vec<ControllerState>,
+    commands: Vec<ControlOutput>,
+    winds: Vec<[f64; 3]>,
+    noise: Vec<NavErrorSource>,
+    rows: Vec<FlightLogRow>,
+    step_index: u64,
+}
+
+impl Swarm {
+    /// A swarm on `tracks` around `formation`'s slots, each vehicle starting in hover trim on
+    /// its reference at t = 0. `seed` seeds the sensor noise (vehicle i uses stream
+    /// `SENSOR_NOISE + i`).
+    pub fn new(
+        config: &FlightConfig,
+        formation: &Formation,
+        tracks: Vec<Track>,
+        seed: u64,
+    ) -> Result<Self, FlightError> {
+        config.validate()?;
+        if tracks.len() != formation.len() {
+            return Err(FlightError::TrackCount {
+                slots: formation.len(),
+                tracks: tracks.len(),
+            });
+        }
+        let model = VehicleModel::new(config.airframe).map_err(ConfigError::from)?;
+        let controller = Controller::new(config.controller, model.airframe.gravity)
+            .map_err(ConfigError::from)?;
+        let (steps_per_second, steps_per_log) = config.integration.rates()?;
+        let n = formation.len();
+        let log_interval = steps_per_log as f64 / steps_per_second as f64;
+        let noise = match config.noise_mode {
+            NoiseMode::None => Vec::new(),
+            NoiseMode::Typical => (0..n)
+                .map(|i| {
+                    let s = seed::derive(seed, seed::stream::SENSOR_NOISE + i as u64);
+                    NavErrorSource::new(config.noise, s, log_interval)
+                })
+                .collect(),
+        };
+        let mut swarm = Self {
+            sampling: config.integration.wind_sampling,
+            steps_per_second,
+            steps_per_log,
+            step_s: 1.0 / steps_per_second as f64,
+            slots: formation.slots.clone(),
+            cursors: vec![0; n],
+            states: Vec::with_capacity(n),
+            memory: vec![ControllerState::default(); n],
+            commands: vec![ControlOutput::default(); n],
+            winds: vec![[0.0; 3]; n],
+            noise,
+            rows: Vec::with_capacity(n),
+            step_index: 0,
+            tracks,
+            model,
+            controller,
+        };
+        for i in 0..n {
+            let r = swarm.reference(i, 0.0);
+            let s = VehicleState::hover_at(&swarm.model, [r.n, r.e, r.d]);
+            swarm.states.push(s);
+        }
+        Ok(swarm)
+    }
+
+    /// Current time, s (exactly `step / steps_per_second`, no accumulated rounding).
+    pub fn time(&self) -> f64 {
+        self.step_index as f64 / self.steps_per_second as f64
+    }
+
+    /// Integration step, s.
+    pub fn step_s(&self) -> f64 {
+        self.step_s
+    }
+
+    /// Steps between log rows.
+    pub fn steps_per_log(&self) -> u32 {
+        self.steps_per_log
+    }
+
+    /// Vehicle states.
+    pub fn states(&self) -> &[VehicleState] {
+        &self.states
+    }
+
+    /// Mutable vehicle states (to start a test from a perturbed state).
+    pub fn states_mut(&mut self) -> &mut [VehicleState] {
+        &mut self.states
+    }
+
+    /// The controller outputs of the latest step, per vehicle.
+    pub fn commands(&self) -> &[ControlOutput] {
+        &self.commands
+    }
+
+    /// The vehicle model in use.
+    pub fn model(&self) -> &VehicleModel {
+        &self.model
+    }
+
+    /// Vehicle `i`'s position reference at `t` (NED).
+    pub fn reference(&mut self, i: usize, t: f64) -> PositionRef {
+        let p = self.tracks[i].at(t, &mut self.cursors[i]);
+        let [n0, e0] = self.slots[i];
+        PositionRef {
+            n: n0 + p.dn,
+            e: e0 + p.de,
+            d: -p.h,
+        }
+    }
+
+    /// Advances every vehicle by one step. When the step starts on a log instant, returns the
+    /// rows logged at that instant (one per vehicle, in index order).
+    pub fn step<W: WindField + ?Sized>(&mut self, wind: &W) -> Option<&[FlightLogRow]> {
+        let logged = self.prepare(wind);
+        self.integrate(wind);
+        if logged { Some(&self.rows) } else { None }
+    }
+
+    /// Runs until `duration_s` and hands every log instant's rows (t = 0 to `duration_s`
+    /// inclusive) to `sink`. Stops with an error on a non-finite state or, with `bounds`, a
+    /// vehicle leaving the domain.
+    pub fn fly<W: WindField + ?Sized>(
+        &mut self,
+        wind: &W,
+        duration_s: f64,
+        bounds: Option<&Bounds>,
+        mut sink: impl FnMut(&[FlightLogRow]) -> std::io::Result<()>,
+    ) -> Result<(), FlightError> {
+        let interval = self.steps_per_log as f64 / self.steps_per_second as f64;
+        let samples = duration_s / interval;
+        if !(samples.is_finite() && samples >= 0.0 && (samples - samples.round()).abs() < 1e-6) {
+            return Err(FlightError::Duration {
+                duration_s,
+                interval_s: interval,
+            });
+        }
+        let total = samples.round() as u64 * self.steps_per_log as u64;
+        while self.step_index <= total {
+            let logged = self.prepare(wind);
+            if logged {
+                self.check(bounds)?;
+                sink(&self.rows)?;
+            }
+            if self.step_index == total {
+                break;
+            }
+            self.integrate(wind);
+        }
+        Ok(())
+    }
+
+    fn check(&self, bounds: Option<&Bounds>) -> Result<(), FlightError> {
+        let t = self.time();
+        for (uas, (s, w)) in self.states.iter().zip(&self.winds).enumerate() {
+            if !s.is_finite() || !w.iter().all(|x| x.is_finite()) {
+                return Err(FlightError::NonFinite { uas, t, wind: *w });
+            }
+            if let Some(b) = bounds {
+                let (n, e, h) = (s.pos[0], s.pos[1], -s.pos[2]);
+                if !b.contains(n, e, h) {
+                    return Err(FlightError::LeftDomain { uas, t, n, e, h });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Reference, wind and control for every vehicle at the current time; fills the log rows
+    /// when this is a log instant and says so.
+    fn prepare<W: WindField + ?Sized>(&mut self, wind: &W) -> bool {
+        let t = self.time();
+        let logged = self.step_index % self.steps_per_log as u64 == 0;
+        if logged {
+            self.rows.clear();
+        }
+        for i in 0..self.states.len() {
+            let r = self.reference(i, t);
+            let state = self.states[i];
+            self.winds[i] = wind.wind_at_ned(state.pos, t).to_array();
+            self.commands[i] =
+                self.controller
+                    .update(&self.model, &mut self.memory[i], &state, &r, self.step_s);
+            if logged {
+                let row = self.row(i, t, &r);
+                self.rows.push(row);
+            }
+        }
+        logged
+    }
+
+    fn integrate<W: WindField + ?Sized>(&mut self, wind: &W) {
+        let t = self.time();
+        let h = self.step_s;
+        for i in 0..self.states.len() {
+            let wind_at = |p: &[f64; 3], ts: f64| wind.wind_at_ned(*p, ts).to_array();
+            self.states[i] = rk4_step(
+                &self.model,
+                &self.states[i],
+                &self.commands[i].rotor_cmd,
+                t,
+                h,
+                self.winds[i],
+                self.sampling,
+                wind_at,
+            );
+        }
+        self.step_index += 1;
+    }
+
+    /// The log row of vehicle `i` at this instant: its state (plus navigation error), dv/dt
+    /// from the dynamics, the thrust command, reference and true wind.
+    fn row(&mut self, i: usize, t: f64, r: &PositionRef) -> FlightLogRow {
+        let s = &self.states[i];
+        let wind = self.winds[i];
+        let acc = self
+            .model
+            .derivative(s, &self.commands[i].rotor_cmd, wind)
+            .vel;
+        let mut row = FlightLogRow {
+            t: (self.step_index / self.steps_per_log as u64) as f64
+                / (self.steps_per_second / self.steps_per_log) as f64,
+            uas: i as u32,
+            pos: s.pos,
+            vel: s.vel,
+            acc,
+            thrust_cmd: self.commands[i].thrust_cmd,
+            euler: s.euler,
+            pos_ref: [r.n, r.e, r.d],
+            wind: WindNed::from_array(wind),
+        };
+        if let Some(src) = self.noise.get_mut(i) {
+            let err = src.sample();
+            let add = |a: [f64; 3], b: [f64; 3]| [a[0] + b[0], a[1] + b[1], a[2] + b[2]];
+            row.pos = add(row.pos, err.pos);
+            row.vel = add(row.vel, err.vel);
+            row.acc = add(row.acc, err.acc);
+            row.euler = err.add_euler(row.euler);
+        }
+        debug_assert!((row.t - t).abs() <= 1e-9 * t.max(1.0));
+        row
+    }
+}

@@ -1,0 +1,236 @@
+//! The paper's quadrotor (Section 3) written in NED: rigid-body state, rotor allocation,
+//! motor lag, quadratic drag and the fixed-step RK4 integrator.
+//!
+//! The paper prints its equations with z up; here gravity is `+m g` on the down axis, thrust
+//! acts along `-z_body` (body frame forward-right-down) and the 3-2-1 Euler angles are the
+//! aerospace ones in NED, so a vehicle accelerating north pitches nose down (`theta < 0`).
+//! Every airframe constant comes from [`AirframeParams`]; nothing is redefined here.
+
+mod allocation;
+mod dynamics;
+
+pub use allocation::Allocation;
+pub use dynamics::{Derivative, rotation_ned_from_body};
+
+use estimator_core::AirframeParams;
+
+/// Why an airframe cannot be flown.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum VehicleError {
+    /// A constant that must be positive and finite is not.
+    #[error("airframe parameter `{field}` = {value} must be positive and finite")]
+    NotPositive {
+        /// Field name of [`AirframeParams`].
+        field: &'static str,
+        /// The offending value.
+        value: f64,
+    },
+    /// The rotor speed limits are not an interval `0 <= omega_min < omega_max`.
+    #[error(
+        "airframe rotor-speed limits omega_min = {min}, omega_max = {max}: expected 0 <= omega_min < omega_max"
+    )]
+    RotorLimits {
+        /// `omega_min`, rad/s.
+        min: f64,
+        /// `omega_max`, rad/s.
+        max: f64,
+    },
+    /// The thrust/torque allocation matrix A has no inverse.
+    #[error(
+        "airframe allocation matrix is singular (check arm_length, k_moment_ratio, spin = {spin:?})"
+    )]
+    SingularAllocation {
+        /// The rotor spin signs that were given.
+        spin: [f64; 4],
+    },
+    /// Hover needs more rotor speed than `omega_max` allows.
+    #[error("hover needs {hover} rad/s per rotor but omega_max is {max} rad/s")]
+    CannotHover {
+        /// sqrt(m g / (4 k_T)), rad/s.
+        hover: f64,
+        /// `omega_max`, rad/s.
+        max: f64,
+    },
+}
+
+/// A validated airframe with the quantities the integrator needs precomputed (plan once,
+/// step many): inverse inertia and the allocation matrix and its inverse.
+#[derive(Clone, Debug)]
+pub struct VehicleModel {
+    /// The constants this model was built from.
+    pub airframe: AirframeParams,
+    /// Thrust/torque allocation `A` and `A^-1` (paper Section 4, rotor allocation matrix).
+    pub allocation: Allocation,
+    inv_mass: f64,
+    inv_inertia: [f64; 3],
+    inv_motor_tau: f64,
+    /// `0.5 rho [Cd_xy, Cd_xy, Cd_z]`, so the drag force is `-drag_gain * |V_air| * V_air`.
+    drag_gain: [f64; 3],
+}
+
+impl VehicleModel {
+    /// Validates `airframe` and precomputes what every step needs.
+    pub fn new(airframe: AirframeParams) -> Result<Self, VehicleError> {
+        let positive = [
+            ("mass", airframe.mass),
+            ("inertia[0]", airframe.inertia[0]),
+            ("inertia[1]", airframe.inertia[1]),
+            ("inertia[2]", airframe.inertia[2]),
+            ("k_thrust", airframe.k_thrust),
+            ("k_moment_ratio", airframe.k_moment_ratio),
+            ("arm_length", airframe.arm_length),
+            ("motor_tau", airframe.motor_tau),
+            ("gravity", airframe.gravity),
+        ];
+        for (field, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(VehicleError::NotPositive { field, value });
+            }
+        }
+        for (field, value) in [
+            ("air_density", airframe.air_density),
+            ("cd_xy", airframe.cd_xy),
+            ("cd_z", airframe.cd_z),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(VehicleError::NotPositive { field, value });
+            }
+        }
+        let (min, max) = (airframe.omega_min, airframe.omega_max);
+        if !(min.is_finite() && max.is_finite() && 0.0 <= min && min < max) {
+            return Err(VehicleError::RotorLimits { min, max });
+        }
+        let hover = airframe.hover_omega();
+        if hover > max {
+            return Err(VehicleError::CannotHover { hover, max });
+        }
+        let allocation = Allocation::new(&airframe)?;
+        let half_rho = 0.5 * airframe.air_density;
+        Ok(Self {
+            allocation,
+            inv_mass: 1.0 / airframe.mass,
+            inv_inertia: airframe.inertia.map(|j| 1.0 / j),
+            inv_motor_tau: 1.0 / airframe.motor_tau,
+            drag_gain: [
+                half_rho * airframe.cd_xy,
+                half_rho * airframe.cd_xy,
+                half_rho * airframe.cd_z,
+            ],
+            airframe,
+        })
+    }
+
+    /// The paper's vehicle.
+    pub fn paper() -> Self {
+        // The paper's constants are valid by construction; a failure here is a bug in them.
+        Self::new(AirframeParams::PAPER).expect("AirframeParams::PAPER is a valid airframe")
+    }
+
+    /// Rotor speed command for a desired rotor thrust: `sqrt(max(f, 0) / k_T)`, saturated to
+    /// `[omega_min, omega_max]` (paper Section 3, motor dynamics).
+    #[inline]
+    pub fn rotor_speed_for_thrust(&self, thrust: f64) -> f64 {
+        let a = &self.airframe;
+        (thrust.max(0.0) / a.k_thrust)
+            .sqrt()
+            .clamp(a.omega_min, a.omega_max)
+    }
+}
+
+/// The state of one vehicle: the paper's 12 rigid-body states plus the four rotor speeds
+/// that the motor lag makes states too.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct VehicleState {
+    /// Position (north, east, down), m. Height above ground is `-pos[2]`.
+    pub pos: [f64; 3],
+    /// Velocity in NED, m/s.
+    pub vel: [f64; 3],
+    /// 3-2-1 Euler angles (roll phi, pitch theta, yaw psi), rad.
+    pub euler: [f64; 3],
+    /// Body angular rates (p, q, r) in the forward-right-down body frame, rad/s.
+    pub rate: [f64; 3],
+    /// Rotor speeds omega_1..4, rad/s.
+    pub rotor: [f64; 4],
+}
+
+impl VehicleState {
+    /// At rest and level at `pos`, every rotor at hover speed: the trim a mission starts from.
+    pub fn hover_at(model: &VehicleModel, pos: [f64; 3]) -> Self {
+        Self {
+            pos,
+            rotor: [model.airframe.hover_omega(); 4],
+            ..Self::default()
+        }
+    }
+
+    /// True when every component is finite.
+    pub fn is_finite(&self) -> bool {
+        self.pos
+            .iter()
+            .chain(&self.vel)
+            .chain(&self.euler)
+            .chain(&self.rate)
+            .chain(&self.rotor)
+            .all(|x| x.is_finite())
+    }
+
+    /// `self + h * d`, the RK4 stage update.
+    #[inline]
+    fn advanced(&self, d: &Derivative, h: f64) -> Self {
+        let add3 =
+            |x: [f64; 3], dx: [f64; 3]| [x[0] + h * dx[0], x[1] + h * dx[1], x[2] + h * dx[2]];
+        Self {
+            pos: add3(self.pos, d.pos),
+            vel: add3(self.vel, d.vel),
+            euler: add3(self.euler, d.euler),
+            rate: add3(self.rate, d.rate),
+            rotor: core::array::from_fn(|i| self.rotor[i] + h * d.rotor[i]),
+        }
+    }
+}
+
+/// How often the wind is sampled inside one integration step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WindSampling {
+    /// Once, at the start of the step, held over its four RK4 stages (zero-order hold, like
+    /// the controller). Over 2 ms a vehicle moves a few centimetres against a turbulence grid
+    /// of metres, so the held wind differs from the stage wind by far less than the
+    /// atmosphere's own interpolation error; see `tests/flight_wind_sampling.rs`.
+    #[default]
+    PerStep,
+    /// At every RK4 stage's position and time (four samples per step).
+    PerStage,
+}
+
+/// Advances `state` by one RK4 step of `h` seconds from time `t`, holding `rotor_cmd`
+/// (zero-order hold of the controller output). `wind_at(state, t)` gives the wind; in
+/// [`WindSampling::PerStep`] mode `wind0` (the wind at `state`, `t`) is used for every stage.
+#[inline]
+pub fn rk4_step(
+    model: &VehicleModel,
+    state: &VehicleState,
+    rotor_cmd: &[f64; 4],
+    t: f64,
+    h: f64,
+    wind0: [f64; 3],
+    sampling: WindSampling,
+    wind_at: impl Fn(&[f64; 3], f64) -> [f64; 3],
+) -> VehicleState {
+    let wind = |s: &VehicleState, ts: f64| match sampling {
+        WindSampling::PerStep => wind0,
+        WindSampling::PerStage => wind_at(&s.pos, ts),
+    };
+    let k1 = model.derivative(state, rotor_cmd, wind0);
+    let s2 = state.advanced(&k1, 0.5 * h);
+    let k2 = model.derivative(&s2, rotor_cmd, wind(&s2, t + 0.5 * h));
+    let s3 = state.advanced(&k2, 0.5 * h);
+    let k3 = model.derivative(&s3, rotor_cmd, wind(&s3, t + 0.5 * h));
+    let s4 = state.advanced(&k3, h);
+    let k4 = model.derivative(&s4, rotor_cmd, wind(&s4, t + h));
+    let sum = Derivative::rk4_combination(&k1, &k2, &k3, &k4);
+    state.advanced(&sum, h / 6.0)
+}
+
+#[cfg(test)]
+mod tests;
