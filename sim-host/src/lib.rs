@@ -7,6 +7,8 @@
 
 pub mod atmosphere;
 pub mod control;
+pub mod dataset;
+pub mod flight;
 pub mod flight_config;
 pub mod flightlog;
 pub mod mission;

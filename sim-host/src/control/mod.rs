@@ -90,7 +90,7 @@ impl Controller {
             a_pid[i] =
                 p.kp_xy[i] * e_xy[i] + p.ki_xy[i] * mem.int_xy[i] - p.kd_xy[i] * state.vel[i];
         }
-        let a_norm = a_pid[0].hypot(a_pid[1]);
+        let a_norm = (a_pid[0] * a_pid[0] + a_pid[1] * a_pid[1]).sqrt();
         let mut a_xy = a_pid;
         if a_norm > self.a_xy_max {
             let scale = self.a_xy_max / a_norm;
@@ -121,8 +121,8 @@ impl Controller {
         // R_zyx is (s_theta c_phi, -s_phi, c_theta c_phi).
         let zb = [-a_xy[0], -a_xy[1], g + a_up];
         let zn = (zb[0] * zb[0] + zb[1] * zb[1] + zb[2] * zb[2]).sqrt();
-        let roll_des = (-zb[1] / zn).clamp(-1.0, 1.0).asin();
-        let pitch_des = zb[0].atan2(zb[2]);
+        let roll_des = libm::asin((-zb[1] / zn).clamp(-1.0, 1.0));
+        let pitch_des = libm::atan2(zb[0], zb[2]);
         let yaw_des = 0.0;
 
         // Attitude PD with torque limits.
@@ -138,7 +138,7 @@ impl Controller {
 
         // Collective thrust; z_b,z of the paper (the body thrust axis' vertical part) is
         // cos(phi) cos(theta) in NED.
-        let tilt_cos = state.euler[0].cos() * state.euler[1].cos();
+        let tilt_cos = libm::cos(state.euler[0]) * libm::cos(state.euler[1]);
         let thrust_cmd = m * (g + a_up) / tilt_cos.max(p.min_tilt_cos);
 
         let wrench = [thrust_cmd, torque_cmd[0], torque_cmd[1], torque_cmd[2]];

@@ -41,9 +41,9 @@ impl Derivative {
 /// exactly as printed; row-major.
 #[inline]
 pub fn rotation_ned_from_body(euler: &[f64; 3]) -> [[f64; 3]; 3] {
-    let (sf, cf) = euler[0].sin_cos();
-    let (st, ct) = euler[1].sin_cos();
-    let (sp, cp) = euler[2].sin_cos();
+    let (sf, cf) = libm::sincos(euler[0]);
+    let (st, ct) = libm::sincos(euler[1]);
+    let (sp, cp) = libm::sincos(euler[2]);
     [
         [ct * cp, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
         [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
@@ -70,9 +70,9 @@ impl VehicleModel {
         let [thrust, tau_x, tau_y, tau_z] = self.allocation.wrench(&forces);
 
         // Translation: m dv/dt = -T z_b + F_drag + m g e_down, z_b the body z axis in NED.
-        let (sf, cf) = state.euler[0].sin_cos();
-        let (st, ct) = state.euler[1].sin_cos();
-        let (sp, cp) = state.euler[2].sin_cos();
+        let (sf, cf) = libm::sincos(state.euler[0]);
+        let (st, ct) = libm::sincos(state.euler[1]);
+        let (sp, cp) = libm::sincos(state.euler[2]);
         let z_body = [cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf];
         let v_air = [
             state.vel[0] - wind[0],

@@ -1,0 +1,313 @@
+//! Training and test datasets (paper Section 5.2): many wind realizations across regimes, each
+//! flown by the same swarm, one flight log per realization, a manifest of the drawn wind
+//! parameters and seeds, and the histogram of U_N, U_E, U_D over the set (paper Figure 4).
+//!
+//! Realization `r` of a set seeded `seed` uses seed `seed + r` and regime `regimes[r % n]`,
+//! so it is exactly the flight `sim-host fly --seed <seed + r> --regime <regime>` gives.
+//! Realizations run in parallel (rayon); each depends only on its own seed, so the files are
+//! the same bytes whatever the thread count.
+
+mod histogram;
+
+pub use histogram::write_wind_histogram;
+
+use crate::atmosphere::WindField;
+use crate::flight::{FlightPlan, FlightSummary, RunError, WindStats, fly_to_csv};
+use crate::flightlog::COLUMNS;
+use crate::mission::Bounds;
+use crate::output::write_atomic;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::fmt::Display;
+use std::path::{Path, PathBuf};
+
+/// The wind of one realization and what to record about it.
+pub struct Realization<F, P> {
+    /// The field the swarm flies through.
+    pub field: F,
+    /// The drawn parameters, recorded in the manifest.
+    pub params: P,
+    /// The field's domain, if it has one.
+    pub bounds: Option<Bounds>,
+}
+
+/// Makes the wind field of a realization from its regime and seed.
+pub trait RealizationSource: Sync {
+    /// The wind regime type (e.g. low / moderate / high).
+    type Regime: Copy + Send + Sync + Display;
+    /// The wind field.
+    type Field: WindField;
+    /// The drawn parameters, as they go into the manifest.
+    type Params: Serialize + Send;
+    /// Draws and builds the realization; the error message says what failed.
+    fn realize(
+        &self,
+        regime: Self::Regime,
+        seed: u64,
+    ) -> Result<Realization<Self::Field, Self::Params>, String>;
+}
+
+/// Why a dataset was not written.
+#[derive(Debug, thiserror::Error)]
+pub enum DatasetError {
+    /// The request itself is unusable.
+    #[error("{0}")]
+    Spec(String),
+    /// A file or directory could not be written.
+    #[error("writing {path}: {source}")]
+    Io {
+        /// The path.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// Building a realization's wind failed.
+    #[error("realization {index} (seed {seed}, regime {regime}): {message}")]
+    Realization {
+        /// Realization index.
+        index: usize,
+        /// Its seed.
+        seed: u64,
+        /// Its regime.
+        regime: String,
+        /// What failed.
+        message: String,
+    },
+    /// Flying a realization failed.
+    #[error("realization {index} (seed {seed}): {source}")]
+    Flight {
+        /// Realization index.
+        index: usize,
+        /// Its seed.
+        seed: u64,
+        /// The flight error.
+        source: RunError,
+    },
+    /// The histogram could not be drawn.
+    #[error("drawing {path}: {message}")]
+    Figure {
+        /// The figure file.
+        path: String,
+        /// What failed.
+        message: String,
+    },
+}
+
+/// What to generate.
+pub struct DatasetSpec<R> {
+    /// Regimes, used round-robin over realizations.
+    pub regimes: Vec<R>,
+    /// Number of realizations (the paper: 75).
+    pub realizations: usize,
+    /// Base seed; realization r uses `seed + r`.
+    pub seed: u64,
+    /// What every realization flies.
+    pub plan: FlightPlan,
+    /// Output directory (created if missing).
+    pub out_dir: PathBuf,
+}
+
+/// One realization in the manifest.
+#[derive(Debug, Serialize)]
+pub struct FlightEntry<P> {
+    /// Realization index.
+    pub index: usize,
+    /// Flight-log file, relative to the manifest.
+    pub file: String,
+    /// Its seed (wind draw, turbulence and sensor noise all derive from it).
+    pub seed: u64,
+    /// Its regime.
+    pub regime: String,
+    /// The drawn wind parameters.
+    pub wind_params: P,
+    /// Rows, vehicles, wind statistics, tracking errors.
+    pub summary: FlightSummary,
+}
+
+/// The dataset's `manifest.json`.
+#[derive(Debug, Serialize)]
+pub struct Manifest<P> {
+    /// Always `"windswarm-dataset"`.
+    pub format: &'static str,
+    /// Manifest schema version.
+    pub version: u32,
+    /// Base seed.
+    pub seed: u64,
+    /// How realization seeds and regimes are assigned.
+    pub seed_rule: &'static str,
+    /// Regime names in round-robin order.
+    pub regimes: Vec<String>,
+    /// What every realization flew.
+    pub plan: FlightPlan,
+    /// Flight-log columns.
+    pub columns: [&'static str; 21],
+    /// The realizations.
+    pub flights: Vec<FlightEntry<P>>,
+    /// Wind statistics over the whole set.
+    pub wind: WindStats,
+    /// Histogram figure, relative to the manifest.
+    pub histogram: String,
+}
+
+/// Name of the manifest file in the output directory.
+pub const MANIFEST: &str = "manifest.json";
+/// Name of the histogram figure in the output directory.
+pub const HISTOGRAM: &str = "wind_histogram.png";
+
+/// Flies every realization (in parallel), writes the logs, the histogram and, last, the
+/// manifest. `progress` is called once per finished realization.
+pub fn generate<S: RealizationSource>(
+    spec: DatasetSpec<S::Regime>,
+    source: &S,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Manifest<S::Params>, DatasetError> {
+    if spec.regimes.is_empty() {
+        return Err(DatasetError::Spec("no wind regimes given".into()));
+    }
+    if spec.realizations == 0 {
+        return Err(DatasetError::Spec(
+            "--realizations must be at least 1".into(),
+        ));
+    }
+    let dir = &spec.out_dir;
+    std::fs::create_dir_all(dir).map_err(|source| DatasetError::Io {
+        path: dir.display().to_string(),
+        source,
+    })?;
+    let digits = spec.realizations.saturating_sub(1).to_string().len().max(3);
+    let plan = &spec.plan;
+
+    let flights: Vec<FlightEntry<S::Params>> = (0..spec.realizations)
+        .into_par_iter()
+        .map(|index| {
+            let seed = spec.seed.wrapping_add(index as u64);
+            let regime = spec.regimes[index % spec.regimes.len()];
+            let r = source
+                .realize(regime, seed)
+                .map_err(|message| DatasetError::Realization {
+                    index,
+                    seed,
+                    regime: regime.to_string(),
+                    message,
+                })?;
+            let file = format!("flight_{index:0digits$}.csv");
+            let summary = fly_to_csv(
+                plan,
+                &r.field,
+                r.bounds.as_ref(),
+                seed,
+                &dir.join(&file),
+                true,
+            )
+            .map_err(|source| DatasetError::Flight {
+                index,
+                seed,
+                source,
+            })?;
+            progress();
+            Ok(FlightEntry {
+                index,
+                file,
+                seed,
+                regime: regime.to_string(),
+                wind_params: r.params,
+                summary,
+            })
+        })
+        .collect::<Result<_, DatasetError>>()?;
+
+    let mut samples =
+        Vec::with_capacity(flights.iter().map(|f| f.summary.wind_samples.len()).sum());
+    for f in &flights {
+        samples.extend_from_slice(&f.summary.wind_samples);
+    }
+    let histogram = dir.join(HISTOGRAM);
+    let title = format!(
+        "Wind at the UAS over {} realizations ({} samples)",
+        flights.len(),
+        samples.len()
+    );
+    write_wind_histogram(&histogram, &samples, &title).map_err(|message| DatasetError::Figure {
+        path: histogram.display().to_string(),
+        message,
+    })?;
+
+    let manifest = Manifest {
+        format: "windswarm-dataset",
+        version: 1,
+        seed: spec.seed,
+        seed_rule: "realization r: seed + r, regime regimes[r % len(regimes)]",
+        regimes: spec.regimes.iter().map(ToString::to_string).collect(),
+        plan: spec.plan.clone(),
+        columns: COLUMNS,
+        wind: overall(&flights),
+        flights,
+        histogram: HISTOGRAM.into(),
+    };
+    let path = dir.join(MANIFEST);
+    let json = serde_json::to_vec_pretty(&manifest).map_err(|e| DatasetError::Io {
+        path: path.display().to_string(),
+        source: std::io::Error::other(e),
+    })?;
+    write_atomic(&path, &json).map_err(|source| DatasetError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    Ok(manifest)
+}
+
+/// Wind statistics over all flights, combining their means and variances.
+fn overall<P>(flights: &[FlightEntry<P>]) -> WindStats {
+    let n: f64 = flights.iter().map(|f| f.summary.rows as f64).sum();
+    let mut s = WindStats {
+        mean: [0.0; 3],
+        std: [0.0; 3],
+        min: [f64::MAX; 3],
+        max: [f64::MIN; 3],
+    };
+    for i in 0..3 {
+        let mean = flights
+            .iter()
+            .map(|f| f.summary.rows as f64 * f.summary.wind.mean[i])
+            .sum::<f64>()
+            / n;
+        let second = flights
+            .iter()
+            .map(|f| {
+                f.summary.rows as f64
+                    * (f.summary.wind.std[i].powi(2) + f.summary.wind.mean[i].powi(2))
+            })
+            .sum::<f64>()
+            / n;
+        s.mean[i] = mean;
+        s.std[i] = (second - mean * mean).max(0.0).sqrt();
+        for f in flights {
+            s.min[i] = s.min[i].min(f.summary.wind.min[i]);
+            s.max[i] = s.max[i].max(f.summary.wind.max[i]);
+        }
+    }
+    s
+}
+
+/// Reads back the file names listed in a manifest (for tools that consume a dataset).
+pub fn manifest_files(path: &Path) -> Result<Vec<PathBuf>, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let v: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| format!("{}: not a dataset manifest: {e}", path.display()))?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let flights = v
+        .get("flights")
+        .and_then(|f| f.as_array())
+        .ok_or_else(|| format!("{}: no `flights` array", path.display()))?;
+    flights
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            f.get("file")
+                .and_then(|x| x.as_str())
+                .map(|name| dir.join(name))
+                .ok_or_else(|| format!("{}: flights[{i}] has no `file`", path.display()))
+        })
+        .collect()
+}

@@ -1,0 +1,181 @@
+//! One swarm flight, end to end: a plan (configuration, formation, mission) flown through a
+//! wind field into a flight-log CSV, with a summary of the wind the swarm met.
+
+use crate::atmosphere::WindField;
+use crate::flight_config::FlightConfig;
+use crate::flightlog::{FlightLogRow, FlightLogWriter};
+use crate::mission::{Bounds, Formation, Mission, MissionError};
+use crate::output::AtomicFile;
+use crate::swarm::{FlightError, Swarm};
+use serde::Serialize;
+use std::path::Path;
+
+/// Why a flight produced no log.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The mission or formation is invalid for this domain.
+    #[error(transparent)]
+    Mission(#[from] MissionError),
+    /// The flight itself failed.
+    #[error(transparent)]
+    Flight(#[from] FlightError),
+    /// The output file could not be written.
+    #[error("writing {path}: {source}")]
+    Output {
+        /// The output file.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+}
+
+/// What to fly: configuration, formation and mission.
+#[derive(Clone, Debug, Serialize)]
+pub struct FlightPlan {
+    /// Airframe, gains, step, noise.
+    pub config: FlightConfig,
+    /// Where the vehicles are.
+    pub formation: Formation,
+    /// What their references do.
+    pub mission: Mission,
+    /// Where the mission came from (a file name or "paper profile"), for error messages.
+    pub mission_source: String,
+}
+
+impl FlightPlan {
+    /// The paper's flight for `formation`: default configuration and profiling mission.
+    pub fn paper(formation: Formation) -> Self {
+        Self {
+            config: FlightConfig::default(),
+            formation,
+            mission: Mission::paper(),
+            mission_source: "paper profile".into(),
+        }
+    }
+}
+
+/// Summary statistics of the true wind at the logged samples, (U_N, U_E, U_D) in m/s.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct WindStats {
+    /// Mean per component.
+    pub mean: [f64; 3],
+    /// Standard deviation per component.
+    pub std: [f64; 3],
+    /// Minimum per component.
+    pub min: [f64; 3],
+    /// Maximum per component.
+    pub max: [f64; 3],
+}
+
+/// What a finished flight reports.
+#[derive(Clone, Debug, Serialize)]
+pub struct FlightSummary {
+    /// Rows written.
+    pub rows: usize,
+    /// Vehicles flown.
+    pub vehicles: usize,
+    /// The true wind the swarm met.
+    pub wind: WindStats,
+    /// Largest horizontal distance from the reference over the flight (as logged), m.
+    pub max_horizontal_error_m: f64,
+    /// Largest height distance from the reference over the flight (as logged), m.
+    pub max_height_error_m: f64,
+    /// Every logged wind sample, when asked for (for the dataset histogram).
+    #[serde(skip)]
+    pub wind_samples: Vec<[f32; 3]>,
+}
+
+#[derive(Default)]
+struct Accumulator {
+    n: usize,
+    sum: [f64; 3],
+    sum2: [f64; 3],
+    min: [f64; 3],
+    max: [f64; 3],
+    err_xy: f64,
+    err_h: f64,
+    keep: bool,
+    samples: Vec<[f32; 3]>,
+}
+
+impl Accumulator {
+    fn add(&mut self, r: &FlightLogRow) {
+        let w = r.wind.to_array();
+        if self.n == 0 {
+            self.min = w;
+            self.max = w;
+        }
+        self.n += 1;
+        for i in 0..3 {
+            self.sum[i] += w[i];
+            self.sum2[i] += w[i] * w[i];
+            self.min[i] = self.min[i].min(w[i]);
+            self.max[i] = self.max[i].max(w[i]);
+        }
+        let dn = r.pos[0] - r.pos_ref[0];
+        let de = r.pos[1] - r.pos_ref[1];
+        self.err_xy = self.err_xy.max((dn * dn + de * de).sqrt());
+        self.err_h = self.err_h.max((r.pos[2] - r.pos_ref[2]).abs());
+        if self.keep {
+            self.samples.push(w.map(|x| x as f32));
+        }
+    }
+
+    fn stats(&self) -> WindStats {
+        let n = self.n.max(1) as f64;
+        let mean = self.sum.map(|s| s / n);
+        let std = core::array::from_fn(|i| (self.sum2[i] / n - mean[i] * mean[i]).max(0.0).sqrt());
+        WindStats {
+            mean,
+            std,
+            min: self.min,
+            max: self.max,
+        }
+    }
+}
+
+/// Flies `plan` through `wind` and writes the log to `out` (atomically: nothing appears
+/// unless the whole flight succeeded). `bounds` is the wind field's domain, checked for the
+/// mission before the flight and for every vehicle at every log instant. `seed` seeds the
+/// sensor noise. With `keep_wind_samples`, the summary holds every logged wind sample.
+pub fn fly_to_csv<W: WindField + ?Sized>(
+    plan: &FlightPlan,
+    wind: &W,
+    bounds: Option<&Bounds>,
+    seed: u64,
+    out: &Path,
+    keep_wind_samples: bool,
+) -> Result<FlightSummary, RunError> {
+    let tracks = plan
+        .mission
+        .tracks(&plan.formation, bounds, &plan.mission_source)?;
+    let mut swarm = Swarm::new(&plan.config, &plan.formation, tracks, seed)?;
+    let io = |source| RunError::Output {
+        path: out.display().to_string(),
+        source,
+    };
+    let file = AtomicFile::create(out).map_err(io)?;
+    let mut writer = FlightLogWriter::new(file).map_err(io)?;
+    let mut acc = Accumulator {
+        keep: keep_wind_samples,
+        ..Accumulator::default()
+    };
+    swarm
+        .fly(wind, plan.mission.duration_s, bounds, |rows| {
+            rows.iter().for_each(|r| acc.add(r));
+            writer.write_rows(rows)
+        })
+        .map_err(|e| match e {
+            FlightError::Sink(source) => io(source),
+            e => e.into(),
+        })?;
+    writer.finish().map_err(io)?.commit().map_err(io)?;
+    Ok(FlightSummary {
+        rows: acc.n,
+        vehicles: plan.formation.len(),
+        wind: acc.stats(),
+        max_horizontal_error_m: acc.err_xy,
+        max_height_error_m: acc.err_h,
+        wind_samples: acc.samples,
+    })
+}

@@ -1,0 +1,163 @@
+//! Dataset generation: files, manifest, histogram, and identical bytes with 1 and 2 threads.
+
+use serde::Serialize;
+use sim_host::atmosphere::{WindField, WindNed};
+use sim_host::dataset::{
+    DatasetSpec, HISTOGRAM, MANIFEST, Realization, RealizationSource, generate, manifest_files,
+};
+use sim_host::flight::FlightPlan;
+use sim_host::flightlog::FlightLog;
+use sim_host::mission::{Bounds, Formation, FormationPreset, Mission};
+use sim_host::sensors::NoiseMode;
+use std::fmt;
+use std::path::Path;
+
+#[derive(Clone, Copy)]
+struct Strength(f64);
+
+impl fmt::Display for Strength {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "x{}", self.0)
+    }
+}
+
+/// A seeded, sheared and rippled test wind standing in for the atmosphere.
+#[derive(Clone, Copy, Debug, Serialize)]
+struct Ripples {
+    speed: f64,
+    direction: f64,
+    phase: f64,
+}
+
+impl WindField for Ripples {
+    fn wind_at(&self, north: f64, east: f64, height: f64, t: f64) -> WindNed<f64> {
+        let u = self.speed * (height.max(1.0) / 10.0).powf(0.2);
+        let ripple = (0.1 * north + 0.07 * east + 0.3 * t + self.phase).sin();
+        WindNed::new(
+            u * self.direction.cos() + ripple,
+            u * self.direction.sin(),
+            0.3 * ripple,
+        )
+    }
+}
+
+struct Source;
+
+impl RealizationSource for Source {
+    type Regime = Strength;
+    type Field = Ripples;
+    type Params = Ripples;
+
+    fn realize(
+        &self,
+        regime: Strength,
+        seed: u64,
+    ) -> Result<Realization<Ripples, Ripples>, String> {
+        let u = |k: u64| (sim_host::seed::derive(seed, k) >> 11) as f64 / (1u64 << 53) as f64;
+        let field = Ripples {
+            speed: regime.0 * (1.0 + u(1)),
+            direction: 6.283 * u(2),
+            phase: 6.283 * u(3),
+        };
+        let bounds = Bounds {
+            north: [-105.0, 105.0],
+            east: [-105.0, 105.0],
+            height: [-5.0, 1010.0],
+        };
+        Ok(Realization {
+            field,
+            params: field,
+            bounds: Some(bounds),
+        })
+    }
+}
+
+fn spec(dir: &Path) -> DatasetSpec<Strength> {
+    let mut plan = FlightPlan::paper(Formation::preset(FormationPreset::Cross5));
+    plan.mission = Mission {
+        duration_s: 30.0,
+        ..Mission::paper()
+    };
+    plan.config.noise_mode = NoiseMode::Typical;
+    DatasetSpec {
+        regimes: vec![Strength(2.0), Strength(5.0)],
+        realizations: 5,
+        seed: 1000,
+        plan,
+        out_dir: dir.to_path_buf(),
+    }
+}
+
+fn run_with_threads(threads: usize, dir: &Path) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| generate(spec(dir), &Source, &|| ()))
+        .unwrap();
+}
+
+#[test]
+fn same_bytes_with_one_and_two_threads() {
+    let a = tempfile::tempdir().unwrap();
+    let b = tempfile::tempdir().unwrap();
+    run_with_threads(1, a.path());
+    run_with_threads(2, b.path());
+    let mut names: Vec<_> = std::fs::read_dir(a.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    names.sort();
+    assert_eq!(names.len(), 5 + 2, "{names:?}");
+    for name in names {
+        let x = std::fs::read(a.path().join(&name)).unwrap();
+        let y = std::fs::read(b.path().join(&name)).unwrap();
+        assert!(x == y, "{name:?} differs between 1 and 2 threads");
+    }
+}
+
+#[test]
+fn manifest_lists_flights_with_seeds_regimes_and_parameters() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = generate(spec(dir.path()), &Source, &|| ()).unwrap();
+    assert_eq!(m.flights.len(), 5);
+    assert!(dir.path().join(HISTOGRAM).is_file());
+    let files = manifest_files(&dir.path().join(MANIFEST)).unwrap();
+    for (i, (f, path)) in m.flights.iter().zip(&files).enumerate() {
+        assert_eq!(f.seed, 1000 + i as u64);
+        assert_eq!(f.regime, if i % 2 == 0 { "x2" } else { "x5" });
+        let log = FlightLog::read(path).unwrap();
+        assert_eq!(log.rows.len(), 5 * 301);
+        assert_eq!(f.summary.rows, log.rows.len());
+        assert_eq!(log.vehicles(), vec![0, 1, 2, 3, 4]);
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join(MANIFEST)).unwrap()).unwrap();
+    assert_eq!(
+        json["flights"][3]["wind_params"]["speed"],
+        m.flights[3].wind_params.speed
+    );
+    assert_eq!(json["plan"]["formation"]["name"], "cross5");
+    assert_eq!(json["plan"]["config"]["noise_mode"], "typical");
+    // No temporary files remain.
+    assert!(std::fs::read_dir(dir.path()).unwrap().all(|e| {
+        !e.unwrap()
+            .file_name()
+            .to_string_lossy()
+            .ends_with(".partial")
+    }));
+}
+
+#[test]
+fn a_flight_outside_the_domain_fails_and_leaves_no_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut s = spec(dir.path());
+    s.plan.formation = Formation {
+        name: "far".into(),
+        slots: vec![[0.0, 120.0]],
+    };
+    let e = generate(s, &Source, &|| ()).unwrap_err().to_string();
+    assert!(e.contains("outside the wind domain"), "{e}");
+    assert!(!dir.path().join(MANIFEST).exists());
+    assert!(std::fs::read_dir(dir.path()).unwrap().next().is_none());
+}
