@@ -1,12 +1,13 @@
 //! One swarm flight, end to end: a plan (configuration, formation, mission) flown through a
 //! wind field into a flight-log CSV, with a summary of the wind the swarm met.
 
+use crate::atmosphere::Domain;
 use crate::atmosphere::WindField;
 use crate::flight_config::FlightConfig;
 use crate::flightlog::{FlightLogRow, FlightLogWriter};
-use crate::mission::{Bounds, Formation, Mission, MissionError};
+use crate::mission::{Formation, Mission, MissionError};
 use crate::output::AtomicFile;
-use crate::swarm::{FlightError, Swarm};
+use crate::swarm::{FlightError, FlightReport, Swarm};
 use serde::Serialize;
 use std::path::Path;
 
@@ -80,6 +81,10 @@ pub struct FlightSummary {
     pub max_horizontal_error_m: f64,
     /// Largest height distance from the reference over the flight (as logged), m.
     pub max_height_error_m: f64,
+    /// Domain exits and lateral-limit statistics.
+    pub report: FlightReport,
+    /// Lowest height of any vehicle over the flight (as logged), m.
+    pub min_height_m: f64,
     /// Every logged wind sample, when asked for (for the dataset histogram).
     #[serde(skip)]
     pub wind_samples: Vec<[f32; 3]>,
@@ -94,6 +99,7 @@ struct Accumulator {
     max: [f64; 3],
     err_xy: f64,
     err_h: f64,
+    min_h: f64,
     keep: bool,
     samples: Vec<[f32; 3]>,
 }
@@ -104,7 +110,9 @@ impl Accumulator {
         if self.n == 0 {
             self.min = w;
             self.max = w;
+            self.min_h = f64::MAX;
         }
+        self.min_h = self.min_h.min(-r.pos[2]);
         self.n += 1;
         for i in 0..3 {
             self.sum[i] += w[i];
@@ -141,7 +149,7 @@ impl Accumulator {
 pub fn fly_to_csv<W: WindField + ?Sized>(
     plan: &FlightPlan,
     wind: &W,
-    bounds: Option<&Bounds>,
+    bounds: Option<&Domain>,
     seed: u64,
     out: &Path,
     keep_wind_samples: bool,
@@ -160,7 +168,7 @@ pub fn fly_to_csv<W: WindField + ?Sized>(
         keep: keep_wind_samples,
         ..Accumulator::default()
     };
-    swarm
+    let report = swarm
         .fly(wind, plan.mission.duration_s, bounds, |rows| {
             rows.iter().for_each(|r| acc.add(r));
             writer.write_rows(rows)
@@ -176,6 +184,8 @@ pub fn fly_to_csv<W: WindField + ?Sized>(
         wind: acc.stats(),
         max_horizontal_error_m: acc.err_xy,
         max_height_error_m: acc.err_h,
+        min_height_m: acc.min_h,
+        report,
         wind_samples: acc.samples,
     })
 }

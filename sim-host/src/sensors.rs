@@ -24,6 +24,15 @@ pub enum NoiseMode {
     Typical,
 }
 
+impl std::fmt::Display for NoiseMode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::None => "none",
+            Self::Typical => "typical",
+        })
+    }
+}
+
 impl FromStr for NoiseMode {
     type Err = String;
 

@@ -4,11 +4,12 @@
 //! One step: for every vehicle, the reference at t, the wind at the vehicle, the controller
 //! update (zero-order hold over the step), a log row if t is a sample instant, then the RK4 step.
 
+use crate::atmosphere::Domain;
 use crate::atmosphere::WindField;
 use crate::control::{ControlOutput, Controller, ControllerState, PositionRef};
 use crate::flight_config::{ConfigError, FlightConfig};
 use crate::flightlog::FlightLogRow;
-use crate::mission::{Bounds, Formation, Track};
+use crate::mission::{Formation, Track};
 use crate::seed;
 use crate::sensors::{NavErrorSource, NoiseMode};
 use crate::vehicle::{VehicleModel, VehicleState, WindSampling, rk4_step};
@@ -49,23 +50,55 @@ pub enum FlightError {
         /// The wind it saw, m/s.
         wind: [f64; 3],
     },
-    /// A vehicle flew out of the wind field's domain.
-    #[error("uas {uas} left the wind domain at t = {t} s: (n, e, h) = ({n:.2}, {e:.2}, {h:.2}) m")]
-    LeftDomain {
+    /// A vehicle went more than [`GROUND_TOLERANCE_M`] below the ground: it would have crashed.
+    #[error("uas {uas} hit the ground at t = {t} s: height {h:.3} m")]
+    BelowGround {
         /// Vehicle.
         uas: usize,
         /// Time, s.
         t: f64,
-        /// North, m.
-        n: f64,
-        /// East, m.
-        e: f64,
         /// Height, m.
         h: f64,
     },
     /// The log sink failed (e.g. a write error).
     #[error("writing the flight log: {0}")]
     Sink(#[from] std::io::Error),
+}
+
+/// How far below the ground (height 0) a vehicle may sink before the flight counts as a crash, m.
+///
+/// The paper has no ground model: a vehicle holding its reference at h = 0 (the first 10 s of the
+/// profile) floats there, and vertical gusts move it by millimetres either way. The atmosphere
+/// holds its ground values below height 0, so such dips are flown as they are; only a real
+/// descent through the ground is an error.
+pub const GROUND_TOLERANCE_M: f64 = 0.5;
+
+/// The first time a vehicle was found outside the wind field's domain (blown off station by
+/// a wind stronger than it can hold against, or above the top).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct DomainExit {
+    /// Vehicle.
+    pub uas: usize,
+    /// Time, s.
+    pub t: f64,
+    /// North, m.
+    pub n: f64,
+    /// East, m.
+    pub e: f64,
+    /// Height, m.
+    pub h: f64,
+}
+
+/// What a finished flight reports besides its log.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct FlightReport {
+    /// Per vehicle, the first log instant it was outside the domain (beyond the horizontal
+    /// bounds the atmosphere is periodic, so the flight goes on; the log stays valid but the
+    /// vehicle is off station). Empty when every vehicle stayed inside.
+    pub domain_exits: Vec<DomainExit>,
+    /// Per vehicle, the fraction of controller updates with the lateral acceleration limit
+    /// active (the wind was near or beyond what the vehicle can hold against).
+    pub lateral_limited_fraction: Vec<f64>,
 }
 
 /// Vehicles, their controllers and references: data-oriented, one plain record per vehicle.
@@ -85,6 +118,8 @@ pub struct Swarm {
     winds: Vec<[f64; 3]>,
     noise: Vec<NavErrorSource>,
     rows: Vec<FlightLogRow>,
+    exits: Vec<Option<DomainExit>>,
+    lateral_limited: Vec<u64>,
     step_index: u64,
 }
 
@@ -133,6 +168,8 @@ impl Swarm {
             winds: vec![[0.0; 3]; n],
             noise,
             rows: Vec::with_capacity(n),
+            exits: vec![None; n],
+            lateral_limited: vec![0; n],
             step_index: 0,
             tracks,
             model,
@@ -201,15 +238,15 @@ impl Swarm {
     }
 
     /// Runs until `duration_s` and hands every log instant's rows (t = 0 to `duration_s`
-    /// inclusive) to `sink`. Stops with an error on a non-finite state or, with `bounds`, a
-    /// vehicle leaving the domain.
+    /// inclusive) to `sink`. Stops with an error on a non-finite state or a vehicle sinking
+    /// through the ground; records (in the report) vehicles found outside `bounds`.
     pub fn fly<W: WindField + ?Sized>(
         &mut self,
         wind: &W,
         duration_s: f64,
-        bounds: Option<&Bounds>,
+        bounds: Option<&Domain>,
         mut sink: impl FnMut(&[FlightLogRow]) -> std::io::Result<()>,
-    ) -> Result<(), FlightError> {
+    ) -> Result<FlightReport, FlightError> {
         let interval = self.steps_per_log as f64 / self.steps_per_second as f64;
         let samples = duration_s / interval;
         if !(samples.is_finite() && samples >= 0.0 && (samples - samples.round()).abs() < 1e-6) {
@@ -230,19 +267,37 @@ impl Swarm {
             }
             self.integrate(wind);
         }
-        Ok(())
+        Ok(self.report())
     }
 
-    fn check(&self, bounds: Option<&Bounds>) -> Result<(), FlightError> {
+    /// Domain exits and lateral-limit statistics so far.
+    pub fn report(&self) -> FlightReport {
+        let steps = self.step_index.max(1) as f64;
+        FlightReport {
+            domain_exits: self.exits.iter().flatten().copied().collect(),
+            lateral_limited_fraction: self
+                .lateral_limited
+                .iter()
+                .map(|&k| k as f64 / steps)
+                .collect(),
+        }
+    }
+
+    fn check(&mut self, bounds: Option<&Domain>) -> Result<(), FlightError> {
         let t = self.time();
-        for (uas, (s, w)) in self.states.iter().zip(&self.winds).enumerate() {
+        for uas in 0..self.states.len() {
+            let (s, w) = (&self.states[uas], &self.winds[uas]);
             if !s.is_finite() || !w.iter().all(|x| x.is_finite()) {
                 return Err(FlightError::NonFinite { uas, t, wind: *w });
             }
+            let (n, e, h) = (s.pos[0], s.pos[1], -s.pos[2]);
+            if h < -GROUND_TOLERANCE_M {
+                return Err(FlightError::BelowGround { uas, t, h });
+            }
             if let Some(b) = bounds {
-                let (n, e, h) = (s.pos[0], s.pos[1], -s.pos[2]);
-                if !b.contains(n, e, h) {
-                    return Err(FlightError::LeftDomain { uas, t, n, e, h });
+                // Heights between the ground tolerance and the floor count as the floor.
+                if self.exits[uas].is_none() && !b.contains(n, e, h.max(b.height[0])) {
+                    self.exits[uas] = Some(DomainExit { uas, t, n, e, h });
                 }
             }
         }
@@ -264,6 +319,7 @@ impl Swarm {
             self.commands[i] =
                 self.controller
                     .update(&self.model, &mut self.memory[i], &state, &r, self.step_s);
+            self.lateral_limited[i] += u64::from(self.commands[i].lateral_limited);
             if logged {
                 let row = self.row(i, t, &r);
                 self.rows.push(row);

@@ -6,7 +6,7 @@
 
 use sim_host::atmosphere::{UniformWind, WindField, WindNed};
 use sim_host::flight_config::FlightConfig;
-use sim_host::mission::{Formation, Mission, Pattern, Track};
+use sim_host::mission::{Formation, Hold, Mission, Pattern, Track};
 use sim_host::swarm::Swarm;
 
 fn single(pattern: Pattern) -> (Formation, Vec<Track>) {
@@ -23,7 +23,7 @@ fn single(pattern: Pattern) -> (Formation, Vec<Track>) {
 }
 
 fn hold(h: f64) -> (Formation, Vec<Track>) {
-    single(Pattern::Hold { h_m: h })
+    single(Pattern::Hold(Hold { h_m: h }))
 }
 
 fn calm() -> UniformWind {
@@ -235,7 +235,7 @@ fn vehicle_tilts_into_a_steady_wind_by_the_drag_balance() {
     // 5 m/s wind blowing toward north (from the south): lean south, nose up (theta > 0).
     let (euler, predicted, _) = steady_tilt(
         WindNed::new(5.0, 0.0, 0.0),
-        Pattern::Hold { h_m: 100.0 },
+        Pattern::Hold(Hold { h_m: 100.0 }),
         150.0,
     );
     let design = (0.5f64 * 1.225 * 0.072 * 25.0 / (2.59 * 9.81)).atan();
@@ -257,7 +257,7 @@ fn vehicle_tilts_into_a_steady_wind_by_the_drag_balance() {
 
     // Wind toward east-south-east: lean into it with roll < 0 and pitch < 0.
     let w = WindNed::new(-3.0, 6.0, 0.0);
-    let (euler, predicted, _) = steady_tilt(w, Pattern::Hold { h_m: 100.0 }, 150.0);
+    let (euler, predicted, _) = steady_tilt(w, Pattern::Hold(Hold { h_m: 100.0 }), 150.0);
     println!(
         "(-3, 6, 0) m/s wind: roll/pitch {:?} deg, balance {:?} deg",
         euler.map(f64::to_degrees),

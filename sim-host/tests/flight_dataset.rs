@@ -1,13 +1,13 @@
 //! Dataset generation: files, manifest, histogram, and identical bytes with 1 and 2 threads.
 
 use serde::Serialize;
-use sim_host::atmosphere::{WindField, WindNed};
+use sim_host::atmosphere::{Domain, WindField, WindNed};
 use sim_host::dataset::{
     DatasetSpec, HISTOGRAM, MANIFEST, Realization, RealizationSource, generate, manifest_files,
 };
 use sim_host::flight::FlightPlan;
 use sim_host::flightlog::FlightLog;
-use sim_host::mission::{Bounds, Formation, FormationPreset, Mission};
+use sim_host::mission::{Formation, FormationPreset, Mission};
 use sim_host::sensors::NoiseMode;
 use std::fmt;
 use std::path::Path;
@@ -59,7 +59,7 @@ impl RealizationSource for Source {
             direction: 6.283 * u(2),
             phase: 6.283 * u(3),
         };
-        let bounds = Bounds {
+        let bounds = Domain {
             north: [-105.0, 105.0],
             east: [-105.0, 105.0],
             height: [-5.0, 1010.0],

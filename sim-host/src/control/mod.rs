@@ -44,6 +44,10 @@ pub struct ControlOutput {
     pub accel_cmd: [f64; 3],
     /// Desired roll and pitch extracted from the thrust direction, rad.
     pub attitude_des: [f64; 2],
+    /// The lateral acceleration limit cut the horizontal command this update.
+    pub lateral_limited: bool,
+    /// The vertical acceleration limit cut the vertical command this update.
+    pub vertical_limited: bool,
 }
 
 /// The cascaded controller with its gains and the derived limits.
@@ -153,6 +157,8 @@ impl Controller {
             rotor_cmd,
             accel_cmd: [a_xy[0], a_xy[1], -a_up],
             attitude_des: [roll_des, pitch_des],
+            lateral_limited: a_norm > self.a_xy_max,
+            vertical_limited: a_up != a_up_raw,
         }
     }
 }

@@ -11,10 +11,10 @@ mod histogram;
 
 pub use histogram::write_wind_histogram;
 
-use crate::atmosphere::WindField;
+use crate::atmosphere::Domain;
+use crate::atmosphere::{Atmosphere, Regime, WindConfig, WindField};
 use crate::flight::{FlightPlan, FlightSummary, RunError, WindStats, fly_to_csv};
 use crate::flightlog::COLUMNS;
-use crate::mission::Bounds;
 use crate::output::write_atomic;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -28,7 +28,7 @@ pub struct Realization<F, P> {
     /// The drawn parameters, recorded in the manifest.
     pub params: P,
     /// The field's domain, if it has one.
-    pub bounds: Option<Bounds>,
+    pub bounds: Option<Domain>,
 }
 
 /// Makes the wind field of a realization from its regime and seed.
@@ -45,6 +45,31 @@ pub trait RealizationSource: Sync {
         regime: Self::Regime,
         seed: u64,
     ) -> Result<Realization<Self::Field, Self::Params>, String>;
+}
+
+/// The synthetic atmosphere: each realization draws its [`WindConfig`] from the regime and
+/// seed ([`WindConfig::draw`]) and synthesises it; the drawn configuration goes into the manifest.
+pub struct AtmosphereSource;
+
+impl RealizationSource for AtmosphereSource {
+    type Regime = Regime;
+    type Field = Atmosphere;
+    type Params = WindConfig;
+
+    fn realize(
+        &self,
+        regime: Regime,
+        seed: u64,
+    ) -> Result<Realization<Atmosphere, WindConfig>, String> {
+        let params = WindConfig::draw(regime, seed);
+        let field = Atmosphere::new(&params).map_err(|e| e.to_string())?;
+        let bounds = Some(*field.domain());
+        Ok(Realization {
+            field,
+            params,
+            bounds,
+        })
+    }
 }
 
 /// Why a dataset was not written.

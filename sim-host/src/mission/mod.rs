@@ -7,9 +7,10 @@ mod pattern;
 mod track;
 
 pub use formation::{Formation, FormationPreset};
-pub use pattern::{Pattern, Waypoint};
+pub use pattern::{Hold, Pattern, Profile, UpDown, Waypoint, Waypoints};
 pub use track::{Knot, Track, TrackPoint};
 
+use crate::atmosphere::Domain;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -105,25 +106,6 @@ pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(
         path: path.display().to_string(),
         message: e.to_string(),
     })
-}
-
-/// Axis-aligned bounds a mission must stay inside (the atmosphere's domain), m.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Bounds {
-    /// North interval.
-    pub north: [f64; 2],
-    /// East interval.
-    pub east: [f64; 2],
-    /// Height-above-ground interval.
-    pub height: [f64; 2],
-}
-
-impl Bounds {
-    /// True when (n, e, h) lies inside (edges included).
-    pub fn contains(&self, n: f64, e: f64, h: f64) -> bool {
-        let inside = |x: f64, b: [f64; 2]| b[0] <= x && x <= b[1];
-        inside(n, self.north) && inside(e, self.east) && inside(h, self.height)
-    }
 }
 
 /// Per-vehicle overrides in a mission file (`[[vehicles]]`).
@@ -243,7 +225,7 @@ impl Mission {
     pub fn tracks(
         &self,
         formation: &Formation,
-        bounds: Option<&Bounds>,
+        bounds: Option<&Domain>,
         source: &str,
     ) -> Result<Vec<Track>, MissionError> {
         self.validate(source)?;

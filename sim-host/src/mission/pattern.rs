@@ -4,7 +4,7 @@
 use super::{Knot, MissionError, Track};
 use serde::{Deserialize, Serialize};
 
-/// One timed waypoint of a [`Pattern::Waypoints`] list.
+/// One timed waypoint of a [`Waypoints`] list.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Waypoint {
@@ -20,56 +20,121 @@ pub struct Waypoint {
     pub de: f64,
 }
 
-/// What a vehicle's reference does over the mission (heights above ground, m; times, s).
+/// Hold `from_m` until `start_s`, move linearly to `to_m` by `end_s`, hold (`kind = "profile"`).
+/// The defaults are the paper's profiling trajectory (0 m until 10 s, 1000 m at 350 s);
+/// `from_m > to_m` is a descent.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Profile {
+    /// Height before the climb, m. Default 0.
+    #[serde(default)]
+    pub from_m: f64,
+    /// Height after the climb, m. Default 1000.
+    #[serde(default = "default_top")]
+    pub to_m: f64,
+    /// Climb start, s. Default 10.
+    #[serde(default = "default_start")]
+    pub start_s: f64,
+    /// Climb end, s. Default 350.
+    #[serde(default = "default_end")]
+    pub end_s: f64,
+}
+
+/// Repeated profiles (`kind = "up_down"`): from `bottom_m` at `start_s`, climb at `rate_m_s`
+/// to `top_m`, hold `hold_s`, descend at the same rate, hold `hold_s`; `cycles` times.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UpDown {
+    /// Lower turning height, m. Default 0.
+    #[serde(default)]
+    pub bottom_m: f64,
+    /// Upper turning height, m.
+    pub top_m: f64,
+    /// First climb start, s. Default 10.
+    #[serde(default = "default_start")]
+    pub start_s: f64,
+    /// Climb and descent rate, m/s (the paper climbs at 2.94 m/s).
+    pub rate_m_s: f64,
+    /// Hold at each turning height, s. Default 0.
+    #[serde(default)]
+    pub hold_s: f64,
+    /// Number of up-down cycles.
+    pub cycles: u32,
+}
+
+/// A timed waypoint list (`kind = "waypoints"`), linear between points, held before the first
+/// and after the last.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(deny_unknown_fields)]
+pub struct Waypoints {
+    /// The points, in strictly increasing time.
+    pub points: Vec<Waypoint>,
+}
+
+/// Hold a constant height at the slot (`kind = "hold"`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Hold {
+    /// Height above ground, m.
+    pub h_m: f64,
+}
+
+/// What a vehicle's reference does over the mission (heights above ground, m; times, s).
+/// In a mission file, a table with `kind = "profile" | "up_down" | "waypoints" | "hold"` and
+/// that kind's fields.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Pattern {
-    /// Hold `from_m` until `start_s`, move linearly to `to_m` by `end_s`, hold. The defaults
-    /// are the paper's profiling trajectory (0 m until 10 s, 1000 m at 350 s); `from_m > to_m`
-    /// is a descent.
-    Profile {
-        /// Height before the climb, m. Default 0.
-        #[serde(default)]
-        from_m: f64,
-        /// Height after the climb, m. Default 1000.
-        #[serde(default = "default_top")]
-        to_m: f64,
-        /// Climb start, s. Default 10.
-        #[serde(default = "default_start")]
-        start_s: f64,
-        /// Climb end, s. Default 350.
-        #[serde(default = "default_end")]
-        end_s: f64,
-    },
-    /// Repeated profiles: from `bottom_m` at `start_s`, climb at `rate_m_s` to `top_m`, hold
-    /// `hold_s`, descend at the same rate, hold `hold_s`; `cycles` times.
-    UpDown {
-        /// Lower turning height, m. Default 0.
-        #[serde(default)]
-        bottom_m: f64,
-        /// Upper turning height, m.
-        top_m: f64,
-        /// First climb start, s. Default 10.
-        #[serde(default = "default_start")]
-        start_s: f64,
-        /// Climb and descent rate, m/s (the paper climbs at 2.94 m/s).
-        rate_m_s: f64,
-        /// Hold at each turning height, s. Default 0.
-        #[serde(default)]
-        hold_s: f64,
-        /// Number of up-down cycles.
-        cycles: u32,
-    },
-    /// A timed waypoint list, linear between points, held before the first and after the last.
-    Waypoints {
-        /// The points, in strictly increasing time.
-        points: Vec<Waypoint>,
-    },
-    /// Hold a constant height at the slot.
-    Hold {
-        /// Height above ground, m.
-        h_m: f64,
-    },
+    /// See [`Profile`].
+    Profile(Profile),
+    /// See [`UpDown`].
+    UpDown(UpDown),
+    /// See [`Waypoints`].
+    Waypoints(Waypoints),
+    /// See [`Hold`].
+    Hold(Hold),
+}
+
+const KINDS: &str = "`profile`, `up_down`, `waypoints` or `hold`";
+
+impl<'de> Deserialize<'de> for Pattern {
+    /// Reads the `kind` first, then the kind's own fields, so an error names the bad key
+    /// (serde's internally tagged enums would lose it).
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let mut table = toml::Table::deserialize(d)?;
+        let kind = match table.remove("kind") {
+            Some(toml::Value::String(k)) => k,
+            Some(other) => {
+                return Err(D::Error::custom(format!(
+                    "pattern `kind` = {other}: expected {KINDS}"
+                )));
+            }
+            None => {
+                return Err(D::Error::custom(format!(
+                    "pattern has no `kind`: expected {KINDS}"
+                )));
+            }
+        };
+        let fields = toml::Value::Table(table);
+        let r = match kind.as_str() {
+            "profile" => fields.try_into().map(Self::Profile),
+            "up_down" => fields.try_into().map(Self::UpDown),
+            "waypoints" => fields.try_into().map(Self::Waypoints),
+            "hold" => fields.try_into().map(Self::Hold),
+            other => {
+                return Err(D::Error::custom(format!(
+                    "unknown pattern kind `{other}`: expected {KINDS}"
+                )));
+            }
+        };
+        r.map_err(|e: toml::de::Error| {
+            D::Error::custom(format!(
+                "pattern kind `{kind}`: {}",
+                e.to_string().trim_end()
+            ))
+        })
+    }
 }
 
 fn default_top() -> f64 {
@@ -85,12 +150,12 @@ fn default_end() -> f64 {
 impl Default for Pattern {
     /// The paper's profiling trajectory.
     fn default() -> Self {
-        Self::Profile {
+        Self::Profile(Profile {
             from_m: 0.0,
             to_m: default_top(),
             start_s: default_start(),
             end_s: default_end(),
-        }
+        })
     }
 }
 
@@ -120,12 +185,12 @@ impl Pattern {
             h,
         };
         let knots = match *self {
-            Self::Profile {
+            Self::Profile(Profile {
                 from_m,
                 to_m,
                 start_s,
                 end_s,
-            } => {
+            }) => {
                 height("from_m", from_m)?;
                 height("to_m", to_m)?;
                 if !(start_s.is_finite() && start_s >= 0.0) {
@@ -136,14 +201,14 @@ impl Pattern {
                 }
                 vec![knot(start_s, from_m), knot(end_s, to_m)]
             }
-            Self::UpDown {
+            Self::UpDown(UpDown {
                 bottom_m,
                 top_m,
                 start_s,
                 rate_m_s,
                 hold_s,
                 cycles,
-            } => {
+            }) => {
                 height("bottom_m", bottom_m)?;
                 height("top_m", top_m)?;
                 if top_m <= bottom_m {
@@ -176,7 +241,7 @@ impl Pattern {
                 }
                 k
             }
-            Self::Waypoints { ref points } => {
+            Self::Waypoints(Waypoints { ref points }) => {
                 if points.is_empty() {
                     let f = format!("{field}.points");
                     return Err(MissionError::invalid(
@@ -213,7 +278,7 @@ impl Pattern {
                     })
                     .collect()
             }
-            Self::Hold { h_m } => {
+            Self::Hold(Hold { h_m }) => {
                 height("h_m", h_m)?;
                 vec![knot(0.0, h_m)]
             }

@@ -1,4 +1,5 @@
 use super::*;
+use crate::atmosphere::Domain;
 
 fn parse(text: &str) -> Result<Mission, MissionError> {
     let m: Mission = parse_toml(Path::new("m.toml"), text)?;
@@ -6,7 +7,7 @@ fn parse(text: &str) -> Result<Mission, MissionError> {
     Ok(m)
 }
 
-const DOMAIN: Bounds = Bounds {
+const DOMAIN: Domain = Domain {
     north: [-105.0, 105.0],
     east: [-105.0, 105.0],
     height: [0.0, 1010.0],

@@ -2,6 +2,8 @@
 
 use clap::{Parser, Subcommand};
 
+mod dataset;
+mod fly;
 mod wind;
 
 #[derive(Parser)]
@@ -19,11 +21,17 @@ struct Cli {
 enum Command {
     /// Synthesise an atmosphere, print its summary and optionally export the truth field (NetCDF).
     Wind(wind::WindArgs),
+    /// Fly a swarm mission through a synthetic atmosphere and write its flight log (CSV).
+    Fly(fly::FlyArgs),
+    /// Fly many realizations across wind regimes in parallel: flight logs, manifest, wind histogram.
+    Dataset(dataset::DatasetArgs),
 }
 
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Wind(args) => wind::run(args),
+        Command::Fly(args) => fly::run(args),
+        Command::Dataset(args) => dataset::run(args),
     }
 }

@@ -1,0 +1,89 @@
+//! `sim-host dataset`: many realizations across regimes, flown in parallel, into a directory
+//! of flight logs with a manifest and the wind histogram.
+
+use crate::fly::PlanArgs;
+use indicatif::{ProgressBar, ProgressStyle};
+use sim_host::atmosphere::Regime;
+use sim_host::dataset::{AtmosphereSource, DatasetSpec, HISTOGRAM, MANIFEST, generate};
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct DatasetArgs {
+    /// Wind regimes, assigned round-robin: realization r gets regimes[r % count].
+    #[arg(long, value_delimiter = ',', default_value = "low,moderate,high")]
+    regimes: Vec<Regime>,
+    /// Number of realizations (the paper's training set: 75).
+    #[arg(long, default_value_t = 75)]
+    realizations: usize,
+    /// Base seed: realization r uses seed + r (train with 1000, test with 9000).
+    #[arg(long)]
+    seed: u64,
+    #[command(flatten)]
+    plan: PlanArgs,
+    /// Output directory (created if missing).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+pub fn run(args: DatasetArgs) -> anyhow::Result<()> {
+    let plan = args.plan.plan()?;
+    let bar = ProgressBar::new(args.realizations as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} realizations, eta {eta}",
+        )?
+        .progress_chars("=> "),
+    );
+    let started = Instant::now();
+    let (vehicles, duration) = (plan.formation.len(), plan.mission.duration_s);
+    let spec = DatasetSpec {
+        regimes: args.regimes,
+        realizations: args.realizations,
+        seed: args.seed,
+        plan,
+        out_dir: args.out.clone(),
+    };
+    let manifest = generate(spec, &AtmosphereSource, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    let rows: usize = manifest.flights.iter().map(|f| f.summary.rows).sum();
+    println!(
+        "wrote {} flights ({} vehicles x {} s, {rows} rows) to {} in {wall:.1} s on {} threads; manifest {}, histogram {}",
+        manifest.flights.len(),
+        vehicles,
+        duration,
+        args.out.display(),
+        rayon::current_num_threads(),
+        MANIFEST,
+        HISTOGRAM
+    );
+    let off: Vec<String> = manifest
+        .flights
+        .iter()
+        .filter(|f| !f.summary.report.domain_exits.is_empty())
+        .map(|f| {
+            format!(
+                "{} ({} vehicles)",
+                f.index,
+                f.summary.report.domain_exits.len()
+            )
+        })
+        .collect();
+    if !off.is_empty() {
+        println!(
+            "  warning: in {} flights vehicles were blown off station out of the wind domain \
+             (wind beyond what the vehicle can hold against): {}; see `domain_exits` in the manifest",
+            off.len(),
+            off.join(", ")
+        );
+    }
+    let w = &manifest.wind;
+    for (k, name) in ["U_N", "U_E", "U_D"].iter().enumerate() {
+        println!(
+            "  {name}: mean {:7.3} std {:6.3} min {:7.3} max {:7.3} m/s",
+            w.mean[k], w.std[k], w.min[k], w.max[k]
+        );
+    }
+    Ok(())
+}
