@@ -318,3 +318,83 @@ fn sixteen_vehicles_400_s_in_a_strong_sheared_wind_stay_finite() {
     assert_eq!(rows, 16 * 4001);
     assert!(worst < 10.0);
 }
+
+#[test]
+fn logged_acceleration_is_dv_dt_at_the_sample_instant() {
+    struct Gusty;
+    impl WindField for Gusty {
+        fn wind_at(&self, north: f64, _east: f64, height: f64, t: f64) -> WindNed<f64> {
+            let u = 4.0 + 0.01 * height + 1.5 * (0.7 * t + 0.2 * north).sin();
+            WindNed::new(u, -2.0 + (1.3 * t).cos(), 0.4 * (0.9 * t).sin())
+        }
+    }
+    // Sampling the wind at every RK4 stage makes v(t) smooth, so the central difference of
+    // the states one step either side of a sample instant must match the logged dv/dt (to the
+    // O(h) jerk jumps of the zero-order-held rotor commands).
+    let (f, tracks) = single(Pattern::default());
+    let mut config = FlightConfig::default();
+    config.integration.wind_sampling = sim_host::vehicle::WindSampling::PerStage;
+    let mut swarm = Swarm::new(&config, &f, tracks, 0).unwrap();
+    let h = swarm.step_s();
+    let mut checked = 0;
+    let mut previous_vel: Option<[f64; 3]> = None;
+    while swarm.time() < 60.0 {
+        let vel_before = swarm.states()[0].vel;
+        let logged = swarm.step(&Gusty).map(|rows| rows[0].acc);
+        let vel_after = swarm.states()[0].vel;
+        // Central difference around the sample instant, from the states one step either side.
+        if let (Some(acc), Some(v_prev)) = (logged, previous_vel) {
+            let central: Vec<f64> = (0..3)
+                .map(|i| (vel_after[i] - v_prev[i]) / (2.0 * h))
+                .collect();
+            for i in 0..3 {
+                assert!(
+                    (central[i] - acc[i]).abs() < 2e-4,
+                    "t {}: {central:?} vs {acc:?}",
+                    swarm.time()
+                );
+            }
+            checked += 1;
+        }
+        previous_vel = Some(vel_before);
+    }
+    assert!(checked > 500);
+}
+
+#[test]
+fn a_wind_beyond_the_vehicle_is_recorded_not_hidden() {
+    // Drag equals the lateral limit m 0.95 g tan(35 deg) at about 19.6 m/s: at 25 m/s the
+    // vehicle is blown off station.
+    let (f, tracks) = hold(100.0);
+    let mut swarm = Swarm::new(&FlightConfig::default(), &f, tracks, 0).unwrap();
+    let domain = sim_host::atmosphere::Domain {
+        north: [-105.0, 105.0],
+        east: [-105.0, 105.0],
+        height: [0.0, 1010.0],
+    };
+    let report = swarm
+        .fly(
+            &UniformWind(WindNed::new(25.0, 0.0, 0.0)),
+            120.0,
+            Some(&domain),
+            |_| Ok(()),
+        )
+        .unwrap();
+    println!("25 m/s: {report:?}");
+    assert_eq!(report.domain_exits.len(), 1);
+    assert!(report.domain_exits[0].n > 105.0);
+    assert!(report.lateral_limited_fraction[0] > 0.9);
+    let mut swarm = Swarm::new(&FlightConfig::default(), &f, hold(100.0).1, 0).unwrap();
+    let report = swarm
+        .fly(
+            &UniformWind(WindNed::new(18.0, 0.0, 0.0)),
+            120.0,
+            Some(&domain),
+            |_| Ok(()),
+        )
+        .unwrap();
+    assert!(
+        report.domain_exits.is_empty(),
+        "18 m/s is within the vehicle's reach: {report:?}"
+    );
+}
