@@ -1,18 +1,25 @@
-//! Flight simulator speed: vehicle-seconds simulated per wall-clock second per core.
+//! Flight simulator speed: vehicle-seconds simulated per wall-clock second per core, and the
+//! cost of one dataset realization.
 //!
-//! Target (issue 4): >= 5000x real time per core, i.e. one 400 s paper flight at the default
-//! 2 ms step in under 0.08 s. `cargo bench --bench flight`; criterion reports the time of one
-//! 400 s single-vehicle flight (divide 400 s by it for the real-time factor).
+//! Targets (issue 4): >= 5000x real time per core, i.e. one 400 s flight at the default 2 ms
+//! step in under 0.08 s; the paper's training set (75 realizations x 9 vehicles x 400 s) in
+//! under a minute on 2 cores. `cargo bench --bench flight`. Each `flight_400s/*` entry is one
+//! 400 s mission (divide 400 s x vehicles by the time for the real-time factor);
+//! `dataset/one_realization` is one training-set realization end to end (atmosphere synthesis,
+//! 9 vehicles x 400 s, CSV written to a temporary directory): the training set costs 75 of
+//! them spread over the cores.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use sim_host::atmosphere::{UniformWind, WindNed};
+use sim_host::atmosphere::{Atmosphere, Regime, UniformWind, WindConfig, WindField, WindNed};
+use sim_host::dataset::{AtmosphereSource, RealizationSource};
+use sim_host::flight::{FlightPlan, fly_to_csv};
 use sim_host::flight_config::FlightConfig;
 use sim_host::mission::{Formation, FormationPreset, Mission};
 use sim_host::swarm::Swarm;
 use sim_host::vehicle::WindSampling;
 use std::hint::black_box;
 
-fn fly(config: &FlightConfig, formation: &Formation, wind: &UniformWind) -> usize {
+fn fly<W: WindField>(config: &FlightConfig, formation: &Formation, wind: &W) -> usize {
     let tracks = Mission::paper().tracks(formation, None, "bench").unwrap();
     let mut swarm = Swarm::new(config, formation, tracks, 7).unwrap();
     let mut rows = 0;
@@ -31,20 +38,40 @@ fn bench_flight(c: &mut Criterion) {
         slots: vec![[0.0, 0.0]],
     };
     let grid = Formation::preset(FormationPreset::Grid3x3);
-    let wind = UniformWind(WindNed::new(4.0, -2.0, 0.1));
+    let uniform = UniformWind(WindNed::new(4.0, -2.0, 0.1));
+    let atmo = Atmosphere::new(&WindConfig::draw(Regime::Moderate, 7)).unwrap();
+    let config = FlightConfig::default();
+    let mut per_stage = FlightConfig::default();
+    per_stage.integration.wind_sampling = WindSampling::PerStage;
+
     let mut g = c.benchmark_group("flight_400s");
     g.sample_size(20);
-    let config = FlightConfig::default();
     g.bench_function("1_vehicle_uniform_wind", |b| {
-        b.iter(|| fly(&config, &one, &wind))
+        b.iter(|| fly(&config, &one, &uniform))
     });
-    g.bench_function("9_vehicles_uniform_wind", |b| {
-        b.iter(|| fly(&config, &grid, &wind))
+    g.bench_function("1_vehicle_atmosphere", |b| {
+        b.iter(|| fly(&config, &one, &atmo))
     });
-    let mut stage = FlightConfig::default();
-    stage.integration.wind_sampling = WindSampling::PerStage;
-    g.bench_function("1_vehicle_uniform_wind_per_stage", |b| {
-        b.iter(|| fly(&stage, &one, &wind))
+    g.bench_function("1_vehicle_atmosphere_wind_per_stage", |b| {
+        b.iter(|| fly(&per_stage, &one, &atmo))
+    });
+    g.bench_function("9_vehicles_atmosphere", |b| {
+        b.iter(|| fly(&config, &grid, &atmo))
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("dataset");
+    g.sample_size(10);
+    let plan = FlightPlan::paper(grid.clone());
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("flight.csv");
+    g.bench_function("one_realization", |b| {
+        b.iter(|| {
+            let r = AtmosphereSource.realize(Regime::High, 1000).unwrap();
+            fly_to_csv(&plan, &r.field, r.bounds.as_ref(), 1000, &path, true)
+                .unwrap()
+                .rows
+        })
     });
     g.finish();
 }

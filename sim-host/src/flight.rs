@@ -114,11 +114,11 @@ impl Accumulator {
         }
         self.min_h = self.min_h.min(-r.pos[2]);
         self.n += 1;
-        for i in 0..3 {
-            self.sum[i] += w[i];
-            self.sum2[i] += w[i] * w[i];
-            self.min[i] = self.min[i].min(w[i]);
-            self.max[i] = self.max[i].max(w[i]);
+        for (i, &x) in w.iter().enumerate() {
+            self.sum[i] += x;
+            self.sum2[i] += x * x;
+            self.min[i] = self.min[i].min(x);
+            self.max[i] = self.max[i].max(x);
         }
         let dn = r.pos[0] - r.pos_ref[0];
         let de = r.pos[1] - r.pos_ref[1];

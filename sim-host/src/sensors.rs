@@ -233,19 +233,11 @@ impl NavErrorSource {
     pub fn new(params: SensorNoiseParams, seed: u64, interval_s: f64) -> Self {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         let groups = params.groups();
-        let mut bias = [[0.0; 3]; 4];
-        let mut markov = [[0.0; 3]; 4];
-        for (g, (_, q)) in groups.iter().enumerate() {
-            for i in 0..3 {
-                bias[g][i] = q.bias[i] * normal(&mut rng);
-            }
-        }
+        // Draw order is fixed (all biases, then all Gauss-Markov initial values) so a stream
+        // depends only on its seed.
+        let bias = groups.map(|(_, q)| q.bias.map(|s| s * normal(&mut rng)));
         // Start each Gauss-Markov error in its stationary distribution.
-        for (g, (_, q)) in groups.iter().enumerate() {
-            for i in 0..3 {
-                markov[g][i] = q.markov[i] * normal(&mut rng);
-            }
-        }
+        let markov = groups.map(|(_, q)| q.markov.map(|s| s * normal(&mut rng)));
         let markov_decay = groups.map(|(_, q)| (-interval_s / q.markov_tau_s).exp());
         Self {
             params,
@@ -263,11 +255,10 @@ impl NavErrorSource {
         for (g, (_, q)) in groups.iter().enumerate() {
             let a = self.markov_decay[g];
             let drive = (1.0 - a * a).sqrt();
-            for i in 0..3 {
-                self.markov[g][i] =
-                    a * self.markov[g][i] + q.markov[i] * drive * normal(&mut self.rng);
-                out[g][i] =
-                    self.bias[g][i] + self.markov[g][i] + q.white[i] * normal(&mut self.rng);
+            let (markov, bias) = (&mut self.markov[g], &self.bias[g]);
+            for (i, o) in out[g].iter_mut().enumerate() {
+                markov[i] = a * markov[i] + q.markov[i] * drive * normal(&mut self.rng);
+                *o = bias[i] + markov[i] + q.white[i] * normal(&mut self.rng);
             }
         }
         NavError {
@@ -304,8 +295,8 @@ mod tests {
         let mut sum2 = [0.0; 3];
         for _ in 0..n {
             let e = s.sample();
-            for i in 0..3 {
-                sum2[i] += e.acc[i] * e.acc[i];
+            for (acc2, a) in sum2.iter_mut().zip(e.acc) {
+                *acc2 += a * a;
             }
         }
         for (i, s2) in sum2.iter().enumerate() {

@@ -12,7 +12,7 @@ use crate::flightlog::FlightLogRow;
 use crate::mission::{Formation, Track};
 use crate::seed;
 use crate::sensors::{NavErrorSource, NoiseMode};
-use crate::vehicle::{VehicleModel, VehicleState, WindSampling, rk4_step};
+use crate::vehicle::{StepWind, VehicleModel, VehicleState, WindSampling, rk4_step};
 use estimator_core::WindNed;
 
 /// Why a flight stopped.
@@ -308,7 +308,9 @@ impl Swarm {
     /// when this is a log instant and says so.
     fn prepare<W: WindField + ?Sized>(&mut self, wind: &W) -> bool {
         let t = self.time();
-        let logged = self.step_index % self.steps_per_log as u64 == 0;
+        let logged = self
+            .step_index
+            .is_multiple_of(u64::from(self.steps_per_log));
         if logged {
             self.rows.clear();
         }
@@ -332,16 +334,19 @@ impl Swarm {
         let t = self.time();
         let h = self.step_s;
         for i in 0..self.states.len() {
-            let wind_at = |p: &[f64; 3], ts: f64| wind.wind_at_ned(*p, ts).to_array();
+            let step_wind = StepWind {
+                at_start: self.winds[i],
+                sampling: self.sampling,
+                field: |p: &[f64; 3], ts: f64| wind.wind_at_ned(*p, ts).to_array(),
+            };
+            let s = &self.states[i];
             self.states[i] = rk4_step(
                 &self.model,
-                &self.states[i],
+                s,
                 &self.commands[i].rotor_cmd,
                 t,
                 h,
-                self.winds[i],
-                self.sampling,
-                wind_at,
+                &step_wind,
             );
         }
         self.step_index += 1;

@@ -56,8 +56,8 @@ impl RealizationSource for Source {
         let u = |k: u64| (sim_host::seed::derive(seed, k) >> 11) as f64 / (1u64 << 53) as f64;
         let field = Ripples {
             speed: regime.0 * (1.0 + u(1)),
-            direction: 6.283 * u(2),
-            phase: 6.283 * u(3),
+            direction: std::f64::consts::TAU * u(2),
+            phase: std::f64::consts::TAU * u(3),
         };
         let bounds = Domain {
             north: [-105.0, 105.0],

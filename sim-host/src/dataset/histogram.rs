@@ -78,18 +78,19 @@ pub fn write_wind_histogram(path: &Path, samples: &[[f32; 3]], title: &str) -> R
             let mut chart = ChartBuilder::on(panel)
                 .margin(14)
                 .x_label_area_size(48)
-                .y_label_area_size(70)
+                .y_label_area_size(64)
                 .build_cartesian_2d(lo..hi, 0.0..top)
                 .map_err(|e| e.to_string())?;
             chart
                 .configure_mesh()
                 .x_desc(names[c])
-                .y_desc("samples")
+                .y_desc("samples (thousands)")
+                .light_line_style(WHITE)
                 .label_style(("sans-serif", 16))
                 .axis_desc_style(("sans-serif", 18))
                 .x_labels(7)
                 .y_labels(6)
-                .y_label_formatter(&|y| format!("{y:.0}"))
+                .y_label_formatter(&|y| format!("{:.0}", y / 1000.0))
                 .draw()
                 .map_err(|e| e.to_string())?;
             chart

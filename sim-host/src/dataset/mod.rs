@@ -106,7 +106,7 @@ pub enum DatasetError {
         /// Its seed.
         seed: u64,
         /// The flight error.
-        source: RunError,
+        source: Box<RunError>,
     },
     /// The histogram could not be drawn.
     #[error("drawing {path}: {message}")]
@@ -224,10 +224,10 @@ pub fn generate<S: RealizationSource>(
                 &dir.join(&file),
                 true,
             )
-            .map_err(|source| DatasetError::Flight {
+            .map_err(|e| DatasetError::Flight {
                 index,
                 seed,
-                source,
+                source: Box::new(e),
             })?;
             progress();
             Ok(FlightEntry {

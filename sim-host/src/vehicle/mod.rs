@@ -203,31 +203,38 @@ pub enum WindSampling {
     PerStage,
 }
 
+/// The wind an RK4 step sees: the sample at the step's start, and how the stages get theirs.
+pub struct StepWind<F: Fn(&[f64; 3], f64) -> [f64; 3]> {
+    /// The wind at the state and time the step starts from (NED, m/s).
+    pub at_start: [f64; 3],
+    /// Hold `at_start` over the stages, or call `field` at each stage.
+    pub sampling: WindSampling,
+    /// The wind at a NED position and time, for [`WindSampling::PerStage`].
+    pub field: F,
+}
+
 /// Advances `state` by one RK4 step of `h` seconds from time `t`, holding `rotor_cmd`
-/// (zero-order hold of the controller output). `wind_at(state, t)` gives the wind; in
-/// [`WindSampling::PerStep`] mode `wind0` (the wind at `state`, `t`) is used for every stage.
+/// (zero-order hold of the controller output), in the wind `wind`.
 #[inline]
-pub fn rk4_step(
+pub fn rk4_step<F: Fn(&[f64; 3], f64) -> [f64; 3]>(
     model: &VehicleModel,
     state: &VehicleState,
     rotor_cmd: &[f64; 4],
     t: f64,
     h: f64,
-    wind0: [f64; 3],
-    sampling: WindSampling,
-    wind_at: impl Fn(&[f64; 3], f64) -> [f64; 3],
+    wind: &StepWind<F>,
 ) -> VehicleState {
-    let wind = |s: &VehicleState, ts: f64| match sampling {
-        WindSampling::PerStep => wind0,
-        WindSampling::PerStage => wind_at(&s.pos, ts),
+    let stage_wind = |s: &VehicleState, ts: f64| match wind.sampling {
+        WindSampling::PerStep => wind.at_start,
+        WindSampling::PerStage => (wind.field)(&s.pos, ts),
     };
-    let k1 = model.derivative(state, rotor_cmd, wind0);
+    let k1 = model.derivative(state, rotor_cmd, wind.at_start);
     let s2 = state.advanced(&k1, 0.5 * h);
-    let k2 = model.derivative(&s2, rotor_cmd, wind(&s2, t + 0.5 * h));
+    let k2 = model.derivative(&s2, rotor_cmd, stage_wind(&s2, t + 0.5 * h));
     let s3 = state.advanced(&k2, 0.5 * h);
-    let k3 = model.derivative(&s3, rotor_cmd, wind(&s3, t + 0.5 * h));
+    let k3 = model.derivative(&s3, rotor_cmd, stage_wind(&s3, t + 0.5 * h));
     let s4 = state.advanced(&k3, h);
-    let k4 = model.derivative(&s4, rotor_cmd, wind(&s4, t + h));
+    let k4 = model.derivative(&s4, rotor_cmd, stage_wind(&s4, t + h));
     let sum = Derivative::rk4_combination(&k1, &k2, &k3, &k4);
     state.advanced(&sum, h / 6.0)
 }

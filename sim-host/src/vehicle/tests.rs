@@ -115,17 +115,13 @@ fn motor_lag_first_order() {
     };
     let cmd = [1000.0; 4];
     let mut x = s;
+    let calm = StepWind {
+        at_start: [0.0; 3],
+        sampling: WindSampling::PerStep,
+        field: |_: &[f64; 3], _| [0.0; 3],
+    };
     for _ in 0..50 {
-        x = rk4_step(
-            &m,
-            &x,
-            &cmd,
-            0.0,
-            0.002,
-            [0.0; 3],
-            WindSampling::PerStep,
-            |_, _| [0.0; 3],
-        );
+        x = rk4_step(&m, &x, &cmd, 0.0, 0.002, &calm);
     }
     // After one time constant (0.1 s) the rotor reaches 1 - 1/e of the command.
     let expected = 1000.0 * (1.0 - (-1.0f64).exp());
