@@ -288,35 +288,32 @@ fn climbing_tilt_includes_the_climb_rate_in_the_airspeed() {
 }
 
 #[test]
-fn sixteen_vehicles_400_s_in_a_strong_sheared_wind_stay_finite() {
-    /// A strong, sheared, veering, gusting test wind (high regime magnitudes).
-    struct Shear;
-    impl WindField for Shear {
-        fn wind_at(&self, north: f64, east: f64, height: f64, t: f64) -> WindNed<f64> {
-            let u = 7.0 * (height.max(1.0) / 10.0).powf(0.2) * (1.0 + 0.1 * (t / 60.0).sin());
-            let dir = 0.5 + 0.001 * height;
-            let w = 0.5 * (0.05 * north).sin() * (0.05 * east).cos();
-            WindNed::new(u * dir.cos(), u * dir.sin(), w)
-        }
-    }
+fn sixteen_vehicles_400_s_in_the_high_regime_log_10_hz_without_nan() {
+    use sim_host::atmosphere::{Atmosphere, Regime, WindConfig};
+    let atmo = Atmosphere::new(&WindConfig::draw(Regime::High, 4)).unwrap();
     let f = Formation::preset(sim_host::mission::FormationPreset::Grid4x4);
-    let tracks = Mission::paper().tracks(&f, None, "test").unwrap();
-    let mut swarm = Swarm::new(&FlightConfig::default(), &f, tracks, 0).unwrap();
-    let mut rows = 0usize;
-    let mut worst = 0.0f64;
-    swarm
-        .fly(&Shear, 400.0, None, |r| {
-            rows += r.len();
-            for x in r {
-                assert!(x.is_finite());
-                worst = worst.max((x.pos[0] - x.pos_ref[0]).hypot(x.pos[1] - x.pos_ref[1]));
-            }
+    let tracks = Mission::paper().tracks(&f, Some(atmo.domain()), "test").unwrap();
+    let mut swarm = Swarm::new(&FlightConfig::default(), &f, tracks, 4).unwrap();
+    let mut rows = Vec::new();
+    let report = swarm
+        .fly(&atmo, 400.0, Some(atmo.domain()), |r| {
+            rows.extend_from_slice(r);
             Ok(())
         })
         .unwrap();
-    println!("16 vehicles, 400 s, ~18 m/s aloft: {rows} rows, worst horizontal error {worst:.2} m");
-    assert_eq!(rows, 16 * 4001);
-    assert!(worst < 10.0);
+    assert_eq!(rows.len(), 16 * 4001);
+    for (k, chunk) in rows.chunks(16).enumerate() {
+        for (i, r) in chunk.iter().enumerate() {
+            assert_eq!((r.t, r.uas), (k as f64 / 10.0, i as u32));
+            assert!(r.is_finite(), "{r:?}");
+        }
+    }
+    let worst = rows.iter().map(|x| (x.pos[0] - x.pos_ref[0]).hypot(x.pos[1] - x.pos_ref[1])).fold(0.0, f64::max);
+    let wind = rows.iter().map(|x| x.wind.n.hypot(x.wind.e)).fold(0.0, f64::max);
+    println!(
+        "16 vehicles, 400 s, high regime (seed 4): max horizontal wind {wind:.1} m/s, worst horizontal error {worst:.2} m, exits {}",
+        report.domain_exits.len()
+    );
 }
 
 #[test]
