@@ -292,7 +292,9 @@ fn sixteen_vehicles_400_s_in_the_high_regime_log_10_hz_without_nan() {
     use sim_host::atmosphere::{Atmosphere, Regime, WindConfig};
     let atmo = Atmosphere::new(&WindConfig::draw(Regime::High, 4)).unwrap();
     let f = Formation::preset(sim_host::mission::FormationPreset::Grid4x4);
-    let tracks = Mission::paper().tracks(&f, Some(atmo.domain()), "test").unwrap();
+    let tracks = Mission::paper()
+        .tracks(&f, Some(atmo.domain()), "test")
+        .unwrap();
     let mut swarm = Swarm::new(&FlightConfig::default(), &f, tracks, 4).unwrap();
     let mut rows = Vec::new();
     let report = swarm
@@ -308,8 +310,14 @@ fn sixteen_vehicles_400_s_in_the_high_regime_log_10_hz_without_nan() {
             assert!(r.is_finite(), "{r:?}");
         }
     }
-    let worst = rows.iter().map(|x| (x.pos[0] - x.pos_ref[0]).hypot(x.pos[1] - x.pos_ref[1])).fold(0.0, f64::max);
-    let wind = rows.iter().map(|x| x.wind.n.hypot(x.wind.e)).fold(0.0, f64::max);
+    let worst = rows
+        .iter()
+        .map(|x| (x.pos[0] - x.pos_ref[0]).hypot(x.pos[1] - x.pos_ref[1]))
+        .fold(0.0, f64::max);
+    let wind = rows
+        .iter()
+        .map(|x| x.wind.n.hypot(x.wind.e))
+        .fold(0.0, f64::max);
     println!(
         "16 vehicles, 400 s, high regime (seed 4): max horizontal wind {wind:.1} m/s, worst horizontal error {worst:.2} m, exits {}",
         report.domain_exits.len()
