@@ -6,7 +6,7 @@
 
 use crate::atmosphere::Domain;
 use crate::atmosphere::WindField;
-use crate::control::{ControlOutput, Controller, ControllerState, PositionRef};
+use crate::control::{ControlOutput, Controller, ControllerState, PositionRef, wrap_pi};
 use crate::flight_config::{ConfigError, FlightConfig};
 use crate::flightlog::FlightLogRow;
 use crate::mission::{Formation, Track};
@@ -362,14 +362,14 @@ impl Swarm {
             .derivative(s, &self.commands[i].rotor_cmd, wind)
             .vel;
         let mut row = FlightLogRow {
-            t: (self.step_index / self.steps_per_log as u64) as f64
-                / (self.steps_per_second / self.steps_per_log) as f64,
+            // step / steps_per_second, correctly rounded: k / 10 exactly at 10 Hz.
+            t,
             uas: i as u32,
             pos: s.pos,
             vel: s.vel,
             acc,
             thrust_cmd: self.commands[i].thrust_cmd,
-            euler: s.euler,
+            euler: [s.euler[0], s.euler[1], wrap_pi(s.euler[2])],
             pos_ref: [r.n, r.e, r.d],
             wind: WindNed::from_array(wind),
         };
@@ -381,7 +381,6 @@ impl Swarm {
             row.acc = add(row.acc, err.acc);
             row.euler = err.add_euler(row.euler);
         }
-        debug_assert!((row.t - t).abs() <= 1e-9 * t.max(1.0));
         row
     }
 }

@@ -403,3 +403,24 @@ fn a_wind_beyond_the_vehicle_is_recorded_not_hidden() {
         "18 m/s is within the vehicle's reach: {report:?}"
     );
 }
+
+#[test]
+fn slow_log_rates_and_other_steps_keep_exact_times() {
+    let (f, tracks) = hold(20.0);
+    let mut config = FlightConfig::default();
+    config.integration.step_s = 0.001;
+    config.integration.log_rate_hz = 0.5;
+    let mut swarm = Swarm::new(&config, &f, tracks, 0).unwrap();
+    let mut times = Vec::new();
+    swarm
+        .fly(&calm(), 10.0, None, |r| {
+            times.push(r[0].t);
+            Ok(())
+        })
+        .unwrap();
+    assert_eq!(times, [0.0, 2.0, 4.0, 6.0, 8.0, 10.0]);
+    let err = Swarm::new(&config, &f, hold(20.0).1, 0)
+        .unwrap()
+        .fly(&calm(), 9.0, None, |_| Ok(()));
+    assert!(err.unwrap_err().to_string().contains("9 s"));
+}
