@@ -75,3 +75,12 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     f.write_all(bytes)?;
     f.commit()
 }
+
+impl std::io::Seek for AtomicFile {
+    fn seek(&mut self, pos: std::io::SeekFrom) -> io::Result<u64> {
+        match self.writer.as_mut() {
+            Some(w) => w.seek(pos),
+            None => Err(io::Error::other("AtomicFile already committed")),
+        }
+    }
+}

@@ -21,7 +21,7 @@ pub use error::AtmosphereError;
 pub use estimator_core::WindNed;
 pub use field::{Atmosphere, Domain, SamplePoint};
 pub use netcdf::TruthExport;
-pub use summary::{LevelSummary, summarize_levels};
+pub use summary::{LevelSummary, SUMMARY_HEIGHTS, describe, summarize_levels};
 
 /// A wind field that vehicles fly through.
 pub trait WindField: Sync {

@@ -7,14 +7,15 @@
 //! attribute `windswarm_config` (TOML), so a file says how to rebuild its atmosphere.
 
 use std::cell::RefCell;
-use std::io::{BufWriter, Seek, SeekFrom, Write};
-use std::path::{Path, PathBuf};
+use std::io::{Seek, SeekFrom, Write};
+use std::path::Path;
 use std::rc::Rc;
 
 use netcdf3::{DataSet, FileWriter, Version};
 
 use super::AtmosphereError;
 use super::field::{Atmosphere, SamplePoint};
+use crate::output::AtomicFile;
 
 /// What part of space and time to export.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -198,40 +199,37 @@ fn header(atmo: &Atmosphere, c: &Coordinates) -> Result<DataSet, netcdf3::Invali
 
 impl Atmosphere {
     /// Writes the truth field to `path` (NetCDF-3, 64-bit offset). The file is written under a
-    /// temporary name beside `path` and renamed when complete.
+    /// temporary name beside `path` and renamed when complete; on error nothing is left.
     pub fn write_truth_netcdf(
         &self,
         path: &Path,
         export: &TruthExport,
     ) -> Result<(), AtmosphereError> {
         export.validate()?;
-        let tmp = temporary_name(path);
-        let result = self.write_to(&tmp, export);
-        match result.and_then(|()| {
-            std::fs::rename(&tmp, path).map_err(|e| AtmosphereError::output(path, e))
-        }) {
-            Ok(()) => Ok(()),
-            Err(e) => {
-                let _ = std::fs::remove_file(&tmp);
-                Err(e)
-            }
-        }
-    }
-
-    fn write_to(&self, tmp: &Path, export: &TruthExport) -> Result<(), AtmosphereError> {
-        let err = |e: &dyn std::fmt::Debug| AtmosphereError::output(tmp, format!("{e:?}"));
+        let err = |e: &dyn std::fmt::Debug| AtmosphereError::output(path, format!("{e:?}"));
         let c = coordinates(self, export);
         let ds = header(self, &c).map_err(|e| err(&e))?;
-        let file = std::fs::File::create(tmp).map_err(|e| err(&e))?;
-        let shared = SharedWriter(Rc::new(RefCell::new(BufWriter::with_capacity(
-            1 << 20,
-            file,
-        ))));
-        let name = tmp.to_string_lossy();
+        let file = AtomicFile::create(path).map_err(|e| AtmosphereError::output(path, e))?;
+        let shared = SharedFile(Rc::new(RefCell::new(file)));
+        let name = path.to_string_lossy();
         let mut w =
             FileWriter::open_seek_write(&name, Box::new(shared.clone())).map_err(|e| err(&e))?;
         w.set_def(&ds, Version::Offset64Bit, 0)
             .map_err(|e| err(&e))?;
+        self.write_records(&mut w, &c).map_err(|e| err(&e))?;
+        w.close().map_err(|e| err(&e))?;
+        // The NetCDF writer has dropped its handle: commit (flush, sync, rename) explicitly so
+        // a failed write is reported, not lost in a destructor.
+        let file = Rc::try_unwrap(shared.0).map_err(|_| err(&"file still shared"))?;
+        file.into_inner()
+            .commit()
+            .map_err(|e| AtmosphereError::output(path, e))
+    }
+
+    /// Coordinates, then one record per time: the total wind sampled on the (strided) grid
+    /// and the mean wind per height.
+    fn write_records(&self, w: &mut FileWriter<'_>, c: &Coordinates) -> Result<(), String> {
+        let err = |e: &dyn std::fmt::Debug| format!("{e:?}");
         for (name, v) in [("x", &c.x), ("y", &c.y), ("z", &c.z), ("t", &c.t)] {
             w.write_var_f64(name, v).map_err(|e| err(&e))?;
         }
@@ -271,25 +269,16 @@ impl Atmosphere {
                     .map_err(|e| err(&e))?;
             }
         }
-        w.close().map_err(|e| err(&e))?;
-        // The writer has dropped its handle; flush explicitly so a failed write is reported
-        // instead of being lost in a destructor.
-        let buffered = Rc::try_unwrap(shared.0).map_err(|_| err(&"writer still borrowed"))?;
-        let file = buffered
-            .into_inner()
-            .into_inner()
-            .map_err(|e| err(&e.error().to_string()))?;
-        file.sync_all().map_err(|e| err(&e))?;
         Ok(())
     }
 }
 
-/// A buffered file the NetCDF writer can own while we keep a handle to flush it at the end
-/// (the writer would otherwise issue one system call per value).
+/// The output file, owned by the NetCDF writer while we keep a handle to commit it at the end
+/// (buffered: the writer issues one write per value).
 #[derive(Clone)]
-struct SharedWriter(Rc<RefCell<BufWriter<std::fs::File>>>);
+struct SharedFile(Rc<RefCell<AtomicFile>>);
 
-impl Write for SharedWriter {
+impl Write for SharedFile {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
         self.0.borrow_mut().write(buf)
     }
@@ -298,17 +287,8 @@ impl Write for SharedWriter {
     }
 }
 
-impl Seek for SharedWriter {
+impl Seek for SharedFile {
     fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
         self.0.borrow_mut().seek(pos)
     }
-}
-
-/// `dir/.name.partial-<pid>`: beside the target so the final rename stays on one file system.
-pub(crate) fn temporary_name(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.partial-{}", std::process::id()))
 }

@@ -55,9 +55,10 @@ pub struct FlyArgs {
     /// Wind regime the atmosphere's parameters are drawn from (low, moderate, high).
     #[arg(long, default_value = "moderate", conflicts_with = "wind_config")]
     regime: Regime,
-    /// Seed of the wind draw, the turbulence and the sensor noise.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
+    /// Seed of the wind draw, the turbulence and the sensor noise (default 0); with
+    /// --wind-config it replaces the file's turbulence seed.
+    #[arg(long)]
+    seed: Option<u64>,
     /// Read the atmosphere's parameters from this TOML file (as `sim-host wind --save-config` writes) instead of drawing them.
     #[arg(long)]
     wind_config: Option<PathBuf>,
@@ -79,13 +80,16 @@ pub struct FlyArgs {
 
 pub fn run(args: FlyArgs) -> anyhow::Result<()> {
     let plan = args.plan.plan()?;
+    let seed = args.seed.unwrap_or(0);
     let wind = match &args.wind_config {
         Some(p) => {
             let mut c = WindConfig::from_toml_file(p)?;
-            c.turbulence.seed = args.seed;
+            if let Some(seed) = args.seed {
+                c.turbulence.seed = seed;
+            }
             c
         }
-        None => WindConfig::draw(args.regime, args.seed),
+        None => WindConfig::draw(args.regime, seed),
     };
     let export = TruthExport {
         t_end: plan.mission.duration_s,
@@ -100,14 +104,7 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
     let atmo = Atmosphere::new(&wind)?;
     let synth_s = started.elapsed().as_secs_f64();
     let started = Instant::now();
-    let summary = fly_to_csv(
-        &plan,
-        &atmo,
-        Some(atmo.domain()),
-        args.seed,
-        &args.out,
-        false,
-    )?;
+    let summary = fly_to_csv(&plan, &atmo, Some(atmo.domain()), seed, &args.out, false)?;
     let fly_s = started.elapsed().as_secs_f64();
     let vehicle_s = summary.vehicles as f64 * plan.mission.duration_s;
     println!(
@@ -119,7 +116,7 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
         plan.config.noise_mode,
         wind.regime
             .map_or("configured".to_string(), |r| r.to_string()),
-        args.seed,
+        seed,
         summary.rows,
         args.out.display(),
         vehicle_s / fly_s,

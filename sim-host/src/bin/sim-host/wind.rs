@@ -4,12 +4,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
-use sim_host::atmosphere::{
-    Atmosphere, IntensityProfile, Regime, TruthExport, WindConfig, spectrum, summarize_levels,
-};
-
-/// Heights of the printed summary, m.
-const SUMMARY_HEIGHTS: [f64; 4] = [10.0, 100.0, 500.0, 1000.0];
+use sim_host::atmosphere::{Atmosphere, Regime, TruthExport, WindConfig, describe};
 
 #[derive(clap::Args)]
 pub struct WindArgs {
@@ -57,7 +52,7 @@ pub fn run(args: WindArgs) -> anyhow::Result<()> {
     let started = Instant::now();
     let atmo = Atmosphere::new(&cfg)?;
     let synth_s = started.elapsed().as_secs_f64();
-    print_summary(&atmo, synth_s);
+    print!("{}", describe(&atmo, Some(synth_s)));
 
     if let Some(path) = &args.save_config {
         std::fs::write(path, cfg.to_toml_string())
@@ -84,74 +79,4 @@ pub fn run(args: WindArgs) -> anyhow::Result<()> {
         );
     }
     Ok(())
-}
-
-fn print_summary(atmo: &Atmosphere, synth_s: f64) {
-    let cfg = atmo.config();
-    let (m, t, g) = (&cfg.mean, &cfg.turbulence, &cfg.grid);
-    let origin = match (cfg.regime, cfg.seed) {
-        (Some(r), Some(s)) => format!("regime {r}, seed {s}"),
-        _ => "parameters from config".to_string(),
-    };
-    println!("windswarm atmosphere: {origin}");
-    println!(
-        "  mean wind   U_ref {:.3} m/s at z_ref {} m, shear alpha {:.3}, from {:.1} deg, veer {:.2} deg/100 m",
-        m.u_ref, m.z_ref, m.shear_exponent, m.direction_deg, m.veer_deg_per_100m
-    );
-    let ratio = if m.u_ref > 0.0 {
-        m.gust_amplitude / m.u_ref
-    } else {
-        0.0
-    };
-    println!(
-        "  gust        dU {:.3} m/s ({ratio:.3} U_ref), period {:.1} s",
-        m.gust_amplitude, m.gust_period
-    );
-    let profile = match t.intensity_profile {
-        IntensityProfile::MilF8785c => format!(
-            "MIL-F-8785C (sigma_w = 0.1 u20 = {:.3} m/s)",
-            0.1 * atmo.mean_wind().u20()
-        ),
-        IntensityProfile::Constant => format!("constant intensity I_u = {}", t.constant_intensity),
-    };
-    println!(
-        "  turbulence  von Karman L = {} m (longitudinal integral scale {:.1} m), {profile} x {:.3}, seed {}",
-        t.length_scale,
-        t.length_scale * spectrum::LONGITUDINAL_SCALE_RATIO,
-        t.intensity_factor,
-        t.seed
-    );
-    let sb = Atmosphere::synthesis_box(cfg);
-    println!(
-        "  grid        {} x {} x {} over {} x {} x {} m (dx {:.2} m, dz {:.2} m); synthesised on {} levels ({:.0} m) and cropped, in {:.3} s",
-        g.nx,
-        g.ny,
-        g.nz,
-        g.length_north,
-        g.length_east,
-        g.height,
-        g.length_north / g.nx as f64,
-        cfg.dz(),
-        sb.nz,
-        sb.lz,
-        synth_s
-    );
-    println!(
-        "  height    U_N     U_E     U_D   speed   from |  sigma_u   sigma_v   sigma_w  (measured RMS / target, m/s)"
-    );
-    for s in summarize_levels(atmo, &SUMMARY_HEIGHTS) {
-        let sig = |k: usize| format!("{:.3}/{:.3}", s.sigma_measured[k], s.sigma_target[k]);
-        println!(
-            "  {:>5} m {:>7.3} {:>7.3} {:>5.2} {:>7.3} {:>6.1} | {} {} {}",
-            s.height,
-            s.mean.n,
-            s.mean.e,
-            s.mean.d,
-            s.speed,
-            s.direction_deg,
-            sig(0),
-            sig(1),
-            sig(2)
-        );
-    }
 }

@@ -1,0 +1,129 @@
+//! Replay of a flight log through the estimator core, one frame at a time, exactly as the
+//! firmware runs it: what is measured here is what flies.
+
+use estimator_core::{Estimate, FeatureFrame, Source, Status, WeightSlice, WindEstimator};
+use serde::Serialize;
+
+use crate::atmosphere::WindNed;
+use crate::flightlog::{FlightLog, FlightLogRow};
+use crate::labels::{LABEL_MEDIAN_WIDTH, centred_median};
+use crate::metrics::{ComponentErrors, ErrorAccumulator};
+
+/// Anything that turns one frame at a time into a wind estimate.
+pub trait FrameEstimator {
+    /// One 10 Hz frame in, one estimate out.
+    fn push(&mut self, frame: &FeatureFrame) -> Estimate;
+    /// Forgets all history (used at a gap in the log).
+    fn reset(&mut self);
+}
+
+impl<const L: usize, const S: usize, W: WeightSlice> FrameEstimator for WindEstimator<L, S, W> {
+    fn push(&mut self, frame: &FeatureFrame) -> Estimate {
+        WindEstimator::push(self, frame)
+    }
+    fn reset(&mut self) {
+        WindEstimator::reset(self);
+    }
+}
+
+/// One replayed sample: the estimate beside the truth it is scored against.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReplayedSample {
+    /// Time since mission start, s.
+    pub t: f64,
+    /// Vehicle index.
+    pub uas: u32,
+    /// Position (n, e, d), m.
+    pub pos: [f64; 3],
+    /// What the estimator said.
+    pub estimate: Estimate,
+    /// True wind at the vehicle.
+    pub truth: WindNed<f64>,
+    /// True wind after the paper's centred 21-sample median filter (the training label).
+    pub truth_filtered: WindNed<f64>,
+}
+
+impl ReplayedSample {
+    /// True when the estimate is a fresh output of the estimator (not held, not warming up).
+    pub fn is_scored(&self) -> bool {
+        !self.estimate.status.contains(Status::HELD)
+            && !self.estimate.status.contains(Status::WARMING_UP)
+    }
+}
+
+/// A time step more than this fraction away from the nominal 0.1 s counts as a gap.
+const GAP_TOLERANCE: f64 = 0.1;
+
+/// Replays every vehicle of `log` through a fresh estimator from `new_estimator`, in time order.
+/// The log is the paper's 10 Hz schema; at a gap (a step other than `sample_period` +-10 %) the
+/// estimator is reset, as firmware would on lost data.
+pub fn replay<E: FrameEstimator>(
+    log: &FlightLog,
+    sample_period: f64,
+    mut new_estimator: impl FnMut() -> E,
+) -> Vec<ReplayedSample> {
+    let mut out = Vec::with_capacity(log.rows.len());
+    for uas in log.vehicles() {
+        let rows: Vec<&FlightLogRow> = log.vehicle(uas).collect();
+        let filtered: [Vec<f64>; 3] = std::array::from_fn(|k| {
+            let v: Vec<f64> = rows.iter().map(|r| r.wind.to_array()[k]).collect();
+            centred_median(&v, LABEL_MEDIAN_WIDTH)
+        });
+        let mut est = new_estimator();
+        let mut t_prev = f64::NAN;
+        for (i, row) in rows.iter().enumerate() {
+            if t_prev.is_finite() && ((row.t - t_prev) / sample_period - 1.0).abs() > GAP_TOLERANCE
+            {
+                est.reset();
+            }
+            t_prev = row.t;
+            out.push(ReplayedSample {
+                t: row.t,
+                uas,
+                pos: row.pos,
+                estimate: est.push(&row.features()),
+                truth: row.wind,
+                truth_filtered: WindNed::new(filtered[0][i], filtered[1][i], filtered[2][i]),
+            });
+        }
+    }
+    out
+}
+
+/// Scores of a replay, against the raw and the filtered truth, over the scored samples.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct ReplayScore {
+    /// Against the instantaneous true wind.
+    pub vs_raw_truth: ComponentErrors,
+    /// Against the 21-sample median-filtered truth (the paper's labels).
+    pub vs_filtered_truth: ComponentErrors,
+    /// Scored samples whose wind came from the network.
+    pub from_network: usize,
+    /// Scored samples whose wind came from the physics estimator.
+    pub from_physics: usize,
+    /// Samples left out: warming up or held.
+    pub not_scored: usize,
+}
+
+/// Scores `samples` (those for which `keep` is true).
+pub fn score(samples: &[ReplayedSample], keep: impl Fn(&ReplayedSample) -> bool) -> ReplayScore {
+    let (mut raw, mut filtered) = (ErrorAccumulator::default(), ErrorAccumulator::default());
+    let mut s = ReplayScore::default();
+    for r in samples.iter().filter(|r| keep(r)) {
+        if !r.is_scored() {
+            s.not_scored += 1;
+            continue;
+        }
+        let e = r.estimate.wind.to_array().map(f64::from);
+        raw.add(e, r.truth.to_array());
+        filtered.add(e, r.truth_filtered.to_array());
+        match r.estimate.source {
+            Source::Network => s.from_network += 1,
+            Source::Physics => s.from_physics += 1,
+            Source::Held => s.not_scored += 1,
+        }
+    }
+    s.vs_raw_truth = raw.finish();
+    s.vs_filtered_truth = filtered.finish();
+    s
+}
