@@ -2,7 +2,7 @@
 //! Taylor's frozen-flow hypothesis, sampled at any (north, east, height, t).
 
 use super::config::WindConfig;
-use super::grid::{GridGeometry, TurbulenceGrid};
+use super::grid::{CellPoint, GridGeometry, TurbulenceGrid};
 use super::mean::{MeanTable, MeanWind};
 use super::spectrum::sigma_profile;
 use super::synth::{PeriodicBox, PeriodicField, TurbulenceSynth};
@@ -228,17 +228,35 @@ impl Atmosphere {
     /// Total wind (mean + advected turbulence) at one point, NED m/s.
     #[inline]
     pub fn sample(&self, p: SamplePoint) -> WindNed<f64> {
-        let (gust, gust_int) = self.table.gust_terms(p.t);
+        let (mean, cell) = self.prepare(&p, self.table.gust_terms(p.t));
+        Self::combine(mean, self.turbulence.interpolate(&cell))
+    }
+
+    /// The mean wind at `p` and the grid cell of its advected position; `gust` is the gust
+    /// term and its integral at `p.t`.
+    #[inline(always)]
+    fn prepare(&self, p: &SamplePoint, (gust, gust_int): (f64, f64)) -> ([f64; 2], CellPoint) {
         let [an, ae, c, s] = self.profiles(p.height);
         let shift_n = an * p.t + gust_int * c;
         let shift_e = ae * p.t + gust_int * s;
-        let [tn, te, td] = self
+        let cell = self
             .turbulence
-            .sample(p.north - shift_n, p.east - shift_e, p.height);
-        WindNed::new(an + gust * c + tn, ae + gust * s + te, td)
+            .locate(p.north - shift_n, p.east - shift_e, p.height);
+        ([an + gust * c, ae + gust * s], cell)
     }
 
-    /// Samples every point of `points` into `out`, allocating nothing.
+    #[inline(always)]
+    fn combine(mean: [f64; 2], turb: [f32; 4]) -> WindNed<f64> {
+        WindNed::new(
+            mean[0] + turb[0] as f64,
+            mean[1] + turb[1] as f64,
+            turb[2] as f64,
+        )
+    }
+
+    /// Samples every point of `points` into `out`, allocating nothing. Points are handled in
+    /// blocks: all of a block's cells are located before any is loaded, so the memory accesses
+    /// of different points overlap; consecutive points at the same time share the gust terms.
     ///
     /// # Panics
     /// When `out` and `points` differ in length.
@@ -248,8 +266,21 @@ impl Atmosphere {
             out.len(),
             "sample_batch: points and out differ in length"
         );
-        for (p, o) in points.iter().zip(out.iter_mut()) {
-            *o = self.sample(*p);
+        const BLOCK: usize = 16;
+        let mut t_last = f64::NAN;
+        let mut gust = (0.0, 0.0);
+        let mut prepared = [([0.0f64; 2], CellPoint::default()); BLOCK];
+        for (pb, ob) in points.chunks(BLOCK).zip(out.chunks_mut(BLOCK)) {
+            for (p, slot) in pb.iter().zip(prepared.iter_mut()) {
+                if p.t != t_last {
+                    t_last = p.t;
+                    gust = self.table.gust_terms(p.t);
+                }
+                *slot = self.prepare(p, gust);
+            }
+            for ((mean, cell), o) in prepared.iter().zip(ob.iter_mut()) {
+                *o = Self::combine(*mean, self.turbulence.interpolate(cell));
+            }
         }
     }
 }

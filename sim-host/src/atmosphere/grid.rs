@@ -122,15 +122,33 @@ impl TurbulenceGrid {
     /// Trilinear interpolation at (north, east, height); periodic in north and east, clamped in height.
     #[inline(always)]
     pub fn sample(&self, north: f64, east: f64, height: f64) -> [f64; 3] {
+        let v = self.interpolate(&self.locate(north, east, height));
+        [v[0] as f64, v[1] as f64, v[2] as f64]
+    }
+
+    /// The cell holding (north, east, height) and the fractions inside it: the index arithmetic
+    /// of [`Self::sample`], separated so a batch can locate many points before it loads any
+    /// (their memory accesses then overlap).
+    #[inline(always)]
+    pub fn locate(&self, north: f64, east: f64, height: f64) -> CellPoint {
         let (ix, fx) = wrap((north - self.x0) * self.inv_dx, self.nx_f, self.nx);
         let (iy, fy) = wrap((east - self.y0) * self.inv_dy, self.ny_f, self.ny);
         let u = (height * self.inv_dz).clamp(0.0, self.top_f);
         // Keep iz + 1 inside the grid; at the top level fz becomes 1.
         let iz = cell_index(u, self.nz.saturating_sub(2));
-        let (fx, fy, fz) = (fx as f32, fy as f32, (u - iz as f64) as f32);
+        CellPoint {
+            base: (ix * (self.ny + 1) + iy) * self.nz + iz,
+            frac: [fx as f32, fy as f32, (u - iz as f64) as f32],
+        }
+    }
+
+    /// Trilinear interpolation inside a located cell: `[n, e, d, 0]`.
+    #[inline(always)]
+    pub fn interpolate(&self, p: &CellPoint) -> [f32; 4] {
+        let [fx, fy, fz] = p.frac;
         let stride_y = self.nz;
         let stride_x = (self.ny + 1) * self.nz;
-        let c00 = ix * stride_x + iy * stride_y + iz;
+        let c00 = p.base;
         // Each vertical pair (iz, iz + 1) is adjacent in memory: four pair loads, four checks.
         let pair = |c: usize| -> [f32; 4] {
             match self.data.get(c..c + 2) {
@@ -140,9 +158,16 @@ impl TurbulenceGrid {
         };
         let y0 = lerp4(pair(c00), pair(c00 + stride_y), fy);
         let y1 = lerp4(pair(c00 + stride_x), pair(c00 + stride_x + stride_y), fy);
-        let v = lerp4(y0, y1, fx);
-        [v[0] as f64, v[1] as f64, v[2] as f64]
+        lerp4(y0, y1, fx)
     }
+}
+
+/// A point located in the grid: the index of its cell's lowest corner and the fractions
+/// (north, east, height) inside the cell.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CellPoint {
+    base: usize,
+    frac: [f32; 3],
 }
 
 /// Lane-wise a + f (b - a): one SSE multiply-add pair for all four lanes.
