@@ -5,12 +5,14 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 use sim_host::flight::options::FlightOptions;
 use windswarm::pipeline::{PipelineConfig, run};
+use windswarm::reconstruction::PinnStageOptions;
+use windswarm::weights::WeightsChoice;
 
 #[derive(Parser)]
 #[command(
     name = "windswarm",
     version,
-    about = "Swarm wind-field pipeline: atmosphere, flights, onboard estimates, scores"
+    about = "Swarm wind-field pipeline: atmosphere, flights, onboard estimates, PINN reconstruction, scores"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -19,13 +21,18 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Draw an atmosphere, fly a swarm through it, estimate the wind onboard, score the estimates.
+    /// Draw an atmosphere, fly a swarm through it, estimate the wind onboard, reconstruct the
+    /// field, score both stages, draw the figures.
     Run {
         #[command(flatten)]
         flight: FlightOptions,
-        /// Estimator weight blob (as `trainer export` writes); default: drag inversion only.
+        /// Estimator weight blob (as `trainer export` writes), or `physics` for the drag
+        /// inversion alone; default: weights/default.bin (--noise none) or
+        /// weights/typical.bin (--noise typical) of this workspace.
         #[arg(long)]
-        weights: Option<PathBuf>,
+        weights: Option<WeightsChoice>,
+        #[command(flatten)]
+        pinn: PinnStageOptions,
         /// Output folder.
         #[arg(long, default_value = "out")]
         out_dir: PathBuf,
@@ -37,11 +44,13 @@ fn main() -> anyhow::Result<()> {
         Command::Run {
             flight,
             weights,
+            pinn,
             out_dir,
         } => {
             let cfg = PipelineConfig {
                 flight,
-                weights,
+                weights: weights.unwrap_or_default(),
+                pinn,
                 out_dir,
             };
             run(&cfg).map(|_| ())

@@ -1,23 +1,35 @@
-//! The end-to-end job: atmosphere -> swarm flight -> onboard wind estimates -> scores.
+//! The end-to-end job: atmosphere -> swarm flight -> onboard wind estimates -> PINN
+//! reconstruction -> scores, figures and the summary table.
 //!
-//! Every stage writes its file into one output folder, in the formats of DESIGN.md, so each can
-//! be inspected or rerun on its own with `sim-host`: `truth.nc` (NetCDF), `flight.csv` (flight
-//! log), `estimates.csv` (one row per vehicle sample), `metrics.json`.
+//! Every stage writes its files into one output folder, in the formats of DESIGN.md, so each can
+//! be inspected or rerun on its own (`sim-host`, `pinn reconstruct`): `truth.nc`, `flight.csv`,
+//! `estimates.csv`, `recon.nc` (+ `recon.json`, `recon.loss.csv`, `recon.loss.png`), the
+//! figures, and `metrics.json` last. Every file is written under a temporary name and renamed
+//! when complete, so an interrupted run leaves no half-written file under a final name; the
+//! temporaries an interrupt leaves behind are removed when the next run starts.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
 use estimator_core::{Blob, HostEstimator, LeF32, WindEstimator};
+use pinn::reconstruct::ReconstructReport;
 use serde::Serialize;
 use sim_host::atmosphere::{Atmosphere, WindConfig, describe};
-use sim_host::eval::replay::{ReplayScore, estimator_params, replay, score};
+use sim_host::eval::replay::{ReplayScore, ReplayedSample, estimator_params, replay, score};
 use sim_host::flight::fly_to_csv;
 use sim_host::flight::options::FlightOptions;
 use sim_host::formats::estimates::{self, EstimateRow};
 use sim_host::formats::flight_log::FlightLog;
-use sim_host::formats::reference::{LocalEstimationReference, paper_local_estimation};
+use sim_host::formats::reference::{
+    LocalEstimationReference, ReconstructionReference, paper_local_estimation, paper_reconstruction,
+};
 use sim_host::output::write_atomic;
+
+use crate::figures;
+use crate::reconstruction::{PinnStageOptions, ReconTarget, reconstruct_estimates};
+use crate::summary::print_summary;
+use crate::weights::WeightsChoice;
 
 /// What to run. Defaults are the README's main job.
 #[derive(Clone, Debug)]
@@ -25,8 +37,10 @@ pub struct PipelineConfig {
     /// The flight: wind regime or file, seed, formation, mission, configuration, noise and
     /// truth export (the options every flying command shares).
     pub flight: FlightOptions,
-    /// Estimator weight blob; `None` uses the drag-inversion (physics) estimator alone.
-    pub weights: Option<PathBuf>,
+    /// Estimator weights: the shipped blob of the noise mode, a file, or physics alone.
+    pub weights: WeightsChoice,
+    /// The reconstruction stage's size and physics.
+    pub pinn: PinnStageOptions,
     /// Output folder (created if missing).
     pub out_dir: PathBuf,
 }
@@ -35,18 +49,50 @@ impl Default for PipelineConfig {
     fn default() -> Self {
         Self {
             flight: FlightOptions::default(),
-            weights: None,
+            weights: WeightsChoice::default(),
+            pinn: PinnStageOptions::default(),
             out_dir: PathBuf::from("out"),
         }
     }
 }
 
-/// What the job produced.
-#[derive(Clone, Debug, Serialize)]
+/// Wall time of each stage, s.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct StageTimes {
+    /// Atmosphere synthesis.
+    pub atmosphere_s: f64,
+    /// truth.nc export.
+    pub truth_export_s: f64,
+    /// Swarm flight to flight.csv.
+    pub flight_s: f64,
+    /// Replay through the estimator core to estimates.csv.
+    pub estimation_s: f64,
+    /// PINN training, scoring and recon.nc.
+    pub reconstruction_s: f64,
+    /// Figures.
+    pub figures_s: f64,
+    /// The whole job.
+    pub total_s: f64,
+}
+
+/// The reconstruction's scores beside the paper's.
+#[derive(Debug, Serialize)]
+pub struct ReconstructionSummary {
+    /// pinn's report: scores (a), (b), (c) of the PINN and both baselines, training facts.
+    #[serde(flatten)]
+    pub report: ReconstructReport,
+    /// The paper's Table 1 cell for this swarm size (moderate wind), if it has one.
+    pub paper_table1: Option<ReconstructionReference>,
+    /// Which of our scores the paper's cell compares to.
+    pub paper_compares_to: &'static str,
+}
+
+/// What the job produced; written as `metrics.json`.
+#[derive(Debug, Serialize)]
 pub struct PipelineReport {
     /// The atmosphere's parameters.
     pub wind: WindConfig,
-    /// Formation name and size.
+    /// Formation name.
     pub formation: String,
     /// Vehicles flown.
     pub vehicles: usize,
@@ -54,112 +100,161 @@ pub struct PipelineReport {
     pub noise: String,
     /// Which estimator produced the winds.
     pub estimator: String,
-    /// Scores over every scored sample of every vehicle.
+    /// The weight blob used, if any.
+    pub weights: Option<PathBuf>,
+    /// Local estimates scored over every fresh sample of every vehicle (the estimator's answer
+    /// and the drag inversion of the same frames, against the raw truth and the labels).
     pub score: ReplayScore,
     /// The paper's Bi-LSTM scores for this regime, against filtered labels (absent for a
     /// wind read from a file, which has no regime).
     pub paper_bilstm: Option<LocalEstimationReference>,
+    /// The reconstruction's scores.
+    pub reconstruction: ReconstructionSummary,
+    /// Wall time per stage.
+    pub stages: StageTimes,
     /// Files written, relative to the output folder.
     pub files: Vec<String>,
 }
 
-/// Runs the whole job, printing progress, and returns the report (also in `metrics.json`).
+/// The estimator chosen for the run, checked before anything is flown.
+struct Estimator {
+    path: Option<PathBuf>,
+    bytes: Option<Vec<u8>>,
+}
+
+impl Estimator {
+    fn load(choice: &WeightsChoice, flight: &FlightOptions) -> anyhow::Result<Self> {
+        let noise = flight.plan.plan()?.config.noise_mode;
+        let Some(path) = choice.resolve(noise)? else {
+            return Ok(Self {
+                path: None,
+                bytes: None,
+            });
+        };
+        let bytes = std::fs::read(&path)
+            .with_context(|| format!("cannot read weights {}", path.display()))?;
+        Blob::new_checked(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        Ok(Self {
+            path: Some(path),
+            bytes: Some(bytes),
+        })
+    }
+
+    /// Replays `log` through the core; returns the samples and a description.
+    fn replay(
+        &self,
+        log: &FlightLog,
+        params: &estimator_core::EstimatorParams,
+        period: f64,
+    ) -> anyhow::Result<(Vec<ReplayedSample>, String)> {
+        let (Some(bytes), Some(path)) = (&self.bytes, &self.path) else {
+            let samples = replay(log, period, || {
+                WindEstimator::<1, 1, LeF32<'static>>::physics_only(params)
+            });
+            return Ok((samples, "drag inversion (physics, no network)".into()));
+        };
+        let blob =
+            Blob::new_checked(bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let arch = blob.header().arch;
+        // Any refusal (a bad parameter) is an error naming the blob, never a physics fallback.
+        let proto = Box::new(
+            HostEstimator::new(blob.model(), params)
+                .map_err(|e| anyhow::anyhow!("{}: cannot run this model: {e}", path.display()))?,
+        );
+        let samples = replay(log, period, || proto.clone());
+        let name = format!(
+            "Bi-LSTM {} (h = {}, {} layers) with drag-inversion fallback",
+            path.display(),
+            arch.hidden,
+            arch.layers
+        );
+        Ok((samples, name))
+    }
+}
+
+/// Removes the temporaries (`*.partial`) an interrupted run left in `dir`.
+fn remove_partials(dir: &Path) -> anyhow::Result<()> {
+    for entry in std::fs::read_dir(dir).with_context(|| format!("cannot list {}", dir.display()))? {
+        let p = entry?.path();
+        if p.extension().is_some_and(|e| e == "partial") {
+            std::fs::remove_file(&p)
+                .with_context(|| format!("cannot remove stale {}", p.display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// Prints a stage's closing line with its wall time; returns the time.
+fn stage_done(started: Instant, what: &str) -> f64 {
+    let s = started.elapsed().as_secs_f64();
+    println!("[{s:>6.1} s] {what}");
+    s
+}
+
+/// Runs the whole job, printing one line per stage, and returns the report (also in
+/// `metrics.json`).
 pub fn run(cfg: &PipelineConfig) -> anyhow::Result<PipelineReport> {
+    let job = Instant::now();
     std::fs::create_dir_all(&cfg.out_dir)
         .with_context(|| format!("cannot create output folder {}", cfg.out_dir.display()))?;
+    remove_partials(&cfg.out_dir)?;
     let path = |name: &str| cfg.out_dir.join(name);
-    let weights = match &cfg.weights {
-        Some(p) => {
-            Some(std::fs::read(p).with_context(|| format!("cannot read weights {}", p.display()))?)
-        }
-        None => None,
-    };
     // Check the blob before spending time on the flight.
-    let blob = match (&weights, &cfg.weights) {
-        (Some(bytes), Some(p)) => {
-            Some(Blob::new_checked(bytes).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?)
-        }
-        _ => None,
-    };
+    let estimator = Estimator::load(&cfg.weights, &cfg.flight)?;
     let options = &cfg.flight;
     let plan = options.plan.plan()?;
     let seed = options.seed();
+    let mut stages = StageTimes::default();
 
-    // 1. Atmosphere.
+    // 1. Atmosphere and its truth file.
     let started = Instant::now();
     let wind = options.wind()?;
     let atmo = Atmosphere::new(&wind)?;
     print!("{}", describe(&atmo, Some(started.elapsed().as_secs_f64())));
+    stages.atmosphere_s = started.elapsed().as_secs_f64();
+    let started = Instant::now();
     let truth = path("truth.nc");
     let export = options.truth_export(plan.mission.duration_s);
     atmo.write_truth_netcdf(&truth, &export)?;
-    println!(
-        "wrote {} (every {} s, stride {})",
-        truth.display(),
-        export.t_step,
-        export.stride
+    stages.truth_export_s = stage_done(
+        started,
+        &format!(
+            "truth: wrote {} (every {} s, stride {})",
+            truth.display(),
+            export.t_step,
+            export.stride
+        ),
     );
 
     // 2. Flight.
     let started = Instant::now();
     let flight = path("flight.csv");
     let summary = fly_to_csv(&plan, &atmo, Some(atmo.domain()), seed, &flight, false)?;
-    println!(
-        "flew {} x {} ({}, noise {}) for {} s in {:.2} s: {} rows to {}; max horizontal tracking error {:.2} m",
-        summary.vehicles,
-        plan.formation.name,
-        plan.mission_source,
-        plan.config.noise_mode,
-        plan.mission.duration_s,
-        started.elapsed().as_secs_f64(),
-        summary.rows,
-        flight.display(),
-        summary.max_horizontal_error_m
+    stages.flight_s = stage_done(
+        started,
+        &format!(
+            "flight: {} x {} ({}, noise {}) for {} s: {} rows to {}; max horizontal tracking error {:.2} m",
+            summary.vehicles,
+            plan.formation.name,
+            plan.mission_source,
+            plan.config.noise_mode,
+            plan.mission.duration_s,
+            summary.rows,
+            flight.display(),
+            summary.max_horizontal_error_m
+        ),
     );
     for w in summary.warnings() {
         println!("{w}");
     }
 
-    // 3. Onboard estimation, replayed from the log file as firmware would see it.
+    // 3. Onboard estimation, replayed from the log file as firmware would see it, with the
+    // airframe that flew at the rate it was logged.
+    let started = Instant::now();
     let log = FlightLog::read(&flight)?;
-    // The drag inversion inverts the airframe that flew, at the rate it was logged.
     let params = estimator_params(&plan.config);
     let period = 1.0 / plan.config.integration.log_rate_hz;
-    let (samples, estimator) = match &blob {
-        Some(b) => {
-            let arch = b.header().arch;
-            // The host's capacities cover every blob the format accepts; any refusal (a bad
-            // parameter) is an error naming it, never a silent physics fallback.
-            let proto = Box::new(HostEstimator::new(b.model(), &params).map_err(|e| {
-                anyhow::anyhow!(
-                    "{}: cannot run this model: {e}",
-                    cfg.weights
-                        .as_ref()
-                        .map(|p| p.display().to_string())
-                        .unwrap_or_default()
-                )
-            })?);
-            let samples = replay(&log, period, || proto.clone());
-            (
-                samples,
-                format!(
-                    "Bi-LSTM {} (h = {}, {} layers) with drag-inversion fallback",
-                    cfg.weights
-                        .as_ref()
-                        .map(|p| p.display().to_string())
-                        .unwrap_or_default(),
-                    arch.hidden,
-                    arch.layers
-                ),
-            )
-        }
-        None => (
-            replay(&log, period, || {
-                WindEstimator::<1, 1, LeF32<'static>>::physics_only(&params)
-            }),
-            "drag inversion (physics, no trained weights)".to_string(),
-        ),
-    };
+    let (samples, estimator_name) = estimator.replay(&log, &params, period)?;
     let estimates = path("estimates.csv");
     estimates::write_file(
         &estimates,
@@ -168,63 +263,88 @@ pub fn run(cfg: &PipelineConfig) -> anyhow::Result<PipelineReport> {
             .map(|s| EstimateRow::from_estimate(s.t, s.uas, &s.estimate)),
     )?;
     let score = score(&samples, |_| true);
-    let paper_bilstm = wind.regime.map(paper_local_estimation);
-    print_score(&score, paper_bilstm.as_ref(), &estimator);
+    stages.estimation_s = stage_done(
+        started,
+        &format!(
+            "estimation: {estimator_name}: {} samples to {}",
+            samples.len(),
+            estimates.display()
+        ),
+    );
 
+    // 4. Reconstruction on the truth's grid.
+    let started = Instant::now();
+    let recon_nc = path("recon.nc");
+    let target = ReconTarget {
+        out: &recon_nc,
+        flight_log: Path::new("flight.csv"),
+        stride: export.stride,
+        t_step: export.t_step,
+    };
+    let recon = reconstruct_estimates(&samples, &atmo, &target, &cfg.pinn)?;
+    stages.reconstruction_s = stage_done(
+        started,
+        &format!(
+            "reconstruction: PINN, {} steps on {} observations ({:.1} s training): {}",
+            recon.history.len(),
+            recon.report.n_observations,
+            recon.report.train_s,
+            recon_nc.display()
+        ),
+    );
+
+    // 5. Figures.
+    let started = Instant::now();
+    let network = estimator.path.is_some();
+    let figure_files = figures::draw_all(&cfg.out_dir, &atmo, &recon, &samples, network)?;
+    stages.figures_s = stage_done(
+        started,
+        &format!(
+            "figures: {} PNGs in {}",
+            figure_files.len() + 1,
+            cfg.out_dir.display()
+        ),
+    );
+
+    let mut files: Vec<String> = [
+        "truth.nc",
+        "flight.csv",
+        "estimates.csv",
+        "recon.nc",
+        "recon.json",
+        "recon.loss.csv",
+        "recon.loss.png",
+    ]
+    .map(String::from)
+    .to_vec();
+    files.extend(figure_files);
+    files.push("metrics.json".into());
+    stages.total_s = job.elapsed().as_secs_f64();
     let report = PipelineReport {
         wind,
         formation: plan.formation.name.clone(),
         vehicles: summary.vehicles,
         noise: plan.config.noise_mode.to_string(),
-        estimator,
+        estimator: estimator_name,
+        weights: estimator.path.clone(),
         score,
-        paper_bilstm,
-        files: ["truth.nc", "flight.csv", "estimates.csv", "metrics.json"]
-            .map(String::from)
-            .to_vec(),
+        paper_bilstm: wind_regime_reference(&atmo),
+        reconstruction: ReconstructionSummary {
+            report: recon.report,
+            paper_table1: paper_reconstruction(summary.vehicles),
+            paper_compares_to: "c_mean_truth",
+        },
+        stages,
+        files,
     };
     let json = serde_json::to_string_pretty(&report)?;
     write_atomic(&path("metrics.json"), json.as_bytes()).context("cannot write metrics.json")?;
+    print_summary(&report);
     println!("wrote {}", path("metrics.json").display());
     Ok(report)
 }
 
-/// Writes the replay output in the one `estimates.csv` format; the truth and the labels it
-/// is scored against are recomputed from `flight.csv` by the replay, not repeated here.
-fn print_score(s: &ReplayScore, paper: Option<&LocalEstimationReference>, estimator: &str) {
-    println!("local wind estimates: {estimator}");
-    println!(
-        "  {} samples scored ({} network, {} physics, {} warming up or held)",
-        s.vs_raw_truth.samples, s.from_network, s.from_physics, s.not_scored
-    );
-    println!(
-        "                              RMSE N   RMSE E   RMSE D  (m/s) |  RE N    RE E    RE D  (%)"
-    );
-    for (name, e) in [
-        ("vs raw truth", &s.vs_raw_truth),
-        ("vs filtered truth (labels)", &s.vs_filtered_truth),
-    ] {
-        println!(
-            "  {name:<27} {:>7.4}  {:>7.4}  {:>7.4}        | {:>5.2}   {:>5.2}   {:>5.2}",
-            e.rmse[0],
-            e.rmse[1],
-            e.rmse[2],
-            e.relative_error_pct[0],
-            e.relative_error_pct[1],
-            e.relative_error_pct[2]
-        );
-    }
-    if let Some(p) = paper {
-        let (r, e) = (p.rmse, p.relative_error_pct);
-        println!(
-            "  {:<27} {:>7.4}  {:>7.4}  {:>7.4}        | {:>5.2}   {:>5.2}   {:>5.2}",
-            format!("paper Bi-LSTM ({}, labels)", p.regime),
-            r[0],
-            r[1],
-            r[2],
-            e[0],
-            e[1],
-            e[2]
-        );
-    }
+/// The paper's local-estimation reference for the atmosphere's regime (none for a wind file).
+fn wind_regime_reference(atmo: &Atmosphere) -> Option<LocalEstimationReference> {
+    atmo.config().regime.map(paper_local_estimation)
 }

@@ -5,11 +5,16 @@ use std::process::Command;
 
 use estimator_core::blob::{encode, encoded_len};
 use estimator_core::{Arch, ModelMeta, NormStats};
+use sim_host::atmosphere::read_truth;
 use sim_host::flight::options::FlightOptions;
 use sim_host::formats::estimates::{self, Estimates};
 use sim_host::formats::flight_log::FlightLog;
 use windswarm::pipeline::{PipelineConfig, run};
+use windswarm::reconstruction::PinnStageOptions;
+use windswarm::weights::WeightsChoice;
 
+/// The paper's mission on a coarse truth export, the drag inversion alone, and a PINN stage of
+/// a few small steps: every stage runs, cheaply.
 fn config(dir: &Path) -> PipelineConfig {
     PipelineConfig {
         flight: FlightOptions {
@@ -17,8 +22,14 @@ fn config(dir: &Path) -> PipelineConfig {
             truth_t_step: 100.0,
             ..FlightOptions::default()
         },
+        weights: WeightsChoice::Physics,
+        pinn: PinnStageOptions {
+            steps: 5,
+            batch: Some(256),
+            quiet: true,
+            ..PinnStageOptions::default()
+        },
         out_dir: dir.to_path_buf(),
-        ..PipelineConfig::default()
     }
 }
 
@@ -95,15 +106,72 @@ fn same_seed_same_outputs() {
         tempfile::tempdir().expect("a"),
         tempfile::tempdir().expect("b"),
     );
-    run(&config(a.path())).expect("a");
-    run(&config(b.path())).expect("b");
-    for f in ["truth.nc", "flight.csv", "estimates.csv", "metrics.json"] {
+    // As two separate runs of the command: burn seeds its weight initialisation through one
+    // process-wide generator, which the other tests of this binary share while they train.
+    let windswarm = |dir: &Path| {
+        let out = Command::new(env!("CARGO_BIN_EXE_windswarm"))
+            .args(["run", "--weights", "physics", "--truth-stride", "4"])
+            .args([
+                "--truth-t-step",
+                "100",
+                "--pinn-steps",
+                "5",
+                "--pinn-batch",
+                "256",
+            ])
+            .args(["--quiet", "--out-dir"])
+            .arg(dir)
+            .output()
+            .expect("run windswarm");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    windswarm(a.path());
+    windswarm(b.path());
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.path().join("metrics.json")).expect("m"))
+            .expect("json");
+    let files: Vec<String> = metrics["files"]
+        .as_array()
+        .expect("files")
+        .iter()
+        .filter_map(|f| f.as_str().map(String::from))
+        .collect();
+    assert!(files.len() > 10, "{files:?}");
+    for f in &files {
+        if f.ends_with(".json") {
+            // Everything but the wall times.
+            let (x, y) = (untimed(&a.path().join(f)), untimed(&b.path().join(f)));
+            assert!(x == y, "{f} differs between two runs with the same seed");
+            continue;
+        }
         let (x, y) = (
             std::fs::read(a.path().join(f)).expect("x"),
             std::fs::read(b.path().join(f)).expect("y"),
         );
         assert!(x == y, "{f} differs between two runs with the same seed");
     }
+}
+
+/// A JSON file without its wall times (the stage times and pinn's training and run times).
+fn untimed(path: &Path) -> serde_json::Value {
+    fn strip(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Object(m) => {
+                m.retain(|k, _| !["stages", "train_s", "wall_s"].contains(&k.as_str()));
+                m.values_mut().for_each(strip);
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(strip),
+            _ => {}
+        }
+    }
+    let mut v =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("json")).expect("parses");
+    strip(&mut v);
+    v
 }
 
 /// A model of the default architecture with small seeded weights: not trained, but it runs
@@ -130,7 +198,7 @@ fn weights_blob_runs_the_network_after_warm_up() {
     let blob = dir.path().join("weights.bin");
     untrained_blob(&blob);
     let cfg = PipelineConfig {
-        weights: Some(blob),
+        weights: WeightsChoice::File(blob),
         ..config(dir.path())
     };
     let report = run(&cfg).expect("pipeline with weights");
@@ -176,7 +244,7 @@ fn a_blob_beyond_the_host_capacity_is_an_error_naming_the_limit() {
     bytes[n..].copy_from_slice(&crc);
     std::fs::write(&path, bytes).expect("write");
     let cfg = PipelineConfig {
-        weights: Some(path),
+        weights: WeightsChoice::File(path),
         ..config(dir.path())
     };
     let err = run(&cfg).expect_err("refused").to_string();
@@ -184,4 +252,229 @@ fn a_blob_beyond_the_host_capacity_is_an_error_naming_the_limit() {
         err.contains("long.bin") && err.contains("arch.window needs 65, capacity is 64"),
         "{err}"
     );
+}
+
+/// The figures every run draws, besides pinn's loss curve.
+const FIGURES: [&str; 9] = [
+    "slice_xy.png",
+    "slice_yz.png",
+    "slice_xz.png",
+    "profile_speed.png",
+    "profile_direction.png",
+    "estimates_un.png",
+    "estimates_ue.png",
+    "estimates_ud.png",
+    "recon.loss.png",
+];
+
+/// The main job as a user starts it, on a reduced setting (coarse truth, the short mission
+/// under examples/, a few PINN steps, the committed development blob): every output exists and
+/// opens, the wind files through sim-host's reader and (under WINDSWARM_REQUIRE_XARRAY, as CI
+/// runs it) through xarray, the figures as PNG, metrics.json with every score labelled.
+#[test]
+fn main_job_cli_writes_every_output_and_each_opens() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out_dir = dir.path().join("out");
+    let mission = root.join("examples/missions/short_profile.toml");
+    let blob = root.join("weights/bilstm_h16_exact_partial.bin");
+    // A stale temporary from an interrupted run is removed, never mistaken for output.
+    std::fs::create_dir_all(&out_dir).expect("out");
+    std::fs::write(out_dir.join("recon.nc.partial"), b"half").expect("stale");
+    let out = Command::new(env!("CARGO_BIN_EXE_windswarm"))
+        .args([
+            "run",
+            "--seed",
+            "3",
+            "--truth-stride",
+            "4",
+            "--truth-t-step",
+            "50",
+        ])
+        .args(["--pinn-steps", "8", "--pinn-batch", "256", "--quiet"])
+        .arg("--mission")
+        .arg(&mission)
+        .arg("--weights")
+        .arg(&blob)
+        .arg("--out-dir")
+        .arg(&out_dir)
+        .output()
+        .expect("run windswarm");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // One line per stage with its time, then the summary beside the paper's numbers.
+    for stage in [
+        "truth:",
+        "flight:",
+        "estimation:",
+        "reconstruction:",
+        "figures:",
+    ] {
+        assert!(
+            stdout
+                .lines()
+                .any(|l| l.starts_with('[') && l.contains(stage)),
+            "no stage line {stage}:\n{stdout}"
+        );
+    }
+    for row in [
+        "estimator vs labels",
+        "physics alone vs raw truth",
+        "paper Bi-LSTM, moderate",
+        "PINN, (c) vs mean truth",
+        "profile of true wind, (b) vs full truth",
+        "paper Table 1, 5 UAS (compare to (c))",
+    ] {
+        assert!(stdout.contains(row), "summary lacks {row:?}:\n{stdout}");
+    }
+
+    let metrics: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out_dir.join("metrics.json")).expect("metrics.json"),
+    )
+    .expect("metrics.json parses");
+    let files: Vec<&str> = metrics["files"]
+        .as_array()
+        .expect("files")
+        .iter()
+        .filter_map(|f| f.as_str())
+        .collect();
+    for f in FIGURES
+        .iter()
+        .chain(&["truth.nc", "recon.nc", "flight.csv", "estimates.csv"])
+    {
+        assert!(files.contains(f), "{f} not listed in metrics.json");
+    }
+    let listed: Vec<String> = std::fs::read_dir(&out_dir)
+        .expect("list")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    for f in &listed {
+        assert!(files.contains(&f.as_str()), "{f} written but not listed");
+    }
+    for f in &files {
+        assert!(out_dir.join(f).is_file(), "{f} missing");
+    }
+    for f in FIGURES {
+        let bytes = std::fs::read(out_dir.join(f)).expect("png");
+        assert!(
+            bytes.starts_with(b"\x89PNG\r\n\x1a\n") && bytes.len() > 10_000,
+            "{f}: not a drawn PNG ({} bytes)",
+            bytes.len()
+        );
+    }
+    let finite = |v: &serde_json::Value| v.as_f64().is_some_and(f64::is_finite);
+    for field in ["pinn", "profile_of_estimates", "profile_of_true_wind"] {
+        for m in ["a_at_samples", "b_full_truth", "c_mean_truth"] {
+            let s = &metrics["reconstruction"][field][m];
+            assert!(
+                (0..3).all(|k| finite(&s["rmse"][k])) && finite(&s["rms_over_components"]),
+                "reconstruction.{field}.{m}: {s}"
+            );
+        }
+    }
+    for m in [
+        "vs_raw_truth",
+        "vs_filtered_truth",
+        "physics_vs_raw_truth",
+        "physics_vs_filtered_truth",
+    ] {
+        assert!(
+            (0..3).all(|k| finite(&metrics["score"][m]["rmse"][k])),
+            "score.{m}"
+        );
+    }
+    assert!(metrics["score"]["from_network"].as_u64().unwrap_or(0) > 1000);
+    assert_eq!(metrics["reconstruction"]["paper_table1"]["vehicles"], 5);
+    assert_eq!(
+        metrics["reconstruction"]["paper_compares_to"],
+        "c_mean_truth"
+    );
+    assert_eq!(metrics["paper_bilstm"]["rmse"][1], 0.129);
+    assert!(finite(&metrics["stages"]["total_s"]));
+
+    // The reconstruction lies on the truth's grid: same coordinates, records up to the last
+    // observation.
+    let truth = read_truth(&out_dir.join("truth.nc")).expect("truth.nc reads");
+    let recon = read_truth(&out_dir.join("recon.nc")).expect("recon.nc reads");
+    let (tc, rc) = (&truth.coords, &recon.coords);
+    assert_eq!((&rc.x, &rc.y, &rc.z), (&tc.x, &tc.y, &tc.z));
+    assert!(!rc.t.is_empty() && rc.t.iter().zip(&tc.t).all(|(a, b)| a == b));
+    assert!(recon.wind.iter().flatten().all(|v| v.is_finite()));
+    xarray_opens(&out_dir.join("recon.nc"));
+}
+
+/// Opens a wind file with xarray, as a user would. Required when WINDSWARM_REQUIRE_XARRAY is
+/// set (CI installs xarray); otherwise skipped when python3 or xarray is missing.
+fn xarray_opens(path: &Path) {
+    let script = r#"
+import sys, xarray as xr, numpy as np
+ds = xr.open_dataset(sys.argv[1])
+assert ds.U_N.dims == ("t", "z", "y", "x"), ds.U_N.dims
+assert np.isfinite(ds.U_E.values).all()
+print("xarray ok", dict(ds.sizes))
+"#;
+    let required = std::env::var_os("WINDSWARM_REQUIRE_XARRAY").is_some();
+    match Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .arg(path)
+        .output()
+    {
+        Ok(out) if out.status.success() => {}
+        Ok(out) => {
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert!(
+                !required && stderr.contains("No module named"),
+                "xarray could not open {}:\n{stderr}",
+                path.display()
+            );
+            eprintln!("skipped: xarray is not installed");
+        }
+        Err(e) => {
+            assert!(!required, "python3 not runnable: {e}");
+            eprintln!("skipped: python3 not found");
+        }
+    }
+}
+
+/// With no --weights the shipped blob of the noise mode is used; where it is missing the run
+/// stops before flying, naming the path (never a silent physics-only run).
+#[test]
+fn default_weights_follow_the_noise_mode_or_the_error_names_the_blob() {
+    for (noise, name) in [("none", "default.bin"), ("typical", "typical.bin")] {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let blob = root.join("weights").join(name);
+        let dir = tempfile::tempdir().expect("tempdir");
+        let out = Command::new(env!("CARGO_BIN_EXE_windswarm"))
+            .args(["run", "--noise", noise, "--truth-stride", "8"])
+            .args(["--pinn-steps", "2", "--pinn-batch", "64", "--quiet"])
+            .arg("--mission")
+            .arg(root.join("examples/missions/short_profile.toml"))
+            .arg("--out-dir")
+            .arg(dir.path())
+            .output()
+            .expect("run windswarm");
+        if blob.is_file() {
+            // Shipped: the run used it (whatever it scores).
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            let metrics: serde_json::Value = serde_json::from_str(
+                &std::fs::read_to_string(dir.path().join("metrics.json")).expect("metrics"),
+            )
+            .expect("json");
+            assert_eq!(metrics["weights"], blob.display().to_string());
+            continue;
+        }
+        assert!(!out.status.success());
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains(&blob.display().to_string()), "{stderr}");
+        assert!(!dir.path().join("flight.csv").exists());
+    }
 }

@@ -11,7 +11,7 @@ use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 use sim_host::atmosphere::Domain;
-use sim_host::eval::replay::replay;
+use sim_host::eval::replay::{ReplayedSample, replay};
 use sim_host::formats::flight_log::FlightLog;
 use sim_host::frame::height_of_down;
 
@@ -113,24 +113,30 @@ pub fn read_observations(
                     WindEstimator::<1, 1, LeF32<'static>>::physics_only(&params)
                 }),
             };
-            samples
-                .iter()
-                .filter(|s| s.is_scored())
-                .map(|s| Observation {
-                    north: s.pos[0],
-                    east: s.pos[1],
-                    height: height_of_down(s.pos[2]),
-                    t: s.t,
-                    wind: s.estimate.wind.to_array().map(f64::from),
-                    // The drag inversion's own 1-sigma (from its linearised inversion) weights
-                    // its estimates; a network estimate carries none.
-                    sigma: physics_sigma(&s.estimate),
-                    truth: s.truth.to_array(),
-                })
-                .collect()
+            observations_of(&samples)
         }
     };
     Ok(obs)
+}
+
+/// The observations of replayed estimates: every fresh estimate (not warming up, not held),
+/// weighted by the drag inversion's sigma where the physics estimator answered.
+pub fn observations_of(samples: &[ReplayedSample]) -> Vec<Observation> {
+    samples
+        .iter()
+        .filter(|s| s.is_scored())
+        .map(|s| Observation {
+            north: s.pos[0],
+            east: s.pos[1],
+            height: height_of_down(s.pos[2]),
+            t: s.t,
+            wind: s.estimate.wind.to_array().map(f64::from),
+            // The drag inversion's own 1-sigma (from its linearised inversion) weights
+            // its estimates; a network estimate carries none.
+            sigma: physics_sigma(&s.estimate),
+            truth: s.truth.to_array(),
+        })
+        .collect()
 }
 
 /// The 1-sigma of an estimate the physics estimator answered, where finite and positive.

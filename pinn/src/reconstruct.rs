@@ -6,14 +6,15 @@ use std::time::Instant;
 
 use anyhow::Context;
 use serde::Serialize;
-use sim_host::atmosphere::Regime;
+use sim_host::atmosphere::{Atmosphere, Regime};
 use sim_host::output::write_atomic;
 
 use crate::baseline::{HeightProfile, ProfileOf};
-use crate::data::{ObservationSource, Scaling, Window, read_observations};
+use crate::data::{Observation, ObservationSource, Scaling, Window, read_observations};
 use crate::eval::{GridSpec, Metrics, grid_points, metrics, predict, profile_at, truth_at};
 use crate::io::{ReconGrid, truth_atmosphere, write_recon_netcdf};
 use crate::loss::LossTerms;
+use crate::model::WindPinn;
 use crate::training::{TrainConfig, train};
 
 /// What to reconstruct and how.
@@ -71,16 +72,54 @@ pub struct ReconstructReport {
     pub profile_of_true_wind: Metrics,
 }
 
-/// Runs one reconstruction.
+/// A reconstruction and what produced it, for callers that sample or draw the field further
+/// (the end-to-end pipeline's figures).
+pub struct Reconstruction {
+    /// The scores and run facts, as written to `<out>.json`.
+    pub report: ReconstructReport,
+    /// The trained network, in inference mode.
+    pub model: WindPinn,
+    /// The coordinate scaling (and the reconstruction window).
+    pub scaling: Scaling,
+    /// Loss terms per step.
+    pub history: Vec<LossTerms>,
+    /// Baseline 1: the swarm's average estimate per height.
+    pub profile_of_estimates: HeightProfile,
+    /// Baseline 2: the same profile from the true wind at the vehicles.
+    pub profile_of_true_wind: HeightProfile,
+}
+
+/// Runs one reconstruction from a flight log.
 pub fn reconstruct(o: &ReconstructOptions) -> anyhow::Result<ReconstructReport> {
     let started = Instant::now();
     let obs = read_observations(&o.flight_log, o.observations, o.weights.as_deref())?;
+    let atmo = truth_atmosphere(o.truth.as_deref(), o.regime, o.seed)?;
+    let truth = match &o.truth {
+        Some(p) => format!("atmosphere rebuilt from {} (in memory, exact)", p.display()),
+        None => format!(
+            "atmosphere drawn from regime {} seed {} (in memory, exact)",
+            o.regime, o.seed
+        ),
+    };
+    Ok(reconstruct_observations(&obs, &atmo, &truth, o, started)?.report)
+}
+
+/// Trains on observations already in hand, scores against `atmo` (described by `truth` in the
+/// report), writes `o.out` and its JSON and loss curve. `o.flight_log` only names the source in
+/// the file's comment; `o.truth`, `o.regime`, `o.seed` and `o.weights` are not read. `started`
+/// is when the caller's run began (the report's wall time).
+pub fn reconstruct_observations(
+    obs: &[Observation],
+    atmo: &Atmosphere,
+    truth: &str,
+    o: &ReconstructOptions,
+    started: Instant,
+) -> anyhow::Result<Reconstruction> {
     anyhow::ensure!(
         !obs.is_empty(),
         "{}: no usable observations",
         o.flight_log.display()
     );
-    let atmo = truth_atmosphere(o.truth.as_deref(), o.regime, o.seed)?;
     let t0 = obs.iter().map(|p| p.t).fold(f64::INFINITY, f64::min);
     let t1 = obs.iter().map(|p| p.t).fold(f64::NEG_INFINITY, f64::max);
     let window = Window::new(atmo.domain(), [t0, t1]);
@@ -89,23 +128,23 @@ pub fn reconstruct(o: &ReconstructOptions) -> anyhow::Result<ReconstructReport> 
     let stem = o.out.with_extension("");
     let loss_csv = PathBuf::from(format!("{}.loss.csv", stem.display()));
     let t_train = Instant::now();
-    let trained = train(&obs, &scaling, &o.train, Some(&loss_csv), o.progress)?;
+    let trained = train(obs, &scaling, &o.train, Some(&loss_csv), o.progress)?;
     let train_s = t_train.elapsed().as_secs_f64();
 
-    let grid = truth_at(&atmo, &grid_points(&window, &o.grid));
+    let grid = truth_at(atmo, &grid_points(&window, &o.grid));
     let floor = window.height[0];
     let bin = o.train.profile_bin_m;
-    let p_est = HeightProfile::new(&obs, ProfileOf::Observed, floor, bin);
-    let p_true = HeightProfile::new(&obs, ProfileOf::Truth, floor, bin);
-    let pinn = metrics(|p| predict(&trained.model, &scaling, p), &obs, &grid);
-    let profile_of_estimates = metrics(|p| profile_at(&p_est, p), &obs, &grid);
-    let profile_of_true_wind = metrics(|p| profile_at(&p_true, p), &obs, &grid);
+    let p_est = HeightProfile::new(obs, ProfileOf::Observed, floor, bin);
+    let p_true = HeightProfile::new(obs, ProfileOf::Truth, floor, bin);
+    let pinn = metrics(|p| predict(&trained.model, &scaling, p), obs, &grid);
+    let profile_of_estimates = metrics(|p| profile_at(&p_est, p), obs, &grid);
+    let profile_of_true_wind = metrics(|p| profile_at(&p_true, p), obs, &grid);
 
-    let rg = ReconGrid::of_truth(&atmo, o.stride, o.t_step, t1);
+    let rg = ReconGrid::of_truth(atmo, o.stride, o.t_step, t1);
     let winds = predict(&trained.model, &scaling, &rg.points());
     write_recon_netcdf(
         &o.out,
-        &atmo,
+        atmo,
         &rg,
         &winds,
         &format!(
@@ -124,13 +163,7 @@ pub fn reconstruct(o: &ReconstructOptions) -> anyhow::Result<ReconstructReport> 
     let report = ReconstructReport {
         observations: o.observations.to_string(),
         n_observations: obs.len(),
-        truth: match &o.truth {
-            Some(p) => format!("atmosphere rebuilt from {} (in memory, exact)", p.display()),
-            None => format!(
-                "atmosphere drawn from regime {} seed {} (in memory, exact)",
-                o.regime, o.seed
-            ),
-        },
+        truth: truth.to_string(),
         scaling,
         config: serde_json::from_str(&o.train.to_string()).unwrap_or_default(),
         train_s,
@@ -144,7 +177,14 @@ pub fn reconstruct(o: &ReconstructOptions) -> anyhow::Result<ReconstructReport> 
     let json = serde_json::to_string_pretty(&report)?;
     write_atomic(&json_path, json.as_bytes())
         .with_context(|| format!("cannot write {}", json_path.display()))?;
-    Ok(report)
+    Ok(Reconstruction {
+        report,
+        model: trained.model,
+        scaling,
+        history: trained.history,
+        profile_of_estimates: p_est,
+        profile_of_true_wind: p_true,
+    })
 }
 
 /// The paper's Table 1 cell for 5 UAS, moderate (N, E, D, overall), m/s; it does not say which

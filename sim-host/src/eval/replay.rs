@@ -131,6 +131,11 @@ pub struct ReplayScore {
     pub vs_raw_truth: ComponentErrors,
     /// Against the 21-sample median-filtered truth (the paper's labels).
     pub vs_filtered_truth: ComponentErrors,
+    /// The drag inversion of the same samples (`Estimate::physics`, whatever answered), against
+    /// the instantaneous true wind: what the physics estimator alone would have scored.
+    pub physics_vs_raw_truth: ComponentErrors,
+    /// The drag inversion of the same samples against the filtered truth (labels).
+    pub physics_vs_filtered_truth: ComponentErrors,
     /// Scored samples whose wind came from the network.
     pub from_network: usize,
     /// Scored samples whose wind came from the physics estimator.
@@ -142,6 +147,8 @@ pub struct ReplayScore {
 /// Scores `samples` (those for which `keep` is true).
 pub fn score(samples: &[ReplayedSample], keep: impl Fn(&ReplayedSample) -> bool) -> ReplayScore {
     let (mut raw, mut filtered) = (ErrorAccumulator::default(), ErrorAccumulator::default());
+    let (mut phys_raw, mut phys_filtered) =
+        (ErrorAccumulator::default(), ErrorAccumulator::default());
     let mut s = ReplayScore::default();
     for r in samples.iter().filter(|r| keep(r)) {
         if !r.is_scored() {
@@ -151,6 +158,10 @@ pub fn score(samples: &[ReplayedSample], keep: impl Fn(&ReplayedSample) -> bool)
         let e = WindNed::from_array(r.estimate.wind.to_array().map(f64::from));
         raw.add(e, r.truth);
         filtered.add(e, r.truth_filtered);
+        // A frame the inversion could not invert is NaN, which the accumulator skips.
+        let p = WindNed::from_array(r.estimate.physics.to_array().map(f64::from));
+        phys_raw.add(p, r.truth);
+        phys_filtered.add(p, r.truth_filtered);
         match r.estimate.source {
             Source::Network => s.from_network += 1,
             Source::Physics => s.from_physics += 1,
@@ -159,5 +170,7 @@ pub fn score(samples: &[ReplayedSample], keep: impl Fn(&ReplayedSample) -> bool)
     }
     s.vs_raw_truth = raw.finish();
     s.vs_filtered_truth = filtered.finish();
+    s.physics_vs_raw_truth = phys_raw.finish();
+    s.physics_vs_filtered_truth = phys_filtered.finish();
     s
 }

@@ -1,0 +1,160 @@
+//! The pipeline's reconstruction stage: its size options (`--pinn-*`) and the one call into
+//! pinn's library that trains on the core's estimates and scores the field.
+//!
+//! Only the number of Adam steps has a pipeline default of its own (sized for the 5-minute job);
+//! every other option left out keeps pinn's `TrainConfig` default, declared once there.
+
+use std::path::Path;
+use std::time::Instant;
+
+use pinn::data::{ObservationSource, observations_of};
+use pinn::eval::GridSpec;
+use pinn::loss::LossConfig;
+use pinn::model::PinnConfig;
+use pinn::reconstruct::{ReconstructOptions, Reconstruction, reconstruct_observations};
+use pinn::training::TrainConfig;
+use sim_host::atmosphere::{Atmosphere, Regime};
+use sim_host::eval::replay::ReplayedSample;
+
+/// Adam steps of the default job: pinn's own default, measured to keep the whole default run
+/// within 5 minutes on a 2-core machine (README, "The main job").
+pub const DEFAULT_PINN_STEPS: usize = 1500;
+
+/// Size and physics of the PINN stage.
+#[derive(Clone, Debug, clap::Args)]
+pub struct PinnStageOptions {
+    /// PINN: Adam steps.
+    #[arg(long = "pinn-steps", default_value_t = DEFAULT_PINN_STEPS)]
+    pub steps: usize,
+    /// PINN: hidden width (default: pinn's).
+    #[arg(long = "pinn-width")]
+    pub width: Option<usize>,
+    /// PINN: hidden layers (default: pinn's).
+    #[arg(long = "pinn-depth")]
+    pub depth: Option<usize>,
+    /// PINN: Fourier modes in z (default: pinn's).
+    #[arg(long = "pinn-z-modes")]
+    pub z_modes: Option<usize>,
+    /// PINN: Fourier modes in t (default: pinn's).
+    #[arg(long = "pinn-t-modes")]
+    pub t_modes: Option<usize>,
+    /// PINN: drop time from the inputs (a steady 3-D field).
+    #[arg(long = "pinn-steady")]
+    pub steady: bool,
+    /// PINN: weight of the divergence penalty (default: pinn's).
+    #[arg(long = "pinn-lambda-div")]
+    pub lambda_div: Option<f64>,
+    /// PINN: weight of the near-ground dU_D/dz penalty (default: pinn's).
+    #[arg(long = "pinn-lambda-smooth")]
+    pub lambda_smooth: Option<f64>,
+    /// PINN: weight of the Taylor frozen-advection residual, 0 for off (default: pinn's).
+    #[arg(long = "pinn-lambda-taylor")]
+    pub lambda_taylor: Option<f64>,
+    /// PINN: observations and collocation points per step (default: pinn's).
+    #[arg(long = "pinn-batch")]
+    pub batch: Option<usize>,
+    /// PINN: initial learning rate (default: pinn's).
+    #[arg(long = "pinn-lr")]
+    pub lr: Option<f64>,
+    /// PINN: seed of weights, batches and collocation points (default: pinn's).
+    #[arg(long = "pinn-seed")]
+    pub seed: Option<u64>,
+    /// No progress bar during training.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+impl Default for PinnStageOptions {
+    fn default() -> Self {
+        #[derive(clap::Parser)]
+        struct Defaults {
+            #[command(flatten)]
+            pinn: PinnStageOptions,
+        }
+        // No option is required, so parsing no arguments cannot fail.
+        <Defaults as clap::Parser>::parse_from(["defaults"]).pinn
+    }
+}
+
+impl PinnStageOptions {
+    /// The training configuration: pinn's defaults with the options given.
+    pub fn train_config(&self) -> TrainConfig {
+        let mut model = PinnConfig::new().with_use_time(!self.steady);
+        if let Some(v) = self.width {
+            model = model.with_width(v);
+        }
+        if let Some(v) = self.depth {
+            model = model.with_depth(v);
+        }
+        if let Some(v) = self.z_modes {
+            model = model.with_z_modes(v);
+        }
+        if let Some(v) = self.t_modes {
+            model = model.with_t_modes(v);
+        }
+        let mut loss = LossConfig::new();
+        if let Some(v) = self.lambda_div {
+            loss = loss.with_lambda_div(v);
+        }
+        if let Some(v) = self.lambda_smooth {
+            loss = loss.with_lambda_smooth(v);
+        }
+        if let Some(v) = self.lambda_taylor {
+            loss = loss.with_lambda_taylor(v);
+        }
+        let mut train = TrainConfig::new(model, loss).with_steps(self.steps);
+        if let Some(v) = self.batch {
+            train = train.with_data_batch(v).with_colloc_batch(v);
+        }
+        if let Some(v) = self.lr {
+            train = train.with_lr(v);
+        }
+        if let Some(v) = self.seed {
+            train = train.with_seed(v);
+        }
+        train
+    }
+}
+
+/// Where the reconstruction is written and on which grid (the truth export's).
+pub struct ReconTarget<'a> {
+    /// recon.nc; `recon.json`, `recon.loss.csv` and `recon.loss.png` go beside it.
+    pub out: &'a Path,
+    /// The flight log the estimates came from, as the file names it (relative to the output
+    /// folder, so the same seed gives the same bytes wherever the folder is).
+    pub flight_log: &'a Path,
+    /// The truth export's stride along x, y, z.
+    pub stride: usize,
+    /// The truth export's time between records, s.
+    pub t_step: f64,
+}
+
+/// Trains the PINN on the core's fresh estimates (physics estimates weighted by their own
+/// sigma, as `pinn reconstruct --observations core` does), scores it and both baselines
+/// against `atmo`, and writes the field on the truth's grid.
+pub fn reconstruct_estimates(
+    samples: &[ReplayedSample],
+    atmo: &Atmosphere,
+    target: &ReconTarget<'_>,
+    o: &PinnStageOptions,
+) -> anyhow::Result<Reconstruction> {
+    let started = Instant::now();
+    let obs = observations_of(samples);
+    let opts = ReconstructOptions {
+        flight_log: target.flight_log.to_path_buf(),
+        out: target.out.to_path_buf(),
+        // Not read: the observations and the atmosphere are passed in; these describe them.
+        weights: None,
+        truth: None,
+        regime: atmo.config().regime.unwrap_or(Regime::Moderate),
+        seed: atmo.config().turbulence.seed,
+        observations: ObservationSource::Core,
+        train: o.train_config(),
+        grid: GridSpec::default(),
+        stride: target.stride,
+        t_step: target.t_step,
+        progress: !o.quiet,
+    };
+    let truth = "the flight's atmosphere (in memory, exact)";
+    reconstruct_observations(&obs, atmo, truth, &opts, started)
+}

@@ -1,0 +1,106 @@
+//! The summary table the job prints at its end: local estimation and reconstruction scores
+//! beside the paper's, every row labelled with what it is scored against.
+
+use pinn::eval::Scores;
+use sim_host::eval::metrics::ComponentErrors;
+
+use crate::pipeline::PipelineReport;
+
+fn local_row(name: &str, e: &ComponentErrors) {
+    let (r, p) = (e.rmse, e.relative_error_pct);
+    println!(
+        "  {name:<40} {:>7.3} {:>7.3} {:>7.3}  | {:>6.2} {:>6.2} {:>6.2}",
+        r[0], r[1], r[2], p[0], p[1], p[2]
+    );
+}
+
+fn recon_row(name: &str, s: &Scores) {
+    let r = s.rmse;
+    println!(
+        "  {name:<40} {:>7.3} {:>7.3} {:>7.3}  {:>8.3}",
+        r[0], r[1], r[2], s.rms_over_components
+    );
+}
+
+/// Prints the two tables and the stage times of `r`.
+pub fn print_summary(r: &PipelineReport) {
+    let s = &r.score;
+    println!();
+    println!(
+        "== summary: {} ({} UAS), regime {}, seed {}, noise {}",
+        r.formation,
+        r.vehicles,
+        r.wind
+            .regime
+            .map_or_else(|| "from file".to_string(), |g| g.to_string()),
+        r.wind
+            .seed
+            .map_or_else(|| "from file".to_string(), |s| s.to_string()),
+        r.noise
+    );
+    println!("local wind estimates: {}", r.estimator);
+    println!(
+        "  {} samples scored ({} network, {} physics; {} warming up or held)",
+        s.vs_raw_truth.samples, s.from_network, s.from_physics, s.not_scored
+    );
+    println!(
+        "  {:<40} {:>7} {:>7} {:>7}  | {:>6} {:>6} {:>6}",
+        "RMSE [m/s] | relative error [%]", "N", "E", "D", "N", "E", "D"
+    );
+    local_row("estimator vs labels (filtered truth)", &s.vs_filtered_truth);
+    local_row("estimator vs raw truth", &s.vs_raw_truth);
+    local_row("physics alone vs labels", &s.physics_vs_filtered_truth);
+    local_row("physics alone vs raw truth", &s.physics_vs_raw_truth);
+    match &r.paper_bilstm {
+        Some(p) => {
+            let e = ComponentErrors {
+                rmse: p.rmse,
+                relative_error_pct: p.relative_error_pct,
+                ..ComponentErrors::default()
+            };
+            local_row(&format!("paper Bi-LSTM, {} (vs labels)", p.regime), &e);
+        }
+        None => println!("  paper Bi-LSTM: no regime (wind read from a file)"),
+    }
+
+    let c = &r.reconstruction.report;
+    println!(
+        "reconstruction: PINN on {} core estimates, {:.1} s training; truth: {}",
+        c.n_observations, c.train_s, c.truth
+    );
+    println!(
+        "  {:<40} {:>7} {:>7} {:>7}  {:>8}",
+        "RMSE [m/s]", "N", "E", "D", "RMS(NED)"
+    );
+    for (field, m) in [
+        ("PINN", &c.pinn),
+        ("profile of estimates", &c.profile_of_estimates),
+        ("profile of true wind", &c.profile_of_true_wind),
+    ] {
+        recon_row(&format!("{field}, (a) at UAS samples"), &m.a_at_samples);
+        recon_row(&format!("{field}, (b) vs full truth"), &m.b_full_truth);
+        recon_row(&format!("{field}, (c) vs mean truth"), &m.c_mean_truth);
+    }
+    match &r.reconstruction.paper_table1 {
+        Some(p) => println!(
+            "  {:<40} {:>7.3} {:>7.3} {:>7.3}  {:>8.3} (overall, as printed)",
+            format!("paper Table 1, {} UAS (compare to (c))", p.vehicles),
+            p.rmse[0],
+            p.rmse[1],
+            p.rmse[2],
+            p.rmse_overall
+        ),
+        None => println!("  paper Table 1: no cell for {} UAS", r.vehicles),
+    }
+    let t = &r.stages;
+    println!(
+        "stages [s]: atmosphere {:.1}, truth.nc {:.1}, flight {:.1}, estimation {:.1}, reconstruction {:.1}, figures {:.1}; total {:.1}",
+        t.atmosphere_s,
+        t.truth_export_s,
+        t.flight_s,
+        t.estimation_s,
+        t.reconstruction_s,
+        t.figures_s,
+        t.total_s
+    );
+}
