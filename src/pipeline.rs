@@ -195,12 +195,12 @@ fn stage_done(started: Instant, what: &str) -> f64 {
 /// `metrics.json`).
 pub fn run(cfg: &PipelineConfig) -> anyhow::Result<PipelineReport> {
     let job = Instant::now();
+    // Check the blob before anything is written or flown.
+    let estimator = Estimator::load(&cfg.weights, &cfg.flight)?;
     std::fs::create_dir_all(&cfg.out_dir)
         .with_context(|| format!("cannot create output folder {}", cfg.out_dir.display()))?;
     remove_partials(&cfg.out_dir)?;
     let path = |name: &str| cfg.out_dir.join(name);
-    // Check the blob before spending time on the flight.
-    let estimator = Estimator::load(&cfg.weights, &cfg.flight)?;
     let options = &cfg.flight;
     let plan = options.plan.plan()?;
     let seed = options.seed();

@@ -1,8 +1,8 @@
 //! The pipeline's reconstruction stage: its size options (`--pinn-*`) and the one call into
 //! pinn's library that trains on the core's estimates and scores the field.
 //!
-//! Only the number of Adam steps has a pipeline default of its own (sized for the 5-minute job);
-//! every other option left out keeps pinn's `TrainConfig` default, declared once there.
+//! Every option left out keeps pinn's `TrainConfig` default, declared once there (1500 Adam
+//! steps); README, "The main job", gives the measured time of the default run.
 
 use std::path::Path;
 use std::time::Instant;
@@ -16,16 +16,12 @@ use pinn::training::TrainConfig;
 use sim_host::atmosphere::{Atmosphere, Regime};
 use sim_host::eval::replay::ReplayedSample;
 
-/// Adam steps of the default job: pinn's own default, measured to keep the whole default run
-/// within 5 minutes on a 2-core machine (README, "The main job").
-pub const DEFAULT_PINN_STEPS: usize = 1500;
-
 /// Size and physics of the PINN stage.
 #[derive(Clone, Debug, clap::Args)]
 pub struct PinnStageOptions {
-    /// PINN: Adam steps.
-    #[arg(long = "pinn-steps", default_value_t = DEFAULT_PINN_STEPS)]
-    pub steps: usize,
+    /// PINN: Adam steps (default: pinn's).
+    #[arg(long = "pinn-steps")]
+    pub steps: Option<usize>,
     /// PINN: hidden width (default: pinn's).
     #[arg(long = "pinn-width")]
     pub width: Option<usize>,
@@ -102,7 +98,10 @@ impl PinnStageOptions {
         if let Some(v) = self.lambda_taylor {
             loss = loss.with_lambda_taylor(v);
         }
-        let mut train = TrainConfig::new(model, loss).with_steps(self.steps);
+        let mut train = TrainConfig::new(model, loss);
+        if let Some(v) = self.steps {
+            train = train.with_steps(v);
+        }
         if let Some(v) = self.batch {
             train = train.with_data_batch(v).with_colloc_batch(v);
         }

@@ -24,7 +24,7 @@ fn config(dir: &Path) -> PipelineConfig {
         },
         weights: WeightsChoice::Physics,
         pinn: PinnStageOptions {
-            steps: 5,
+            steps: Some(5),
             batch: Some(256),
             quiet: true,
             ..PinnStageOptions::default()
