@@ -478,3 +478,67 @@ fn default_weights_follow_the_noise_mode_or_the_error_names_the_blob() {
         assert!(!dir.path().join("flight.csv").exists());
     }
 }
+
+/// Ctrl-C while the PINN trains: the files of the finished stages are complete, the later ones
+/// absent (no half-written file under a final name), and the next run clears the temporaries.
+#[test]
+fn an_interrupted_run_leaves_only_complete_files() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out_dir = dir.path().join("out");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_windswarm"))
+        .args(["run", "--weights", "physics", "--truth-stride", "8"])
+        .args(["--pinn-steps", "100000", "--pinn-batch", "64", "--quiet"])
+        .arg("--mission")
+        .arg(root.join("examples/missions/short_profile.toml"))
+        .arg("--out-dir")
+        .arg(&out_dir)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("start windswarm");
+    let started = std::time::Instant::now();
+    while !out_dir.join("estimates.csv").exists() {
+        assert!(
+            started.elapsed().as_secs() < 120,
+            "no estimates.csv after 120 s"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(kill.success());
+    let status = child.wait().expect("wait");
+    assert!(!status.success(), "the run was interrupted, not finished");
+    for f in ["recon.nc", "metrics.json", "slice_xy.png"] {
+        assert!(
+            !out_dir.join(f).exists(),
+            "{f} written by an interrupted run"
+        );
+    }
+    FlightLog::read(&out_dir.join("flight.csv")).expect("flight.csv complete");
+    Estimates::read(&out_dir.join("estimates.csv")).expect("estimates.csv complete");
+    read_truth(&out_dir.join("truth.nc")).expect("truth.nc complete");
+    // A temporary left like an interrupted writer's goes with the next run's start.
+    std::fs::write(out_dir.join("recon.nc.partial"), b"half").expect("partial");
+    let out = Command::new(env!("CARGO_BIN_EXE_windswarm"))
+        .args(["run", "--weights", "physics", "--truth-stride", "8"])
+        .args(["--pinn-steps", "2", "--pinn-batch", "64", "--quiet"])
+        .arg("--mission")
+        .arg(root.join("examples/missions/short_profile.toml"))
+        .arg("--out-dir")
+        .arg(&out_dir)
+        .output()
+        .expect("rerun");
+    assert!(out.status.success());
+    let partials = std::fs::read_dir(&out_dir)
+        .expect("list")
+        .filter(|e| {
+            e.as_ref()
+                .is_ok_and(|e| e.path().extension().is_some_and(|x| x == "partial"))
+        })
+        .count();
+    assert_eq!(partials, 0);
+}
