@@ -15,7 +15,7 @@
 //! points along the rotated direction, so the drag balance, and with it the drag-inversion
 //! estimate, rotate exactly (tested in `tests/augment.rs` through the core's `DragInversion`).
 
-use estimator_core::N_FEATURES;
+use estimator_core::{MAX_INPUTS, N_FEATURES};
 
 /// Feature indices of the model order `vn ve vd an ae ad thrust_cmd roll pitch dn de`.
 const VN: usize = 0;
@@ -31,6 +31,9 @@ const DE: usize = 10;
 pub const HORIZONTAL_PAIRS: [(usize, usize); 3] = [(VN, VE), (AN, AE), (DN, DE)];
 /// The tilt pair: pitch tilts the thrust north-south, roll east-west (`z_e = -sin(roll)`).
 pub const TILT_PAIR: (usize, usize) = (PITCH, ROLL);
+/// The hybrid's physics features `phys_n, phys_e` (after the 11): the drag inversion's wind,
+/// which rotates as the wind does.
+pub const PHYSICS_PAIR: (usize, usize) = (N_FEATURES, N_FEATURES + 1);
 
 /// A rotation of the horizontal frame about the vertical by `psi` radians.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,6 +70,19 @@ impl HorizontalRotation {
         let (z_n, z_e) = self.rotate(z_n, z_e);
         out[PITCH] = z_n.atan2(z_d) as f32;
         out[ROLL] = (-z_e).atan2(z_n.hypot(z_d)) as f32;
+        out
+    }
+
+    /// The rotated input row: the 11 features as [`Self::features`], the physics wind as
+    /// [`Self::wind`].
+    pub fn row(&self, r: &[f32; MAX_INPUTS]) -> [f32; MAX_INPUTS] {
+        let mut paper = [0.0f32; N_FEATURES];
+        paper.copy_from_slice(&r[..N_FEATURES]);
+        let paper = self.features(&paper);
+        let phys = self.wind(&[r[N_FEATURES], r[N_FEATURES + 1], r[N_FEATURES + 2]]);
+        let mut out = [0.0f32; MAX_INPUTS];
+        out[..N_FEATURES].copy_from_slice(&paper);
+        out[N_FEATURES..].copy_from_slice(&phys);
         out
     }
 

@@ -2,22 +2,34 @@
 //! with the median-21-filtered true wind at the sample after the window as target, split by
 //! realization, normalised with training-split statistics, batched for burn.
 //!
+//! Every frame also carries the core's own drag inversion of it (`phys_n, phys_e, phys_d`,
+//! computed by replaying the log through a physics-only `WindEstimator`, so the values are the
+//! ones the firmware computes). The hybrid model reads them as three more features and learns
+//! the residual of the label on their causal mean over the window's last `smoothing` frames
+//! ([`estimator_core::Target::ResidualOnPhysics`]); the paper's model ignores them.
+//!
 //! Time alignment, stated once: a window holds frames `t_i .. t_i + L - 1` and its target is the
 //! label at `t_i + L` (the paper's equation). The core's network estimate after pushing frame
 //! `k` is therefore an estimate for frame `k + 1`; `eval` scores it so.
 
-use crate::augment::{HORIZONTAL_PAIRS, HorizontalRotation, TILT_PAIR};
+use crate::augment::{HORIZONTAL_PAIRS, HorizontalRotation, PHYSICS_PAIR, TILT_PAIR};
 use burn::Tensor;
 use burn::tensor::{Device, TensorData};
-use estimator_core::{N_FEATURES, N_OUTPUTS, NormStats};
+use estimator_core::{
+    EstimatorParams, HOST_SCRATCH, HOST_WINDOW, MAX_INPUTS, N_FEATURES, N_OUTPUTS, NormStats,
+    TrainingEnvelope, WindEstimator,
+};
 use rayon::prelude::*;
-use sim_host::eval::labels::{LABEL_MEDIAN_WIDTH, centred_median};
+use sim_host::eval::replay::replay;
 use sim_host::formats::flight_log::FlightLog;
 use sim_host::formats::manifest::Manifest;
 use std::path::{Path, PathBuf};
 
-/// One frame's features, model order.
-pub type Features = [f32; N_FEATURES];
+/// One frame's input row, model order: the 11 paper features, then the drag inversion.
+pub type Features = [f32; MAX_INPUTS];
+
+/// A physics-only host estimator (no weights): the drag inversion as the core runs it.
+type PhysicsEstimator = WindEstimator<HOST_WINDOW, HOST_SCRATCH, &'static [f32]>;
 
 /// Smallest feature or target deviation stored: a (nearly) constant column would otherwise
 /// blow its normalised values up (and the core refuses a deviation of zero).
@@ -110,41 +122,48 @@ pub struct Series {
     pub labels: Vec<[f32; N_OUTPUTS]>,
 }
 
-/// The contiguous series of every vehicle of one log, cut at time gaps.
+/// The contiguous series of every vehicle of one log, cut at time gaps and at frames the
+/// drag inversion rejects (the core's window would not answer across them either).
 pub fn series_of(log: &FlightLog, flight: usize) -> Vec<Series> {
+    // The physics features exactly as the core computes them in flight (its default
+    // parameters: the paper's airframe at 10 Hz, the datasets' vehicle), reset at gaps.
+    let params = EstimatorParams::DEFAULT;
+    let replayed = replay(log, SAMPLE_PERIOD_S, || {
+        Box::new(PhysicsEstimator::physics_only(&params))
+    });
     let mut out = Vec::new();
-    for uas in log.vehicles() {
-        let rows: Vec<_> = log.vehicle(uas).collect();
-        let labels: [Vec<f64>; 3] = std::array::from_fn(|k| {
-            let v: Vec<f64> = rows.iter().map(|r| r.wind.to_array()[k]).collect();
-            centred_median(&v, LABEL_MEDIAN_WIDTH)
-        });
-        let mut current = Series {
-            flight,
-            uas,
-            ..Series::default()
-        };
-        let mut t_prev = f64::NAN;
-        for (i, r) in rows.iter().enumerate() {
-            let gap = t_prev.is_finite()
-                && ((r.t - t_prev) / SAMPLE_PERIOD_S - 1.0).abs() > GAP_TOLERANCE;
-            if gap && !current.features.is_empty() {
-                let next = Series {
-                    flight,
-                    uas,
-                    ..Series::default()
-                };
-                out.push(std::mem::replace(&mut current, next));
-            }
-            t_prev = r.t;
-            // The network sees the yaw-free tilt, exactly as the core computes it in flight.
-            current
-                .features
-                .push(r.features().yaw_free(r.euler[2] as f32).to_array());
-            current
-                .labels
-                .push(std::array::from_fn(|k| labels[k][i] as f32));
+    let mut current = Series::default();
+    let mut t_prev = f64::NAN;
+    // `replay` visits the rows in this order: each vehicle's rows in time order.
+    let rows = log.vehicles().into_iter().flat_map(|uas| log.vehicle(uas));
+    for (row, sample) in rows.zip(&replayed) {
+        let new_vehicle = current.uas != row.uas || current.features.is_empty();
+        let gap =
+            t_prev.is_finite() && ((row.t - t_prev) / SAMPLE_PERIOD_S - 1.0).abs() > GAP_TOLERANCE;
+        let phys = sample.estimate.physics.to_array();
+        let rejected = !phys.iter().all(|v| v.is_finite());
+        if (new_vehicle || gap || rejected) && !current.features.is_empty() {
+            out.push(std::mem::take(&mut current));
         }
+        t_prev = row.t;
+        if rejected {
+            continue;
+        }
+        if current.features.is_empty() {
+            current.flight = flight;
+            current.uas = row.uas;
+        }
+        // The network sees the yaw-free tilt, exactly as the core computes it in flight.
+        let paper = row.features().yaw_free(row.euler[2] as f32).to_array();
+        let mut features = [0.0f32; MAX_INPUTS];
+        features[..N_FEATURES].copy_from_slice(&paper);
+        features[N_FEATURES..].copy_from_slice(&phys);
+        current.features.push(features);
+        current
+            .labels
+            .push(sample.truth_filtered.to_array().map(|v| v as f32));
+    }
+    if !current.features.is_empty() {
         out.push(current);
     }
     out
@@ -234,35 +253,133 @@ pub struct WindowRef {
     pub start: u32,
 }
 
-/// Z-score statistics over every sample of the training split (features) and every label
-/// (targets). With `rotation_symmetric` (training with rotation augmentation), each horizontal
-/// pair (and the tilt pair pitch/roll, and the wind's N/E) gets mean 0 and one common deviation
-/// `sqrt((E[x^2] + E[y^2]) / 2)`: the statistics of the rotated data averaged over all angles.
-pub fn norm_stats(split: &Split, rotation_symmetric: bool) -> NormStats {
-    let mut fs = Moments::<N_FEATURES>::default();
+/// The network's target for the window whose label is sample `end` of `series`: the label
+/// itself, or with `residual = Some(s)` its residual on the causal mean of the physics
+/// features of the window's last `s` frames (`end - s .. end - 1`), as the core adds it back.
+pub fn target_at(series: &Series, end: usize, residual: Option<usize>) -> [f32; N_OUTPUTS] {
+    let label = series.labels[end];
+    let Some(s) = residual else {
+        return label;
+    };
+    // Summed in f32, newest first, as the core sums the window's rows.
+    let mut sum = [0.0f32; N_OUTPUTS];
+    for row in series.features[end - s..end].iter().rev() {
+        for (k, v) in sum.iter_mut().enumerate() {
+            *v += row[N_FEATURES + k];
+        }
+    }
+    let n = s as f32;
+    std::array::from_fn(|k| label[k] - sum[k] / n)
+}
+
+/// The causal moving-average width (1..=`max` frames) of the physics features whose mean
+/// over the last frames before a label has the least squared error against it on `split`
+/// (the residual model's smoothing: it then starts from the best smoothed physics).
+pub fn best_residual_smoothing(split: &Split, max: usize) -> usize {
+    let max = max.max(1);
+    let mut best = (f64::INFINITY, 1);
+    for s in 1..=max {
+        let mut sse = 0.0;
+        for series in &split.series {
+            for end in max..series.labels.len() {
+                let r = target_at(series, end, Some(s));
+                sse += r.iter().map(|v| f64::from(*v).powi(2)).sum::<f64>();
+            }
+        }
+        if sse < best.0 {
+            best = (sse, s);
+        }
+    }
+    best.1
+}
+
+/// Z-score statistics over every sample of the training split (features, the physics slots
+/// included) and every target (the label, or its residual with `residual`). With
+/// `rotation_symmetric` (training with rotation augmentation), each horizontal pair (and the
+/// tilt pair pitch/roll, the physics wind's N/E and the target's N/E) gets mean 0 and one
+/// common deviation `sqrt((E[x^2] + E[y^2]) / 2)`: the statistics of the rotated data
+/// averaged over all angles.
+pub fn norm_stats(split: &Split, rotation_symmetric: bool, residual: Option<usize>) -> NormStats {
+    let mut fs = Moments::<MAX_INPUTS>::default();
     let mut ts = Moments::<N_OUTPUTS>::default();
+    let first = residual.unwrap_or(0);
     for s in &split.series {
         s.features.iter().for_each(|f| fs.add(f));
-        s.labels.iter().for_each(|l| ts.add(l));
+        for end in first..s.labels.len() {
+            ts.add(&target_at(s, end, residual));
+        }
     }
     let (mut fm, mut fsd) = fs.mean_std();
     let (mut tm, mut tsd) = ts.mean_std();
     if rotation_symmetric {
-        for (a, b) in HORIZONTAL_PAIRS.into_iter().chain([TILT_PAIR]) {
+        for (a, b) in HORIZONTAL_PAIRS
+            .into_iter()
+            .chain([TILT_PAIR, PHYSICS_PAIR])
+        {
             fs.symmetrise(a, b, &mut fm, &mut fsd);
         }
         ts.symmetrise(0, 1, &mut tm, &mut tsd);
     }
-    // The blob's slots beyond the 11 paper features keep the identity statistics.
-    let pad = |v: [f32; N_FEATURES], fill: f32| {
-        std::array::from_fn(|i| v.get(i).copied().unwrap_or(fill))
-    };
     NormStats {
-        feature_mean: pad(fm, 0.0),
-        feature_std: pad(fsd.map(|s| s.max(MIN_STD)), 1.0),
+        feature_mean: fm,
+        feature_std: fsd.map(|s| s.max(MIN_STD)),
         target_mean: tm,
         target_std: tsd.map(|s| s.max(MIN_STD)),
     }
+}
+
+/// Half-width added on each side of the training range, as a fraction of its width: test
+/// flights stray a little beyond the training flights without leaving what was learned.
+pub const ENVELOPE_MARGIN: f32 = 0.25;
+
+/// The training envelope of the first `inputs` features after normalisation with `norm`
+/// (the blob's [`TrainingEnvelope`]), widened by [`ENVELOPE_MARGIN`]. With rotation
+/// augmentation a horizontal pair was seen at every angle: both get `[-r, r]` with `r` the
+/// largest normalised radius of the pair (the tilt pair likewise); features beyond `inputs`
+/// stay unbounded.
+pub fn training_envelope(
+    split: &Split,
+    norm: &NormStats,
+    inputs: usize,
+    rotation_symmetric: bool,
+) -> TrainingEnvelope {
+    let mut env = TrainingEnvelope::UNBOUNDED;
+    let (mut lo, mut hi) = ([f32::INFINITY; MAX_INPUTS], [f32::NEG_INFINITY; MAX_INPUTS]);
+    let pairs: Vec<(usize, usize)> = HORIZONTAL_PAIRS
+        .into_iter()
+        .chain([TILT_PAIR, PHYSICS_PAIR])
+        .filter(|(a, b)| *a < inputs && *b < inputs)
+        .collect();
+    let mut radius = vec![0.0f32; pairs.len()];
+    let mut z = [0.0f32; MAX_INPUTS];
+    for s in &split.series {
+        for f in &s.features {
+            norm.normalise_into(f, &mut z);
+            for k in 0..inputs {
+                lo[k] = lo[k].min(z[k]);
+                hi[k] = hi[k].max(z[k]);
+            }
+            for (r, (a, b)) in radius.iter_mut().zip(&pairs) {
+                *r = r.max(z[*a].hypot(z[*b]));
+            }
+        }
+    }
+    if rotation_symmetric {
+        for (r, (a, b)) in radius.iter().zip(&pairs) {
+            for k in [*a, *b] {
+                lo[k] = -r;
+                hi[k] = *r;
+            }
+        }
+    }
+    for k in 0..inputs {
+        if lo[k].is_finite() && hi[k].is_finite() {
+            let margin = ENVELOPE_MARGIN * (hi[k] - lo[k]).max(MIN_STD);
+            env.min[k] = lo[k] - margin;
+            env.max[k] = hi[k] + margin;
+        }
+    }
+    env
 }
 
 #[derive(Clone, Copy)]
@@ -309,11 +426,11 @@ impl<const N: usize> Moments<N> {
     }
 }
 
-/// A batch for the model: the window as one `[B, 11]` tensor per time step (oldest first) and
-/// the normalised targets `[B, 3]`.
+/// A batch for the model: the window as one `[B, inputs]` tensor per time step (oldest first)
+/// and the normalised targets `[B, 3]`.
 #[derive(Clone, Debug)]
 pub struct WindowBatch {
-    /// `L` tensors `[B, 11]` of normalised features.
+    /// `L` tensors `[B, inputs]` of normalised features.
     pub steps: Vec<Tensor<2>>,
     /// Normalised targets, `[B, 3]`.
     pub targets: Tensor<2>,
@@ -328,6 +445,10 @@ pub struct WindowBatcher<'a> {
     pub norm: NormStats,
     /// Window length L.
     pub window: usize,
+    /// Features the model reads (the first `inputs` of each row: 11 or 14).
+    pub inputs: usize,
+    /// The residual model's smoothing ([`target_at`]); `None` for the wind itself.
+    pub residual: Option<usize>,
 }
 
 impl WindowBatcher<'_> {
@@ -339,28 +460,29 @@ impl WindowBatcher<'_> {
         device: &Device,
     ) -> WindowBatch {
         let b = windows.len();
-        let mut steps = vec![Vec::with_capacity(b * N_FEATURES); self.window];
+        let width = self.inputs;
+        let mut steps = vec![Vec::with_capacity(b * width); self.window];
         let mut targets = Vec::with_capacity(b * N_OUTPUTS);
-        let mut normalised = [0.0f32; N_FEATURES];
+        let mut normalised = [0.0f32; MAX_INPUTS];
         for (i, w) in windows.iter().enumerate() {
             let s = &self.split.series[w.series as usize];
             let start = w.start as usize;
             let rot = angles.map(|a| HorizontalRotation::new(a[i]));
             for (t, step) in steps.iter_mut().enumerate() {
                 let f = &s.features[start + t];
-                let f = rot.map_or(*f, |r| r.features(f));
+                let f = rot.map_or(*f, |r| r.row(f));
                 self.norm.normalise_into(&f, &mut normalised);
-                step.extend_from_slice(&normalised);
+                step.extend_from_slice(&normalised[..width]);
             }
-            let y = &s.labels[start + self.window];
-            let y = rot.map_or(*y, |r| r.wind(y));
+            let y = target_at(s, start + self.window, self.residual);
+            let y = rot.map_or(y, |r| r.wind(&y));
             let stats = self.norm.target_mean.iter().zip(&self.norm.target_std);
             targets.extend(y.iter().zip(stats).map(|(v, (m, s))| (v - m) / s));
         }
         WindowBatch {
             steps: steps
                 .into_iter()
-                .map(|v| Tensor::from_data(TensorData::new(v, [b, N_FEATURES]), device))
+                .map(|v| Tensor::from_data(TensorData::new(v, [b, width]), device))
                 .collect(),
             targets: Tensor::from_data(TensorData::new(targets, [b, N_OUTPUTS]), device),
         }

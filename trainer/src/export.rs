@@ -7,7 +7,7 @@
 
 use crate::data::MIN_STD;
 use crate::model::{LstmDirection, WindLstm, WindLstmConfig};
-use crate::training::{RunDir, load_config, load_model, load_norm};
+use crate::training::{RunDir, load_config, load_envelope, load_model, load_norm};
 use anyhow::{Context, Result, bail};
 use burn::module::Param;
 use burn::nn::Linear;
@@ -97,15 +97,18 @@ pub fn clamp_norm(mut norm: NormStats) -> NormStats {
     norm
 }
 
-/// The blob bytes for `arch`, `norm` and `tensors`, checked by the core's own parser (touch
-/// point with the core's blob encoder: kept in this one function).
-pub fn encode_blob(arch: &Arch, norm: &NormStats, tensors: &[f32]) -> Result<Vec<u8>> {
-    // The paper's meaning: 11 features, the wind as target, the median-21 label at t_i + L.
-    let meta = ModelMeta::paper(arch.window);
-    let len = estimator_core::blob::encoded_len(arch, &meta, norm)
+/// The blob bytes for `arch`, `meta`, `norm` and `tensors`, checked by the core's own parser
+/// (touch point with the core's blob encoder: kept in this one function).
+pub fn encode_blob(
+    arch: &Arch,
+    meta: &ModelMeta,
+    norm: &NormStats,
+    tensors: &[f32],
+) -> Result<Vec<u8>> {
+    let len = estimator_core::blob::encoded_len(arch, meta, norm)
         .map_err(|e| anyhow::anyhow!("blob size for {arch:?}: {e}"))?;
     let mut bytes = vec![0u8; len];
-    let n = estimator_core::blob::encode(arch, &meta, norm, tensors, &mut bytes)
+    let n = estimator_core::blob::encode(arch, meta, norm, tensors, &mut bytes)
         .map_err(|e| anyhow::anyhow!("encoding the blob: {e}"))?;
     bytes.truncate(n);
     Blob::new_checked(&bytes).map_err(|e| anyhow::anyhow!("the encoded blob is refused: {e}"))?;
@@ -130,7 +133,8 @@ pub fn export(run_dir: &Path, out: &Path) -> Result<ExportSummary> {
     let device = crate::training::device();
     let model = load_model(&run, &config.model, &device)?;
     let arch = config.model.arch();
-    let bytes = encode_blob(&arch, &norm, &flatten(&model, &arch)?)?;
+    let meta = config.meta(load_envelope(&run)?)?;
+    let bytes = encode_blob(&arch, &meta, &norm, &flatten(&model, &arch)?)?;
     write_atomic(out, &bytes).with_context(|| format!("writing {}", out.display()))?;
     let back = std::fs::read(out).with_context(|| format!("reading back {}", out.display()))?;
     Blob::new_checked(&back).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;

@@ -17,7 +17,7 @@ use burn::module::Module;
 use burn::nn::{Dropout, DropoutConfig, Linear, LinearConfig};
 use burn::tensor::activation::{relu, sigmoid};
 use burn::tensor::{Device, Tensor};
-use estimator_core::{Arch, N_FEATURES, N_OUTPUTS};
+use estimator_core::{Arch, N_OUTPUTS};
 
 /// Shape and regularisation of [`WindLstm`]; converts from and to the core's [`Arch`], so
 /// the shape is defined once.
@@ -38,6 +38,10 @@ pub struct WindLstmConfig {
     /// Dropout probability between the head's Linear layers (the paper: 0.2).
     #[config(default = 0.2)]
     pub dropout: f64,
+    /// Input features per frame: the paper's 11, or 14 for the hybrid that also takes the
+    /// drag inversion ([`estimator_core::FeatureSet`]).
+    #[config(default = 11)]
+    pub inputs: usize,
 }
 
 impl WindLstmConfig {
@@ -48,6 +52,7 @@ impl WindLstmConfig {
             .with_layers(arch.layers.into())
             .with_head_hidden(arch.head_hidden.into())
             .with_window(arch.window.into())
+            .with_inputs(arch.inputs.into())
     }
 
     /// The core's architecture of this configuration (sizes beyond the format's integer
@@ -55,7 +60,7 @@ impl WindLstmConfig {
     pub fn arch(&self) -> Arch {
         let u16_of = |v: usize| u16::try_from(v).unwrap_or(u16::MAX);
         Arch {
-            inputs: N_FEATURES as u16,
+            inputs: u16_of(self.inputs),
             hidden: u16_of(self.hidden),
             layers: u8::try_from(self.layers).unwrap_or(u8::MAX),
             window: u16_of(self.window),
@@ -68,7 +73,7 @@ impl WindLstmConfig {
     pub fn init(&self, device: &Device) -> WindLstm {
         let layers = (0..self.layers)
             .map(|l| {
-                let inputs = if l == 0 { N_FEATURES } else { 2 * self.hidden };
+                let inputs = if l == 0 { self.inputs } else { 2 * self.hidden };
                 BiLayer {
                     forward: LstmDirection::new(inputs, self.hidden, device),
                     reverse: LstmDirection::new(inputs, self.hidden, device),
@@ -192,7 +197,7 @@ pub struct WindLstm {
 }
 
 impl WindLstm {
-    /// Normalised window, one `[B, 11]` tensor per step (oldest first) -> normalised wind
+    /// Normalised window, one `[B, inputs]` tensor per step (oldest first) -> normalised wind
     /// `[B, 3]`.
     pub fn forward(&self, steps: &[Tensor<2>]) -> Tensor<2> {
         assert!(!steps.is_empty(), "a window has at least one frame");
@@ -206,7 +211,7 @@ impl WindLstm {
         self.head2.forward(self.dropout.forward(x))
     }
 
-    /// The same from a `[B, L, 11]` window tensor.
+    /// The same from a `[B, L, inputs]` window tensor.
     pub fn forward_window(&self, x: Tensor<3>) -> Tensor<2> {
         let steps: Vec<Tensor<2>> = x.iter_dim(1).map(|s| s.squeeze_dim(1)).collect();
         self.forward(&steps)

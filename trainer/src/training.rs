@@ -7,7 +7,9 @@
 //! (the last epoch's model, optimizer and [`RunState`]), and `loss_curve.png` (the paper's
 //! Figure 6, drawn by `sim_host::figure` from the same history).
 
-use crate::data::{Split, WindowBatch, WindowBatcher, WindowRef, check_disjoint, norm_stats};
+use crate::data::{
+    Split, WindowBatch, WindowBatcher, WindowRef, check_disjoint, norm_stats, training_envelope,
+};
 use crate::model::{WindLstm, WindLstmConfig};
 use anyhow::{Context, Result, bail};
 use burn::config::Config;
@@ -16,7 +18,7 @@ use burn::optim::grad_clipping::GradientClippingConfig;
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::store::ModuleRecord;
 use burn::tensor::{Device, Tensor, TensorData};
-use estimator_core::NormStats;
+use estimator_core::{FeatureSet, ModelMeta, NormStats, Target, TrainingEnvelope};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use sim_host::output::write_atomic;
@@ -76,6 +78,36 @@ pub struct TrainingConfig {
     /// Epochs without validation improvement before training stops.
     #[config(default = 6)]
     pub early_stop_patience: usize,
+    /// The hybrid: the network reads the drag inversion too (`model.inputs` = 14) and
+    /// predicts the label's residual on the physics features' causal mean over the window's
+    /// last `residual_smoothing` frames. `None`: the paper's wind target.
+    pub residual_smoothing: Option<usize>,
+}
+
+impl TrainingConfig {
+    /// What the blob will declare the model to mean: features, target, label, envelope.
+    pub fn meta(&self, envelope: TrainingEnvelope) -> Result<ModelMeta> {
+        let window = u16::try_from(self.model.window)?;
+        let mut meta = ModelMeta::paper(window);
+        meta.features = match self.model.inputs {
+            n if n == FeatureSet::Paper.inputs() => FeatureSet::Paper,
+            n if n == FeatureSet::PaperWithPhysics.inputs() => FeatureSet::PaperWithPhysics,
+            n => bail!(
+                "model.inputs = {n}: expected {} (the paper's features) or {} (with the drag inversion)",
+                FeatureSet::Paper.inputs(),
+                FeatureSet::PaperWithPhysics.inputs()
+            ),
+        };
+        if let Some(s) = self.residual_smoothing {
+            meta.target = Target::ResidualOnPhysics {
+                smoothing: u16::try_from(s)?,
+            };
+        }
+        meta.envelope = envelope;
+        meta.check(window)
+            .map_err(|e| anyhow::anyhow!("model meaning: {e}"))?;
+        Ok(meta)
+    }
 }
 
 /// Where a run stands after an epoch; saved in `checkpoint/state.json`.
@@ -128,6 +160,10 @@ impl RunDir {
     pub fn model(&self) -> PathBuf {
         self.0.join("model.bpk")
     }
+    /// `envelope.json`: the training envelope (normalised feature ranges).
+    pub fn envelope(&self) -> PathBuf {
+        self.0.join("envelope.json")
+    }
     /// `loss_curve.csv`.
     pub fn loss_curve(&self) -> PathBuf {
         self.0.join("loss_curve.csv")
@@ -148,6 +184,29 @@ pub fn load_norm(run: &RunDir) -> Result<NormStats> {
     let text = std::fs::read_to_string(run.norm())
         .with_context(|| format!("reading {}", run.norm().display()))?;
     serde_json::from_str(&text).with_context(|| format!("parsing {}", run.norm().display()))
+}
+
+/// Reads a run's training envelope (runs from before the envelope existed: unbounded).
+pub fn load_envelope(run: &RunDir) -> Result<TrainingEnvelope> {
+    let path = run.envelope();
+    if !path.exists() {
+        return Ok(TrainingEnvelope::UNBOUNDED);
+    }
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let e: EnvelopeFile =
+        serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    Ok(TrainingEnvelope {
+        min: e.min,
+        max: e.max,
+    })
+}
+
+/// `envelope.json` (the core's envelope type has no serde: it is a no_std blob field).
+#[derive(Serialize, Deserialize)]
+struct EnvelopeFile {
+    min: [f32; estimator_core::MAX_INPUTS],
+    max: [f32; estimator_core::MAX_INPUTS],
 }
 
 /// Reads a run's best model.
@@ -218,12 +277,26 @@ pub fn train(
         let (model, optim, state) = resume_from(&run, &config, device)?;
         (model, optim, state, norm)
     } else {
+        // Refuse a meaning the blob cannot carry before any work.
+        config.meta(TrainingEnvelope::UNBOUNDED)?;
         write_atomic(&run.config(), config.to_string().as_bytes())
             .with_context(|| format!("writing {}", run.config().display()))?;
-        let norm = norm_stats(train, config.augment_rotation);
+        let mut norm = norm_stats(train, config.augment_rotation, config.residual_smoothing);
+        // Slots the model does not read keep the identity statistics.
+        for k in config.model.inputs..estimator_core::MAX_INPUTS {
+            norm.feature_mean[k] = 0.0;
+            norm.feature_std[k] = 1.0;
+        }
         let json = serde_json::to_vec_pretty(&norm)?;
         write_atomic(&run.norm(), &json)
             .with_context(|| format!("writing {}", run.norm().display()))?;
+        let env = training_envelope(train, &norm, config.model.inputs, config.augment_rotation);
+        let json = serde_json::to_vec_pretty(&EnvelopeFile {
+            min: env.min,
+            max: env.max,
+        })?;
+        write_atomic(&run.envelope(), &json)
+            .with_context(|| format!("writing {}", run.envelope().display()))?;
         device.seed(config.seed);
         let model = config.model.init(device);
         let state = RunState {
@@ -249,11 +322,15 @@ pub fn train(
         split: train,
         norm,
         window,
+        inputs: config.model.inputs,
+        residual: config.residual_smoothing,
     };
     let val_batcher = WindowBatcher {
         split: val,
         norm,
         window,
+        inputs: config.model.inputs,
+        residual: config.residual_smoothing,
     };
     let inner = device.clone().inner();
     let val_batches: Vec<WindowBatch> = val_windows

@@ -2,9 +2,11 @@
 //! (tilt rotated, roll/pitch recomputed at yaw 0) returns the rotated wind; the batcher
 //! rotates features and target together.
 
-use estimator_core::{DragInversion, FeatureFrame, N_FEATURES, NormStats, PhysicsParams};
+use estimator_core::{
+    DragInversion, FeatureFrame, MAX_INPUTS, N_FEATURES, NormStats, PhysicsParams,
+};
 use trainer::augment::HorizontalRotation;
-use trainer::data::{Series, Split, WindowBatcher, WindowRef};
+use trainer::data::{Series, Split, WindowBatcher, WindowRef, target_at};
 use trainer::training::device;
 
 fn frames(n: usize) -> Vec<[f32; N_FEATURES]> {
@@ -62,25 +64,44 @@ fn rotated_flight_gives_rotated_physics_estimate() {
     }
 }
 
+/// The frames as input rows, with a made-up physics wind in the three physics slots.
+fn rows(f: &[[f32; N_FEATURES]]) -> Vec<[f32; MAX_INPUTS]> {
+    f.iter()
+        .enumerate()
+        .map(|(t, x)| {
+            let mut r = [0.0f32; MAX_INPUTS];
+            r[..N_FEATURES].copy_from_slice(x);
+            r[N_FEATURES..].copy_from_slice(&[-2.5 + 0.02 * t as f32, 0.8, 0.1]);
+            r
+        })
+        .collect()
+}
+
+fn one_series_split(features: Vec<[f32; MAX_INPUTS]>, labels: Vec<[f32; 3]>) -> Split {
+    Split {
+        series: vec![Series {
+            flight: 0,
+            uas: 0,
+            features,
+            labels,
+        }],
+        ..Split::default()
+    }
+}
+
 #[test]
 fn batcher_rotates_features_and_target_together() {
     let f = frames(60);
     let labels: Vec<[f32; 3]> = (0..60)
         .map(|t| [-3.0 + 0.01 * t as f32, 1.0, 0.2])
         .collect();
-    let split = Split {
-        series: vec![Series {
-            flight: 0,
-            uas: 0,
-            features: f.clone(),
-            labels: labels.clone(),
-        }],
-        ..Split::default()
-    };
+    let split = one_series_split(rows(&f), labels.clone());
     let batcher = WindowBatcher {
         split: &split,
         norm: NormStats::IDENTITY,
         window: 10,
+        inputs: N_FEATURES,
+        residual: None,
     };
     let w = [WindowRef {
         series: 0,
@@ -90,11 +111,54 @@ fn batcher_rotates_features_and_target_together() {
     let b = batcher.batch(&w, Some(&[psi]), &device());
     let r = HorizontalRotation::new(psi);
     let step3 = b.steps[3].clone().into_data().try_to_vec::<f32>().unwrap();
-    assert_eq!(step3, r.features(&f[8]).to_vec());
+    assert_eq!(
+        step3,
+        r.features(&f[8]).to_vec(),
+        "the paper model reads 11"
+    );
     let y = b.targets.into_data().try_to_vec::<f32>().unwrap();
     assert_eq!(
         y,
         r.wind(&labels[15]).to_vec(),
         "target: the label after the window"
     );
+}
+
+#[test]
+fn hybrid_batcher_rotates_physics_and_residual_target() {
+    let f = frames(60);
+    let labels: Vec<[f32; 3]> = (0..60)
+        .map(|t| [-3.0 + 0.01 * t as f32, 1.0, 0.2])
+        .collect();
+    let x = rows(&f);
+    let split = one_series_split(x.clone(), labels.clone());
+    let batcher = WindowBatcher {
+        split: &split,
+        norm: NormStats::IDENTITY,
+        window: 10,
+        inputs: MAX_INPUTS,
+        residual: Some(4),
+    };
+    let w = [WindowRef {
+        series: 0,
+        start: 5,
+    }];
+    let psi = -1.2;
+    let b = batcher.batch(&w, Some(&[psi]), &device());
+    let r = HorizontalRotation::new(psi);
+    let step3 = b.steps[3].clone().into_data().try_to_vec::<f32>().unwrap();
+    assert_eq!(step3, r.row(&x[8]).to_vec(), "14 inputs, physics rotated");
+    assert_eq!(
+        &step3[N_FEATURES..],
+        &r.wind(&[x[8][11], x[8][12], x[8][13]])
+    );
+    // Residual: the label at 15 minus the mean of the physics of frames 11..=14.
+    let mean: [f32; 3] =
+        std::array::from_fn(|k| (11..15).map(|t| x[t][N_FEATURES + k]).sum::<f32>() / 4.0);
+    let want = r.wind(&std::array::from_fn(|k| labels[15][k] - mean[k]));
+    let y = b.targets.into_data().try_to_vec::<f32>().unwrap();
+    for k in 0..3 {
+        assert!((y[k] - want[k]).abs() < 1e-5, "{y:?} vs {want:?}");
+    }
+    assert_eq!(target_at(&split.series[0], 15, Some(4)).len(), 3);
 }

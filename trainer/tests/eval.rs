@@ -3,7 +3,9 @@
 
 mod common;
 
-use estimator_core::{Arch, Blob, EstimatorParams, LeF32, NormStats, WindEstimator, WindNed};
+use estimator_core::{
+    Arch, Blob, EstimatorParams, LeF32, ModelMeta, NormStats, WindEstimator, WindNed,
+};
 use sim_host::eval::labels::{LABEL_MEDIAN_WIDTH, centred_median};
 use sim_host::eval::metrics::ErrorAccumulator;
 use std::collections::BTreeMap;
@@ -39,7 +41,13 @@ fn eval_table_matches_an_independent_replay() {
     let mut norm = NormStats::IDENTITY;
     norm.feature_mean[6] = 24.0;
     norm.target_std = [3.0, 3.0, 0.5];
-    let bytes = encode_blob(&arch, &norm, &flatten(&model, &arch).unwrap()).unwrap();
+    let bytes = encode_blob(
+        &arch,
+        &ModelMeta::paper(arch.window),
+        &norm,
+        &flatten(&model, &arch).unwrap(),
+    )
+    .unwrap();
     let weights = dir.path().join("weights.bin");
     std::fs::write(&weights, &bytes).unwrap();
 

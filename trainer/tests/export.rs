@@ -4,7 +4,7 @@
 //! another architecture is refused by name.
 
 use burn::tensor::{Tensor, TensorData};
-use estimator_core::{Arch, Blob, N_FEATURES, NormStats};
+use estimator_core::{Arch, Blob, ModelMeta, N_FEATURES, NormStats};
 use trainer::export::{encode_blob, flatten, model_from_blob};
 use trainer::model::WindLstmConfig;
 use trainer::reference::BurnWindLstm;
@@ -39,7 +39,13 @@ fn agreement(arch: Arch, windows: usize, seed: u64) -> (f32, f32) {
     let config = WindLstmConfig::from_arch(&arch);
     let model = config.init(&dev);
     let norm = norm();
-    let bytes = encode_blob(&arch, &norm, &flatten(&model, &arch).unwrap()).unwrap();
+    let bytes = encode_blob(
+        &arch,
+        &ModelMeta::paper(arch.window),
+        &norm,
+        &flatten(&model, &arch).unwrap(),
+    )
+    .unwrap();
     let blob = Blob::new_checked(&bytes).unwrap();
     let core = blob.model();
     let mut scratch = vec![0.0f32; arch.scratch_len()];
@@ -110,7 +116,7 @@ fn blob_round_trips_and_another_arch_is_refused_by_name() {
     assert_eq!(config.arch(), arch);
     let model = config.init(&dev);
     let flat = flatten(&model, &arch).unwrap();
-    let bytes = encode_blob(&arch, &norm(), &flat).unwrap();
+    let bytes = encode_blob(&arch, &ModelMeta::paper(arch.window), &norm(), &flat).unwrap();
     let back = model_from_blob(&bytes, &config, &dev).unwrap();
     assert_eq!(flatten(&back, &arch).unwrap(), flat);
 

@@ -3,6 +3,7 @@
 
 mod common;
 
+use estimator_core::{DragInversion, N_FEATURES, PhysicsParams};
 use sim_host::eval::labels::{LABEL_MEDIAN_WIDTH, centred_median};
 use trainer::data::{Split, check_disjoint, read_flight_log};
 
@@ -60,12 +61,22 @@ fn split_by_realization_and_left_domain_flights_excluded() {
     for (i, lab) in s0.labels.iter().enumerate() {
         assert_eq!(lab[0], med[i] as f32);
     }
-    // Features are what the core feeds the network: the yaw-free tilt.
+    // Features are what the core feeds the network: the yaw-free tilt, then the core's own
+    // drag inversion of the same frames (a physics-only estimator, frame by frame).
     assert_eq!(
-        s0.features[5],
+        s0.features[5][..N_FEATURES],
         rows[5]
             .features()
             .yaw_free(rows[5].euler[2] as f32)
             .to_array()
     );
+    let mut physics = DragInversion::new(&PhysicsParams::DEFAULT);
+    for (i, r) in rows.iter().enumerate().take(50) {
+        let w = physics
+            .update(&r.features(), r.euler[2] as f32)
+            .unwrap()
+            .wind
+            .to_array();
+        assert_eq!(s0.features[i][N_FEATURES..], w, "frame {i}");
+    }
 }

@@ -1,7 +1,7 @@
 //! A few seconds of training on a tiny synthetic split: the validation loss falls, a resumed
 //! run continues the same history, and the run exports to a blob the core accepts.
 
-use estimator_core::{Blob, N_FEATURES};
+use estimator_core::{Blob, FeatureSet, MAX_INPUTS, N_FEATURES, Target};
 use trainer::data::{FlightInfo, Series, Split};
 use trainer::export::{export, flatten, model_from_blob};
 use trainer::model::WindLstmConfig;
@@ -17,7 +17,7 @@ fn synthetic(name: &str, seed: u64, series: usize, len: usize) -> Split {
     for s in 0..series {
         let mut features = Vec::with_capacity(len);
         for t in 0..len {
-            let f: [f32; N_FEATURES] = std::array::from_fn(|k| {
+            let f: [f32; MAX_INPUTS] = std::array::from_fn(|k| {
                 let z = sim_host::seed::derive(seed + s as u64, (t * N_FEATURES + k) as u64);
                 ((z >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
             });
@@ -100,4 +100,49 @@ fn loss_falls_resume_continues_and_export_loads() {
         flatten(&back, &arch).unwrap(),
         flatten(&best, &arch).unwrap()
     );
+}
+
+#[test]
+fn hybrid_exports_its_features_target_and_envelope() {
+    let train_split = synthetic("train", 1, 4, 120);
+    let val_split = synthetic("val", 100, 2, 120);
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("hybrid");
+    let mut cfg = config(2).with_residual_smoothing(Some(3));
+    cfg.model.inputs = MAX_INPUTS;
+    train(&train_split, &val_split, &run, cfg, false, &device(), true).unwrap();
+    let blob_path = dir.path().join("hybrid.bin");
+    export(&run, &blob_path).unwrap();
+    let bytes = std::fs::read(&blob_path).unwrap();
+    let blob = Blob::new_checked(&bytes).unwrap();
+    assert_eq!(usize::from(blob.arch().inputs), MAX_INPUTS);
+    let meta = blob.meta();
+    assert_eq!(meta.features, FeatureSet::PaperWithPhysics);
+    assert_eq!(meta.target, Target::ResidualOnPhysics { smoothing: 3 });
+    // The envelope is the training range (uniform features in [-1, 1], normalised) plus the
+    // margin: bounded, and wider than the data.
+    for k in 0..MAX_INPUTS {
+        let (lo, hi) = (meta.envelope.min[k], meta.envelope.max[k]);
+        assert!(
+            lo > -10.0 && hi < 10.0 && lo < -1.0 && hi > 1.0,
+            "{k}: [{lo}, {hi}]"
+        );
+    }
+
+    // A paper-target config that takes 14 inputs cannot be declared by a blob of 12.
+    let mut bad = config(1);
+    bad.model.inputs = 12;
+    let err = train(
+        &train_split,
+        &val_split,
+        &dir.path().join("bad"),
+        bad,
+        false,
+        &device(),
+        true,
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(err.contains("model.inputs = 12"), "{err}");
 }

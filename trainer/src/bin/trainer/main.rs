@@ -3,8 +3,9 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
+use estimator_core::FeatureSet;
 use std::path::PathBuf;
-use trainer::data::Split;
+use trainer::data::{Split, best_residual_smoothing};
 use trainer::model::WindLstmConfig;
 use trainer::training::{TrainingConfig, device, train};
 
@@ -61,6 +62,14 @@ enum Command {
         /// Continue the run in --out from its checkpoint.
         #[arg(long)]
         resume: bool,
+        /// The hybrid: the network also reads the core's drag inversion (14 features) and
+        /// learns the correction to its causal moving average.
+        #[arg(long)]
+        hybrid: bool,
+        /// The hybrid's moving-average width, frames (default: the width whose average is
+        /// closest to the labels on the training split, up to the window).
+        #[arg(long, requires = "hybrid")]
+        smoothing: Option<usize>,
     },
     /// Write a run's best model as the core's weight blob.
     Export {
@@ -104,11 +113,32 @@ fn main() -> Result<()> {
             no_rotation,
             seed,
             resume,
+            hybrid,
+            smoothing,
         } => {
+            let inputs = if hybrid {
+                FeatureSet::PaperWithPhysics
+            } else {
+                FeatureSet::Paper
+            };
             let model = WindLstmConfig::new()
                 .with_hidden(hidden)
                 .with_layers(layers)
-                .with_head_hidden(head);
+                .with_head_hidden(head)
+                .with_inputs(inputs.inputs());
+            let train_split = Split::load(&data, true)?;
+            let val_split = Split::load(&val, true)?;
+            let residual = match (hybrid, smoothing) {
+                (false, _) => None,
+                (true, Some(s)) => Some(s),
+                (true, None) => {
+                    let s = best_residual_smoothing(&train_split, model.window);
+                    println!(
+                        "hybrid: physics moving average of {s} frames (best on the training split)"
+                    );
+                    Some(s)
+                }
+            };
             let config = TrainingConfig::new(model)
                 .with_epochs(epochs)
                 .with_batch_size(batch)
@@ -116,9 +146,8 @@ fn main() -> Result<()> {
                 .with_stride(stride)
                 .with_windows_per_epoch(windows_per_epoch)
                 .with_augment_rotation(!no_rotation)
-                .with_seed(seed);
-            let train_split = Split::load(&data, true)?;
-            let val_split = Split::load(&val, true)?;
+                .with_seed(seed)
+                .with_residual_smoothing(residual);
             let o = train(
                 &train_split,
                 &val_split,
