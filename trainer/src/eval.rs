@@ -33,6 +33,8 @@ pub const ESTIMATORS: [&str; 3] = ["bilstm", "physics", "physics_smoothed"];
 /// One vehicle's aligned series: per scored sample, each estimator's wind and the truth.
 #[derive(Clone, Debug, Default)]
 pub struct Aligned {
+    /// Time of each scored sample since mission start, s.
+    pub t: Vec<f64>,
     /// Network estimate (from the frame before).
     pub bilstm: Vec<[f64; 3]>,
     /// Raw drag inversion at the sample.
@@ -100,6 +102,7 @@ fn align(network: &[ReplayedSample], physics: &[ReplayedSample], window: usize) 
                 }
                 a.bilstm.push(wind(n));
             }
+            a.t.push(next.t);
             a.physics.push(wind(next));
             let lo = (k + 2).saturating_sub(MAX_SMOOTHER).max(start);
             a.physics_history
@@ -116,7 +119,8 @@ fn wind(s: &ReplayedSample) -> [f64; 3] {
     s.estimate.wind.to_array().map(f64::from)
 }
 
-fn moving_average(history: &[[f64; 3]], width: usize) -> [f64; 3] {
+/// The causal moving average of the last `width` entries of `history` (newest last).
+pub fn moving_average(history: &[[f64; 3]], width: usize) -> [f64; 3] {
     let tail = &history[history.len().saturating_sub(width)..];
     let n = tail.len().max(1) as f64;
     std::array::from_fn(|k| tail.iter().map(|w| w[k]).sum::<f64>() / n)
@@ -207,7 +211,8 @@ pub struct EvalReport {
 
 /// `trainer eval`: scores the blob at `weights` on the dataset `data` through the core, the
 /// smoother chosen on `val`, and writes `metrics.csv`, `metrics_raw.csv`,
-/// `metrics_per_realization.csv` and `summary.txt` into `out`.
+/// `metrics_per_realization.csv`, `summary.txt` and the figures ([`crate::figures`]) into
+/// `out`.
 pub fn evaluate(weights: &Path, data: &Path, val: &Path, out: &Path) -> Result<EvalReport> {
     let bytes = std::fs::read(weights).with_context(|| format!("reading {}", weights.display()))?;
     let blob =
@@ -305,6 +310,12 @@ pub fn evaluate(weights: &Path, data: &Path, val: &Path, out: &Path) -> Result<E
         fallbacks,
         samples,
     };
+    let shown: Vec<(&str, &[Aligned])> = results
+        .iter()
+        .filter(|r| !r.info.left_domain)
+        .map(|r| (r.info.regime.as_str(), r.vehicles.as_slice()))
+        .collect();
+    crate::figures::write_eval_figures(out, &shown, smoother)?;
     let path = out.join("summary.txt");
     sim_host::output::write_atomic(&path, summary(&report, weights, data, val).as_bytes())
         .with_context(|| format!("writing {}", path.display()))?;

@@ -5,6 +5,7 @@ pub mod augment;
 pub mod data;
 pub mod eval;
 pub mod export;
+pub mod figures;
 pub mod model;
 pub mod reference;
 pub mod training;

@@ -65,6 +65,16 @@ fn eval_table_matches_an_independent_replay() {
     assert_eq!(rows[26][..3], ["high", "physics_smoothed", "D"]);
     let raw = std::fs::read_to_string(out.join("metrics_raw.csv")).unwrap();
     assert_eq!(raw.lines().count(), 28);
+    // The figures: one time series per regime, the scatter.
+    for f in [
+        "timeseries_low.png",
+        "timeseries_moderate.png",
+        "timeseries_high.png",
+        "scatter.png",
+    ] {
+        let png = std::fs::read(out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert_eq!(&png[1..4], b"PNG", "{f}");
+    }
 
     // Independent replay: estimate after frame k scored at k + 1 for the network, the physics
     // estimate of k + 1 (raw and causally averaged) at k + 1.

@@ -1,5 +1,6 @@
-//! The project's figures as PNG: histograms, line charts (loss curves, time series) and 2-D
-//! field images (truth and reconstruction slices side by side), all with nice 1-2-5 tick labels.
+//! The project's figures as PNG: histograms, line charts (loss curves, time series), scatter
+//! panels (predicted against true) and 2-D field images (truth and reconstruction slices side
+//! by side), all with nice 1-2-5 tick labels.
 //!
 //! Drawn with plotters into an RGB buffer and encoded with `png`; text uses the embedded
 //! DejaVu Sans (Bitstream Vera licence, `sim-host/assets/fonts/`), so no system font library
@@ -8,11 +9,13 @@
 mod field;
 mod histogram;
 mod line;
+mod scatter;
 pub mod ticks;
 
 pub use field::{FieldImage, FieldPanel, write_field_panels};
 pub use histogram::{HistogramPanel, write_histograms};
-pub use line::{LineChart, Series, write_line_chart};
+pub use line::{LineChart, Series, write_line_chart, write_line_panels};
+pub use scatter::{ScatterPanel, write_scatter_panels};
 
 use std::path::{Path, PathBuf};
 use std::sync::Once;
