@@ -82,6 +82,9 @@ pub struct TrainingConfig {
     /// predicts the label's residual on the physics features' causal mean over the window's
     /// last `residual_smoothing` frames. `None`: the paper's wind target.
     pub residual_smoothing: Option<usize>,
+    /// Wall-clock budget, minutes: no epoch starts after it is spent (the size study trains
+    /// every model for the same budget). `None`: no budget.
+    pub max_minutes: Option<f64>,
 }
 
 impl TrainingConfig {
@@ -253,7 +256,8 @@ pub struct TrainOutcome {
 }
 
 /// Trains on `train`, validating on `val`, into `out`. With `resume`, continues the run in
-/// `out` from its checkpoint (its saved configuration wins over `config`, except `epochs`).
+/// `out` from its checkpoint (its saved configuration wins over `config`, except `epochs`
+/// and `max_minutes`).
 pub fn train(
     train: &Split,
     val: &Split,
@@ -270,9 +274,10 @@ pub fn train(
         .with_context(|| format!("creating {}", out.display()))?;
     let window = config.model.window;
     let (model, mut optim, mut state, norm) = if resume {
-        let epochs = config.epochs;
+        let (epochs, budget) = (config.epochs, config.max_minutes);
         config = load_config(&run)?;
         config.epochs = epochs;
+        config.max_minutes = budget;
         let norm = load_norm(&run)?;
         let (model, optim, state) = resume_from(&run, &config, device)?;
         (model, optim, state, norm)
@@ -338,7 +343,16 @@ pub fn train(
         .map(|c| val_batcher.batch(c, None, &inner))
         .collect();
 
-    while state.epochs_done < config.epochs && state.since_best < config.early_stop_patience {
+    let budget_start = Instant::now();
+    let within_budget = || {
+        config
+            .max_minutes
+            .is_none_or(|m| budget_start.elapsed().as_secs_f64() < 60.0 * m)
+    };
+    while state.epochs_done < config.epochs
+        && state.since_best < config.early_stop_patience
+        && within_budget()
+    {
         let epoch = state.epochs_done + 1;
         let mut rng = Rng(sim_host::seed::derive(config.seed, 1000 + epoch as u64));
         let mut order = train_windows.clone();

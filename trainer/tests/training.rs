@@ -146,3 +146,22 @@ fn hybrid_exports_its_features_target_and_envelope() {
     .to_string();
     assert!(err.contains("model.inputs = 12"), "{err}");
 }
+
+#[test]
+fn a_spent_budget_starts_no_epoch() {
+    let train_split = synthetic("train", 1, 2, 60);
+    let val_split = synthetic("val", 100, 1, 60);
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = config(5).with_max_minutes(Some(0.0));
+    let o = train(
+        &train_split,
+        &val_split,
+        &dir.path().join("r"),
+        cfg,
+        false,
+        &device(),
+        true,
+    )
+    .unwrap();
+    assert_eq!(o.state.epochs_done, 0);
+}

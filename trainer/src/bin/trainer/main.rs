@@ -70,6 +70,10 @@ enum Command {
         /// closest to the labels on the training split, up to the window).
         #[arg(long, requires = "hybrid")]
         smoothing: Option<usize>,
+        /// Wall-clock budget in minutes: no epoch starts once it is spent (on --resume, the
+        /// budget counts from the resume).
+        #[arg(long)]
+        max_minutes: Option<f64>,
     },
     /// Write a run's best model as the core's weight blob.
     Export {
@@ -115,6 +119,7 @@ fn main() -> Result<()> {
             resume,
             hybrid,
             smoothing,
+            max_minutes,
         } => {
             let inputs = if hybrid {
                 FeatureSet::PaperWithPhysics
@@ -147,7 +152,8 @@ fn main() -> Result<()> {
                 .with_windows_per_epoch(windows_per_epoch)
                 .with_augment_rotation(!no_rotation)
                 .with_seed(seed)
-                .with_residual_smoothing(residual);
+                .with_residual_smoothing(residual)
+                .with_max_minutes(max_minutes);
             let o = train(
                 &train_split,
                 &val_split,
