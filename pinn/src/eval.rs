@@ -3,7 +3,7 @@
 //! time window, (c) against the mean (turbulence-free) truth on that grid; for the PINN and both
 //! height-profile baselines alike.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use sim_host::atmosphere::{Atmosphere, SamplePoint, WindNed};
 use sim_host::eval::metrics::ErrorAccumulator;
 
@@ -13,7 +13,7 @@ use crate::model::{WindPinn, input_tensor};
 use crate::training::device;
 
 /// RMSE per component and RMS over components, m/s.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Scores {
     /// RMSE of U_N, U_E, U_D.
     pub rmse: [f64; 3],
@@ -38,7 +38,7 @@ pub fn score(pred: &[[f64; 3]], reference: &[[f64; 3]]) -> Scores {
 }
 
 /// The three scores of one reconstruction.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
     /// (a) at the UAS sample points, against the true wind there.
     pub a_at_samples: Scores,

@@ -9,7 +9,7 @@ use std::path::Path;
 use anyhow::Context;
 use netcdf3::FileReader;
 use sim_host::atmosphere::{
-    Atmosphere, Regime, WindConfig, WindCoordinates, WindFileInfo, write_wind_netcdf,
+    Atmosphere, Domain, Regime, WindConfig, WindCoordinates, WindFileInfo, write_wind_netcdf,
 };
 
 /// The truth atmosphere: rebuilt from the `windswarm_config` a truth file carries, else drawn
@@ -54,15 +54,35 @@ pub struct ReconGrid {
 }
 
 impl ReconGrid {
-    /// Every `stride`-th node of the truth's grid, every `t_step` s from 0 to `t_end`.
-    pub fn of_truth(atmo: &Atmosphere, stride: usize, t_step: f64, t_end: f64) -> Self {
+    /// Every `stride`-th node of the truth's grid inside `area` (the whole domain, or the
+    /// scored part of a wider box), every `t_step` s from 0 to `t_end`.
+    pub fn of_truth(
+        atmo: &Atmosphere,
+        area: &Domain,
+        stride: usize,
+        t_step: f64,
+        t_end: f64,
+    ) -> Self {
         let g = atmo.geometry();
         let s = stride.max(1);
         let nt = (t_end / t_step).floor().max(0.0) as usize;
+        let inside = |[lo, hi]: [f64; 2]| move |v: &f64| (lo..=hi).contains(v);
         Self {
-            x: (0..g.nx).step_by(s).map(|i| g.north(i)).collect(),
-            y: (0..g.ny).step_by(s).map(|j| g.east(j)).collect(),
-            z: (0..g.nz).step_by(s).map(|k| g.height(k)).collect(),
+            x: (0..g.nx)
+                .map(|i| g.north(i))
+                .filter(inside(area.north))
+                .step_by(s)
+                .collect(),
+            y: (0..g.ny)
+                .map(|j| g.east(j))
+                .filter(inside(area.east))
+                .step_by(s)
+                .collect(),
+            z: (0..g.nz)
+                .map(|k| g.height(k))
+                .filter(inside(area.height))
+                .step_by(s)
+                .collect(),
             t: (0..=nt).map(|k| k as f64 * t_step).collect(),
         }
     }

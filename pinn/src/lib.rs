@@ -5,8 +5,10 @@
 pub mod baseline;
 pub mod data;
 pub mod eval;
+pub mod figures;
 pub mod io;
 pub mod loss;
 pub mod model;
 pub mod reconstruct;
+pub mod study;
 pub mod training;

@@ -6,14 +6,15 @@ use std::time::Instant;
 
 use anyhow::Context;
 use serde::Serialize;
-use sim_host::atmosphere::Regime;
+use sim_host::atmosphere::{Atmosphere, Domain, Regime};
 use sim_host::output::write_atomic;
 
 use crate::baseline::{HeightProfile, ProfileOf};
-use crate::data::{ObservationSource, Scaling, Window, read_observations};
+use crate::data::{Observation, ObservationSource, Scaling, Window, read_observations};
 use crate::eval::{GridSpec, Metrics, grid_points, metrics, predict, profile_at, truth_at};
 use crate::io::{ReconGrid, truth_atmosphere, write_recon_netcdf};
 use crate::loss::LossTerms;
+use crate::model::WindPinn;
 use crate::training::{TrainConfig, train};
 
 /// What to reconstruct and how.
@@ -71,41 +72,67 @@ pub struct ReconstructReport {
     pub profile_of_true_wind: Metrics,
 }
 
-/// Runs one reconstruction.
+/// A finished reconstruction: its report, the trained network and what it was scored with.
+pub struct Reconstruction {
+    /// The scores and run facts (also written as `<out>.json`).
+    pub report: ReconstructReport,
+    /// The trained network.
+    pub model: WindPinn,
+    /// The coordinate scaling it was trained with (its window is the scored area).
+    pub scaling: Scaling,
+    /// Baseline 1's profile (the swarm's estimates).
+    pub profile_of_estimates: HeightProfile,
+    /// Baseline 2's profile (the true wind at the vehicles).
+    pub profile_of_true_wind: HeightProfile,
+}
+
+/// Runs one reconstruction over the whole truth domain.
 pub fn reconstruct(o: &ReconstructOptions) -> anyhow::Result<ReconstructReport> {
-    let started = Instant::now();
     let obs = read_observations(&o.flight_log, o.observations, o.weights.as_deref())?;
+    let atmo = truth_atmosphere(o.truth.as_deref(), o.regime, o.seed)?;
+    Ok(reconstruct_on(o, &obs, &atmo, atmo.domain())?.report)
+}
+
+/// Reconstructs from `obs` over `area` (the truth's domain, or a part of it such as the
+/// central 210 m of a wider box), scored against `atmo` there; `o.flight_log`, `o.truth` and
+/// `o.weights` only label the run.
+pub fn reconstruct_on(
+    o: &ReconstructOptions,
+    obs: &[Observation],
+    atmo: &Atmosphere,
+    area: &Domain,
+) -> anyhow::Result<Reconstruction> {
+    let started = Instant::now();
     anyhow::ensure!(
         !obs.is_empty(),
         "{}: no usable observations",
         o.flight_log.display()
     );
-    let atmo = truth_atmosphere(o.truth.as_deref(), o.regime, o.seed)?;
     let t0 = obs.iter().map(|p| p.t).fold(f64::INFINITY, f64::min);
     let t1 = obs.iter().map(|p| p.t).fold(f64::NEG_INFINITY, f64::max);
-    let window = Window::new(atmo.domain(), [t0, t1]);
+    let window = Window::new(area, [t0, t1]);
     let scaling = Scaling::new(window);
 
     let stem = o.out.with_extension("");
     let loss_csv = PathBuf::from(format!("{}.loss.csv", stem.display()));
     let t_train = Instant::now();
-    let trained = train(&obs, &scaling, &o.train, Some(&loss_csv), o.progress)?;
+    let trained = train(obs, &scaling, &o.train, Some(&loss_csv), o.progress)?;
     let train_s = t_train.elapsed().as_secs_f64();
 
-    let grid = truth_at(&atmo, &grid_points(&window, &o.grid));
+    let grid = truth_at(atmo, &grid_points(&window, &o.grid));
     let floor = window.height[0];
     let bin = o.train.profile_bin_m;
-    let p_est = HeightProfile::new(&obs, ProfileOf::Observed, floor, bin);
-    let p_true = HeightProfile::new(&obs, ProfileOf::Truth, floor, bin);
-    let pinn = metrics(|p| predict(&trained.model, &scaling, p), &obs, &grid);
-    let profile_of_estimates = metrics(|p| profile_at(&p_est, p), &obs, &grid);
-    let profile_of_true_wind = metrics(|p| profile_at(&p_true, p), &obs, &grid);
+    let p_est = HeightProfile::new(obs, ProfileOf::Observed, floor, bin);
+    let p_true = HeightProfile::new(obs, ProfileOf::Truth, floor, bin);
+    let pinn = metrics(|p| predict(&trained.model, &scaling, p), obs, &grid);
+    let profile_of_estimates = metrics(|p| profile_at(&p_est, p), obs, &grid);
+    let profile_of_true_wind = metrics(|p| profile_at(&p_true, p), obs, &grid);
 
-    let rg = ReconGrid::of_truth(&atmo, o.stride, o.t_step, t1);
+    let rg = ReconGrid::of_truth(atmo, area, o.stride, o.t_step, t1);
     let winds = predict(&trained.model, &scaling, &rg.points());
     write_recon_netcdf(
         &o.out,
-        &atmo,
+        atmo,
         &rg,
         &winds,
         &format!(
@@ -144,7 +171,13 @@ pub fn reconstruct(o: &ReconstructOptions) -> anyhow::Result<ReconstructReport> 
     let json = serde_json::to_string_pretty(&report)?;
     write_atomic(&json_path, json.as_bytes())
         .with_context(|| format!("cannot write {}", json_path.display()))?;
-    Ok(report)
+    Ok(Reconstruction {
+        report,
+        model: trained.model,
+        scaling,
+        profile_of_estimates: p_est,
+        profile_of_true_wind: p_true,
+    })
 }
 
 /// The paper's Table 1 cell for 5 UAS, moderate (N, E, D, overall), m/s; it does not say which

@@ -48,6 +48,11 @@ pub struct TrainConfig {
     /// Height bin of the mean profile that advects the turbulence in the Taylor residual, m.
     #[config(default = 20.0)]
     pub profile_bin_m: f64,
+    /// Height whose profile wind advects the turbulence everywhere in the Taylor residual, m
+    /// (frozen turbulence carried by one convective velocity); 0: each height's own profile
+    /// wind (the default).
+    #[config(default = 0.0)]
+    pub taylor_advection_height_m: f64,
     /// Seed of the weights, the batches and the collocation points.
     #[config(default = 1)]
     pub seed: u64,
@@ -177,7 +182,8 @@ fn make_batch(
     let um: Vec<f32> = cp
         .iter()
         .flat_map(|p| {
-            let w = profile.at(p[2]);
+            let h = cfg.taylor_advection_height_m;
+            let w = profile.at(if h > 0.0 { h } else { p[2] });
             [w[0] as f32, w[1] as f32]
         })
         .collect();

@@ -1,6 +1,6 @@
 //! `pinn`: physics-informed reconstruction of the wind field from a swarm flight.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::{Parser, Subcommand};
 use pinn::data::ObservationSource;
@@ -8,6 +8,9 @@ use pinn::eval::GridSpec;
 use pinn::loss::LossConfig;
 use pinn::model::{Activation, PinnConfig};
 use pinn::reconstruct::{ReconstructOptions, print_report, reconstruct};
+use pinn::study::case::{BoxKind, MissionKind};
+use pinn::study::summary::write_summary;
+use pinn::study::{RunSpec, Shard, StudySpec, run_study};
 use pinn::training::TrainConfig;
 use sim_host::atmosphere::Regime;
 
@@ -25,28 +28,62 @@ struct Cli {
 enum Command {
     /// Train on one flight's observations, write the field, print the labelled scores.
     Reconstruct(Box<ReconstructArgs>),
+    /// Fly, estimate and reconstruct every case of a study (or one shard of it), skip cases
+    /// done before, and print the paper's Table 1 beside ours; `--merge` joins shard dirs.
+    Study(Box<StudyArgs>),
 }
 
 #[derive(clap::Args)]
-struct ReconstructArgs {
-    /// Flight log of the mission (flight.csv from `windswarm run` or `sim-host fly`).
-    #[arg(long)]
-    mission: PathBuf,
-    /// Output NetCDF; <stem>.json (scores, scaling, config) and <stem>.loss.csv go beside it.
+struct StudyArgs {
+    /// Swarm sizes, each flown in its formation preset (4 square4, 5 cross5, 6 grid2x3, 7 hex7, 9 grid3x3, 12 grid3x4, 16 grid4x4).
+    #[arg(long, value_delimiter = ',', default_value = "4,5,6,7,9,12")]
+    formations: Vec<usize>,
+    /// Truth regime.
+    #[arg(long, default_value = "moderate")]
+    regime: Regime,
+    /// Seeds per cell.
+    #[arg(long, default_value_t = 5)]
+    seeds: usize,
+    /// The first seed (seed index i is seed first_seed + i).
+    #[arg(long, default_value_t = 1)]
+    first_seed: u64,
+    /// Output directory: <out>/<case>/result.json per case, summary.csv and summary.json.
     #[arg(long)]
     out: PathBuf,
     /// Estimator weight blob for `--observations core` (physics estimator alone without).
     #[arg(long)]
     weights: Option<PathBuf>,
-    /// Truth file (truth.nc) whose stored configuration rebuilds the atmosphere.
+    /// Run only cases with index % N == K - 1 (K/N, 1-based).
+    #[arg(long, default_value = "1/1")]
+    shard: Shard,
+    /// Truth boxes, comma-separated: paper (210 m) and/or wide (840 m, scored in its central 210 m).
+    #[arg(long = "box", value_delimiter = ',', default_value = "paper")]
+    boxes: Vec<BoxKind>,
+    /// Missions, comma-separated: profile (the paper's), staggered, updown.
+    #[arg(long = "mission", value_delimiter = ',', default_value = "profile")]
+    missions: Vec<MissionKind>,
+    /// Coarse truth for quick checks: NXY,NZ grid points (default: the box's own grid).
+    #[arg(long, value_delimiter = ',', num_args = 2)]
+    coarse_grid: Option<Vec<usize>>,
+    /// Mission length override, s (default: the mission's own).
     #[arg(long)]
-    truth: Option<PathBuf>,
-    /// Truth regime when no --truth is given.
-    #[arg(long, default_value = "moderate")]
-    regime: Regime,
-    /// Truth seed when no --truth is given.
-    #[arg(long, default_value_t = 7)]
-    seed: u64,
+    duration: Option<f64>,
+    /// Also draw Figures 11-13 into each case's directory.
+    #[arg(long)]
+    figures: bool,
+    /// Join the result.json of these study (shard) directories into <out>'s summary; runs nothing.
+    #[arg(long, num_args = 1..)]
+    merge: Vec<PathBuf>,
+    #[command(flatten)]
+    train: TrainArgs,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// Options every reconstruction shares: observations, network, loss, training, outputs.
+#[derive(clap::Args)]
+struct TrainArgs {
     /// Observations: `core` (the estimator replayed over the log) or `truth` (the logged wind).
     #[arg(long, default_value = "core")]
     observations: ObservationSource,
@@ -80,6 +117,9 @@ struct ReconstructArgs {
     /// Weight of the Taylor frozen-advection residual (0: off).
     #[arg(long, default_value_t = 1.0)]
     lambda_taylor: f64,
+    /// Taylor residual: advect the turbulence everywhere with the profile wind at this height, m (0: each height's own).
+    #[arg(long, default_value_t = 0.0)]
+    taylor_advection_height: f64,
     /// Observations and collocation points per step.
     #[arg(long, default_value_t = 2048)]
     batch: usize,
@@ -95,6 +135,30 @@ struct ReconstructArgs {
     /// recon.nc: time between records, s.
     #[arg(long, default_value_t = 20.0)]
     t_step: f64,
+}
+
+#[derive(clap::Args)]
+struct ReconstructArgs {
+    /// Flight log of the mission (flight.csv from `windswarm run` or `sim-host fly`).
+    #[arg(long)]
+    mission: PathBuf,
+    /// Output NetCDF; <stem>.json (scores, scaling, config) and <stem>.loss.csv go beside it.
+    #[arg(long)]
+    out: PathBuf,
+    /// Estimator weight blob for `--observations core` (physics estimator alone without).
+    #[arg(long)]
+    weights: Option<PathBuf>,
+    /// Truth file (truth.nc) whose stored configuration rebuilds the atmosphere.
+    #[arg(long)]
+    truth: Option<PathBuf>,
+    /// Truth regime when no --truth is given.
+    #[arg(long, default_value = "moderate")]
+    regime: Regime,
+    /// Truth seed when no --truth is given.
+    #[arg(long, default_value_t = 7)]
+    seed: u64,
+    #[command(flatten)]
+    train: TrainArgs,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -103,28 +167,6 @@ struct ReconstructArgs {
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Reconstruct(a) => {
-            let activation = match a.activation.as_str() {
-                "tanh" => Activation::Tanh,
-                "silu" | "swish" => Activation::Silu,
-                other => anyhow::bail!("--activation: unknown {other:?}, expected tanh or silu"),
-            };
-            let model = PinnConfig::new()
-                .with_width(a.width)
-                .with_depth(a.depth)
-                .with_activation(activation)
-                .with_z_modes(a.z_modes)
-                .with_t_modes(a.t_modes)
-                .with_use_time(!a.steady);
-            let loss = LossConfig::new()
-                .with_lambda_div(a.lambda_div)
-                .with_lambda_smooth(a.lambda_smooth)
-                .with_lambda_taylor(a.lambda_taylor);
-            let train = TrainConfig::new(model, loss)
-                .with_steps(a.steps)
-                .with_lr(a.lr)
-                .with_data_batch(a.batch)
-                .with_colloc_batch(a.batch)
-                .with_seed(a.train_seed);
             let opts = ReconstructOptions {
                 flight_log: a.mission,
                 out: a.out,
@@ -132,16 +174,92 @@ fn main() -> anyhow::Result<()> {
                 truth: a.truth,
                 regime: a.regime,
                 seed: a.seed,
-                observations: a.observations,
-                train,
+                observations: a.train.observations,
+                train: a.train.config()?,
                 grid: GridSpec::default(),
-                stride: a.stride,
-                t_step: a.t_step,
+                stride: a.train.stride,
+                t_step: a.train.t_step,
                 progress: !a.quiet,
             };
             let report = reconstruct(&opts)?;
             print_report(&report);
             Ok(())
         }
+        Command::Study(a) => study(*a),
+    }
+}
+
+fn study(a: StudyArgs) -> anyhow::Result<()> {
+    if !a.merge.is_empty() {
+        let dirs: Vec<&Path> = a.merge.iter().map(PathBuf::as_path).collect();
+        print!("{}", write_summary(&dirs, &a.out)?);
+        println!("wrote {}/summary.csv and summary.json", a.out.display());
+        return Ok(());
+    }
+    let spec = StudySpec {
+        formations: a.formations.clone(),
+        seeds: a.seeds,
+        first_seed: a.first_seed,
+        boxes: a.boxes.clone(),
+        missions: a.missions.clone(),
+    };
+    let cases = spec.cases().map_err(anyhow::Error::msg)?;
+    let run = RunSpec {
+        regime: a.regime,
+        reconstruct: ReconstructOptions {
+            flight_log: PathBuf::new(),
+            out: PathBuf::new(),
+            weights: a.weights.clone(),
+            truth: None,
+            regime: a.regime,
+            seed: 0,
+            observations: a.train.observations,
+            train: a.train.config()?,
+            grid: GridSpec::default(),
+            stride: a.train.stride,
+            t_step: a.train.t_step,
+            progress: !a.quiet,
+        },
+        coarse_grid: a.coarse_grid.as_deref().map(|g| (g[0], g[1])),
+        duration_s: a.duration,
+        figures: a.figures,
+    };
+    let (ran, skipped) = run_study(&a.out, &cases, a.shard, &run)?;
+    eprintln!(
+        "shard {}/{}: {ran} cases run, {skipped} done before, of {} in the study",
+        a.shard.part,
+        a.shard.count,
+        cases.len()
+    );
+    print!("{}", write_summary(&[a.out.as_path()], &a.out)?);
+    println!("wrote {}/summary.csv and summary.json", a.out.display());
+    Ok(())
+}
+
+impl TrainArgs {
+    fn config(&self) -> anyhow::Result<TrainConfig> {
+        let activation = match self.activation.as_str() {
+            "tanh" => Activation::Tanh,
+            "silu" | "swish" => Activation::Silu,
+            other => anyhow::bail!("--activation: unknown {other:?}, expected tanh or silu"),
+        };
+        let model = PinnConfig::new()
+            .with_width(self.width)
+            .with_depth(self.depth)
+            .with_activation(activation)
+            .with_z_modes(self.z_modes)
+            .with_t_modes(self.t_modes)
+            .with_use_time(!self.steady);
+        let loss = LossConfig::new()
+            .with_lambda_div(self.lambda_div)
+            .with_lambda_smooth(self.lambda_smooth)
+            .with_lambda_taylor(self.lambda_taylor);
+        Ok(TrainConfig::new(model, loss)
+            .with_steps(self.steps)
+            .with_lr(self.lr)
+            .with_data_batch(self.batch)
+            .with_colloc_batch(self.batch)
+            .with_seed(self.train_seed)
+            .with_taylor_advection_height_m(self.taylor_advection_height))
     }
 }

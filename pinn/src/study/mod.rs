@@ -1,0 +1,354 @@
+//! The swarm-size study (`pinn study`): a deterministic list of independent cases (box x
+//! mission x formation size x seed), each flown, estimated and reconstructed into
+//! `<out>/<case>/result.json`; a shard runs one slice of the list, completed cases are skipped,
+//! and the summary joins any set of case directories.
+
+pub mod case;
+pub mod summary;
+
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+use std::time::Instant;
+
+use anyhow::Context;
+use serde::{Deserialize, Serialize};
+use sim_host::atmosphere::{Atmosphere, Regime};
+use sim_host::output::write_atomic;
+
+use crate::data::read_observations;
+use crate::eval::Metrics;
+use crate::reconstruct::{ReconstructOptions, reconstruct_on};
+use case::{BoxKind, MissionKind, fly, preset_of_size, repeat_period_s};
+
+/// One case of a study.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Case {
+    /// Index in the study's list.
+    pub index: usize,
+    /// The truth's box.
+    pub box_kind: BoxKind,
+    /// The mission.
+    pub mission: MissionKind,
+    /// Vehicles.
+    pub vehicles: usize,
+    /// Their formation preset.
+    pub formation: String,
+    /// Seed of the truth and the sensor noise.
+    pub seed: u64,
+}
+
+impl Case {
+    /// The case's directory name, e.g. `paper-profile-cross5-s1`.
+    pub fn name(&self) -> String {
+        format!(
+            "{}-{}-{}-s{}",
+            self.box_kind.name(),
+            self.mission.name(),
+            self.formation,
+            self.seed
+        )
+    }
+}
+
+/// Which slice of the list a run takes: cases with `index % count == part - 1`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// 1-based slice number K.
+    pub part: usize,
+    /// Number of slices N.
+    pub count: usize,
+}
+
+impl Shard {
+    /// The whole list.
+    pub const ALL: Self = Self { part: 1, count: 1 };
+
+    /// Whether this shard runs case `index`.
+    pub fn takes(&self, index: usize) -> bool {
+        index % self.count == self.part - 1
+    }
+}
+
+impl FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("--shard: {s:?}, expected K/N with 1 <= K <= N (e.g. 2/8)");
+        let (k, n) = s.split_once('/').ok_or_else(bad)?;
+        let (part, count) = (
+            k.trim().parse::<usize>().map_err(|_| bad())?,
+            n.trim().parse::<usize>().map_err(|_| bad())?,
+        );
+        if part == 0 || part > count {
+            return Err(bad());
+        }
+        Ok(Self { part, count })
+    }
+}
+
+/// What a study covers.
+#[derive(Clone, Debug)]
+pub struct StudySpec {
+    /// Swarm sizes (each maps to its formation preset).
+    pub formations: Vec<usize>,
+    /// Number of seeds per cell.
+    pub seeds: usize,
+    /// The first seed; seed index `i` is seed `first_seed + i`.
+    pub first_seed: u64,
+    /// Truth boxes.
+    pub boxes: Vec<BoxKind>,
+    /// Missions.
+    pub missions: Vec<MissionKind>,
+}
+
+impl StudySpec {
+    /// The cases, in a fixed order: box, mission, formation size, seed (seed fastest).
+    pub fn cases(&self) -> Result<Vec<Case>, String> {
+        let mut out = Vec::new();
+        for &box_kind in &self.boxes {
+            for &mission in &self.missions {
+                for &n in &self.formations {
+                    let preset = preset_of_size(n)?;
+                    for i in 0..self.seeds {
+                        out.push(Case {
+                            index: out.len(),
+                            box_kind,
+                            mission,
+                            vehicles: n,
+                            formation: preset.name().to_string(),
+                            seed: self.first_seed + i as u64,
+                        });
+                    }
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// How every case is run.
+pub struct RunSpec {
+    /// The truth regime.
+    pub regime: Regime,
+    /// Reconstruction options shared by every case (observation source, training, grids);
+    /// the per-case paths and seeds are filled in per case.
+    pub reconstruct: ReconstructOptions,
+    /// Overrides the truth grid's points (nx = ny, nz): a coarse truth for quick checks.
+    pub coarse_grid: Option<(usize, usize)>,
+    /// Overrides the mission length, s: a short mission for quick checks.
+    pub duration_s: Option<f64>,
+    /// Also draw the figures (11-13) into each case's directory.
+    pub figures: bool,
+}
+
+/// What one case measured: `<case>/result.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CaseResult {
+    /// The case.
+    pub case: Case,
+    /// Regime of the truth.
+    pub regime: String,
+    /// Observation source.
+    pub observations: String,
+    /// Observations trained on.
+    pub n_observations: usize,
+    /// Box length over the advection speed, s (how often the eddies come round again).
+    pub repeat_period_s: f64,
+    /// Which truth the scores use.
+    pub truth: String,
+    /// Truth synthesis + flight wall time, s.
+    pub flight_s: f64,
+    /// Training wall time, s.
+    pub train_s: f64,
+    /// Whole case wall time, s.
+    pub wall_s: f64,
+    /// PINN scores.
+    pub pinn: Metrics,
+    /// Baseline 1: the swarm's average estimate per height.
+    pub profile_of_estimates: Metrics,
+    /// Baseline 2: the same profile from the true wind at the vehicles.
+    pub profile_of_true_wind: Metrics,
+}
+
+impl CaseResult {
+    /// Whether two results measured the same thing with the same outcome (wall times aside).
+    pub fn same_measurement(&self, other: &Self) -> bool {
+        let timeless = |r: &Self| Self {
+            flight_s: 0.0,
+            train_s: 0.0,
+            wall_s: 0.0,
+            ..r.clone()
+        };
+        timeless(self) == timeless(other)
+    }
+}
+
+/// The result file of a case under `dir`.
+pub fn result_path(dir: &Path, case: &Case) -> PathBuf {
+    dir.join(case.name()).join("result.json")
+}
+
+/// Runs one case into `dir/<case>/`: truth, flight, observations, reconstruction, result.
+pub fn run_case(dir: &Path, case: &Case, spec: &RunSpec) -> anyhow::Result<CaseResult> {
+    let started = Instant::now();
+    let case_dir = dir.join(case.name());
+    std::fs::create_dir_all(&case_dir)
+        .with_context(|| format!("cannot create {}", case_dir.display()))?;
+    let mut wind = case.box_kind.wind(spec.regime, case.seed);
+    if let Some((nxy, nz)) = spec.coarse_grid {
+        wind.grid.nx = nxy;
+        wind.grid.ny = nxy;
+        wind.grid.nz = nz;
+    }
+    let atmo = Atmosphere::new(&wind)?;
+    let area = case.box_kind.scored_area(&atmo);
+    let log = case_dir.join("flight.csv");
+    let preset = preset_of_size(case.vehicles).map_err(anyhow::Error::msg)?;
+    fly(
+        preset,
+        case.mission,
+        &atmo,
+        &area,
+        case.seed,
+        spec.duration_s,
+        &log,
+    )?;
+    let flight_s = started.elapsed().as_secs_f64();
+
+    let base = &spec.reconstruct;
+    let o = ReconstructOptions {
+        flight_log: log.clone(),
+        out: case_dir.join("recon.nc"),
+        weights: base.weights.clone(),
+        truth: None,
+        regime: spec.regime,
+        seed: case.seed,
+        observations: base.observations,
+        train: base.train.clone(),
+        grid: base.grid,
+        stride: base.stride,
+        t_step: base.t_step,
+        progress: base.progress,
+    };
+    let obs = read_observations(&log, o.observations, o.weights.as_deref())?;
+    let r = reconstruct_on(&o, &obs, &atmo, &area)?;
+    if spec.figures {
+        crate::figures::write_figures(&case_dir, &atmo, &r)?;
+    }
+    let t_end = r.scaling.window.t[1];
+    let result = CaseResult {
+        case: case.clone(),
+        regime: spec.regime.to_string(),
+        observations: o.observations.to_string(),
+        n_observations: r.report.n_observations,
+        repeat_period_s: repeat_period_s(&atmo, t_end),
+        truth: format!(
+            "regime {} seed {} on the {} box ({} m, {} x {} x {} points), in memory, exact; \
+             scored over north {:?} east {:?} m",
+            spec.regime,
+            case.seed,
+            case.box_kind.name(),
+            wind.grid.length_north,
+            wind.grid.nx,
+            wind.grid.ny,
+            wind.grid.nz,
+            area.north,
+            area.east
+        ),
+        flight_s,
+        train_s: r.report.train_s,
+        wall_s: started.elapsed().as_secs_f64(),
+        pinn: r.report.pinn,
+        profile_of_estimates: r.report.profile_of_estimates,
+        profile_of_true_wind: r.report.profile_of_true_wind,
+    };
+    let path = result_path(dir, case);
+    let json = serde_json::to_string_pretty(&result)?;
+    write_atomic(&path, json.as_bytes())
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(result)
+}
+
+/// Runs the shard's cases of `cases` into `dir`, skipping those whose result.json exists;
+/// returns (ran, skipped).
+pub fn run_study(
+    dir: &Path,
+    cases: &[Case],
+    shard: Shard,
+    spec: &RunSpec,
+) -> anyhow::Result<(usize, usize)> {
+    let (mut ran, mut skipped) = (0, 0);
+    let mine: Vec<&Case> = cases.iter().filter(|c| shard.takes(c.index)).collect();
+    for (k, c) in mine.iter().enumerate() {
+        if result_path(dir, c).exists() {
+            skipped += 1;
+            eprintln!(
+                "[{}/{}] {}: done before, skipped",
+                k + 1,
+                mine.len(),
+                c.name()
+            );
+            continue;
+        }
+        eprintln!("[{}/{}] {}", k + 1, mine.len(), c.name());
+        let r = run_case(dir, c, spec).with_context(|| format!("case {}", c.name()))?;
+        eprintln!(
+            "  {:.0} s; (c) PINN {:.3} / {:.3} / {:.3}, true-wind profile {:.3} / {:.3} / {:.3} m/s",
+            r.wall_s,
+            r.pinn.c_mean_truth.rmse[0],
+            r.pinn.c_mean_truth.rmse[1],
+            r.pinn.c_mean_truth.rmse[2],
+            r.profile_of_true_wind.c_mean_truth.rmse[0],
+            r.profile_of_true_wind.c_mean_truth.rmse[1],
+            r.profile_of_true_wind.c_mean_truth.rmse[2],
+        );
+        ran += 1;
+    }
+    Ok((ran, skipped))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec() -> StudySpec {
+        StudySpec {
+            formations: vec![4, 5, 6, 7, 9, 12],
+            seeds: 5,
+            first_seed: 1,
+            boxes: vec![BoxKind::Paper, BoxKind::Wide],
+            missions: vec![MissionKind::Profile, MissionKind::Updown],
+        }
+    }
+
+    #[test]
+    fn cases_are_the_cross_product_in_a_fixed_order() {
+        let c = spec().cases().unwrap();
+        assert_eq!(c.len(), 6 * 5 * 2 * 2);
+        assert!(c.iter().enumerate().all(|(i, c)| c.index == i));
+        assert_eq!(c[0].name(), "paper-profile-square4-s1");
+        assert_eq!(c[6].name(), "paper-profile-cross5-s2");
+        assert_eq!(c[119].name(), "wide-updown-grid3x4-s5");
+        let names: std::collections::HashSet<_> = c.iter().map(Case::name).collect();
+        assert_eq!(names.len(), c.len(), "case names are unique");
+        assert_eq!(c, spec().cases().unwrap());
+    }
+
+    #[test]
+    fn shards_partition_the_cases() {
+        let c = spec().cases().unwrap();
+        for n in [1, 2, 3, 7, 120, 200] {
+            let mut seen = vec![0usize; c.len()];
+            for k in 1..=n {
+                let s: Shard = format!("{k}/{n}").parse().unwrap();
+                c.iter()
+                    .filter(|c| s.takes(c.index))
+                    .for_each(|c| seen[c.index] += 1);
+            }
+            assert!(seen.iter().all(|&v| v == 1), "N = {n}: {seen:?}");
+        }
+        for bad in ["0/3", "4/3", "3", "a/b", "1/0"] {
+            let e = bad.parse::<Shard>().unwrap_err();
+            assert!(e.contains("--shard") && e.contains(bad), "{e}");
+        }
+    }
+}

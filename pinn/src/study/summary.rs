@@ -1,0 +1,286 @@
+//! The study's summary: every case's result.json under one or more directories (shards)
+//! joined, grouped by box, mission and swarm size, as mean +- std over seeds per component,
+//! beside the paper's Table 1; printed, and written as summary.csv and summary.json.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::Context;
+use serde::Serialize;
+use sim_host::formats::reference::paper_reconstruction;
+use sim_host::output::write_atomic;
+
+use super::CaseResult;
+use super::case::{BoxKind, MissionKind};
+use crate::eval::{Metrics, Scores};
+
+/// Reads every `<dir>/<case>/result.json` of `dirs`; a case found twice (the same case name in
+/// two shard directories) is an error unless both measured the same (timings aside).
+pub fn collect(dirs: &[&Path]) -> anyhow::Result<Vec<CaseResult>> {
+    let mut out: Vec<CaseResult> = Vec::new();
+    for dir in dirs {
+        let entries =
+            std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))?;
+        let mut paths: Vec<_> = entries
+            .filter_map(|e| e.ok())
+            .map(|e| e.path().join("result.json"))
+            .filter(|p| p.is_file())
+            .collect();
+        paths.sort();
+        for p in paths {
+            let text = std::fs::read_to_string(&p)
+                .with_context(|| format!("cannot read {}", p.display()))?;
+            let r: CaseResult = serde_json::from_str(&text).with_context(|| {
+                format!(
+                    "{}: not a study result.json (expected pinn study's schema)",
+                    p.display()
+                )
+            })?;
+            match out.iter().find(|o| o.case.name() == r.case.name()) {
+                Some(o) if o.same_measurement(&r) => {}
+                Some(_) => anyhow::bail!(
+                    "{}: case {} is also in another directory with different results",
+                    p.display(),
+                    r.case.name()
+                ),
+                None => out.push(r),
+            }
+        }
+    }
+    out.sort_by_key(|r| (key(r), r.case.seed));
+    Ok(out)
+}
+
+fn key(r: &CaseResult) -> (u8, u8, usize, String, String) {
+    (
+        r.case.box_kind as u8,
+        r.case.mission as u8,
+        r.case.vehicles,
+        r.regime.clone(),
+        r.observations.clone(),
+    )
+}
+
+/// Mean and sample standard deviation over seeds of N, E, D and the RMS over components.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Spread {
+    /// Means (N, E, D, RMS over components), m/s.
+    pub mean: [f64; 4],
+    /// Standard deviations (n - 1; 0 for one seed), m/s.
+    pub std: [f64; 4],
+}
+
+impl Spread {
+    fn of(scores: &[Scores]) -> Self {
+        let v: Vec<[f64; 4]> = scores
+            .iter()
+            .map(|s| [s.rmse[0], s.rmse[1], s.rmse[2], s.rms_over_components])
+            .collect();
+        let n = v.len().max(1) as f64;
+        let mean: [f64; 4] = std::array::from_fn(|c| v.iter().map(|x| x[c]).sum::<f64>() / n);
+        let std = std::array::from_fn(|c| {
+            if v.len() < 2 {
+                return 0.0;
+            }
+            (v.iter().map(|x| (x[c] - mean[c]).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+        });
+        Self { mean, std }
+    }
+}
+
+/// One cell of the study: a box, mission and swarm size over its seeds.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SummaryRow {
+    /// Truth box.
+    pub box_kind: BoxKind,
+    /// Mission.
+    pub mission: MissionKind,
+    /// Vehicles.
+    pub vehicles: usize,
+    /// Formation preset.
+    pub formation: String,
+    /// Regime.
+    pub regime: String,
+    /// Observation source.
+    pub observations: String,
+    /// The seeds averaged.
+    pub seeds: Vec<u64>,
+    /// Mean repeat period of the box (length over advection speed), s.
+    pub repeat_period_s: f64,
+    /// Paper Table 1 (N, E, D, overall), m/s, where it has this size; compares to (c).
+    pub paper: Option<[f64; 4]>,
+    /// (field, metric, spread): fields `pinn`, `profile_of_estimates`, `profile_of_true_wind`;
+    /// metrics `a_at_samples`, `b_full_truth`, `c_mean_truth`.
+    pub scores: Vec<(String, String, Spread)>,
+}
+
+/// The fields and metrics of a result, in print order.
+fn fields(r: &CaseResult) -> [(&'static str, &Metrics); 3] {
+    [
+        ("pinn", &r.pinn),
+        ("profile_of_estimates", &r.profile_of_estimates),
+        ("profile_of_true_wind", &r.profile_of_true_wind),
+    ]
+}
+
+/// One of the three scores of a field's metrics.
+type ScoreOf = fn(&Metrics) -> Scores;
+
+const METRICS: [(&str, ScoreOf); 3] = [
+    ("a_at_samples", |m| m.a_at_samples),
+    ("b_full_truth", |m| m.b_full_truth),
+    ("c_mean_truth", |m| m.c_mean_truth),
+];
+
+/// Groups sorted results (as [`collect`] returns them) into summary rows.
+pub fn summarize(results: &[CaseResult]) -> Vec<SummaryRow> {
+    let mut rows = Vec::new();
+    for group in results.chunk_by(|a, b| key(a) == key(b)) {
+        let Some(first) = group.first() else { continue };
+        let n = group.len() as f64;
+        let mut scores = Vec::new();
+        for (k, (field, _)) in fields(first).iter().enumerate() {
+            for (metric, get) in METRICS {
+                let s: Vec<Scores> = group.iter().map(|r| get(fields(r)[k].1)).collect();
+                scores.push((field.to_string(), metric.to_string(), Spread::of(&s)));
+            }
+        }
+        rows.push(SummaryRow {
+            box_kind: first.case.box_kind,
+            mission: first.case.mission,
+            vehicles: first.case.vehicles,
+            formation: first.case.formation.clone(),
+            regime: first.regime.clone(),
+            observations: first.observations.clone(),
+            seeds: group.iter().map(|r| r.case.seed).collect(),
+            repeat_period_s: group.iter().map(|r| r.repeat_period_s).sum::<f64>() / n,
+            paper: paper_reconstruction(first.case.vehicles)
+                .filter(|_| first.regime == "moderate")
+                .map(|p| [p.rmse[0], p.rmse[1], p.rmse[2], p.rmse_overall]),
+            scores,
+        });
+    }
+    rows
+}
+
+/// The table as text: per cell, the paper's row, then every field and metric as mean +- std.
+pub fn table(rows: &[SummaryRow]) -> String {
+    let mut s = String::new();
+    let pm = |sp: &Spread, c: usize| format!("{:.3}+-{:.3}", sp.mean[c], sp.std[c]);
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{} box (repeat period {:.0} s), {} mission, {} UAS ({}), {}, observations {}, seeds {:?}",
+            r.box_kind.name(),
+            r.repeat_period_s,
+            r.mission.name(),
+            r.vehicles,
+            r.formation,
+            r.regime,
+            r.observations,
+            r.seeds
+        );
+        let _ = writeln!(
+            s,
+            "  RMSE m/s                                   N             E             D         RMS(comp)"
+        );
+        if let Some(p) = r.paper {
+            let _ = writeln!(
+                s,
+                "  paper Table 1 (compare to (c))       {:>13.3} {:>13.3} {:>13.3} {:>13.3} (overall)",
+                p[0], p[1], p[2], p[3]
+            );
+        }
+        for (field, metric, sp) in &r.scores {
+            let _ = writeln!(
+                s,
+                "  {:<21} {:<14} {:>13} {:>13} {:>13} {:>13}",
+                field,
+                metric,
+                pm(sp, 0),
+                pm(sp, 1),
+                pm(sp, 2),
+                pm(sp, 3)
+            );
+        }
+    }
+    s
+}
+
+/// The rows as CSV: one line per cell, field and metric.
+pub fn csv(rows: &[SummaryRow]) -> String {
+    let mut s = String::from(
+        "box,mission,vehicles,formation,regime,observations,seeds,repeat_period_s,field,metric,\
+         mean_n,std_n,mean_e,std_e,mean_d,std_d,mean_rms,std_rms,paper_n,paper_e,paper_d,paper_overall\n",
+    );
+    for r in rows {
+        let paper = r.paper.map_or(",,,".to_string(), |p| {
+            format!("{},{},{},{}", p[0], p[1], p[2], p[3])
+        });
+        for (field, metric, sp) in &r.scores {
+            let _ = writeln!(
+                s,
+                "{},{},{},{},{},{},{},{:.3},{field},{metric},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{paper}",
+                r.box_kind.name(),
+                r.mission.name(),
+                r.vehicles,
+                r.formation,
+                r.regime,
+                r.observations,
+                r.seeds.len(),
+                r.repeat_period_s,
+                sp.mean[0],
+                sp.std[0],
+                sp.mean[1],
+                sp.std[1],
+                sp.mean[2],
+                sp.std[2],
+                sp.mean[3],
+                sp.std[3],
+            );
+        }
+    }
+    s
+}
+
+/// Joins `dirs`, writes `out/summary.csv` and `out/summary.json`, and returns the table.
+pub fn write_summary(dirs: &[&Path], out: &Path) -> anyhow::Result<String> {
+    let results = collect(dirs)?;
+    anyhow::ensure!(
+        !results.is_empty(),
+        "no <case>/result.json under {}",
+        dirs.iter()
+            .map(|d| d.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let rows = summarize(&results);
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    for (name, bytes) in [
+        ("summary.csv", csv(&rows).into_bytes()),
+        ("summary.json", serde_json::to_vec_pretty(&rows)?),
+    ] {
+        let p = out.join(name);
+        write_atomic(&p, &bytes).with_context(|| format!("cannot write {}", p.display()))?;
+    }
+    Ok(table(&rows))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spread_is_mean_and_sample_std() {
+        let s = |v: f64| Scores {
+            rmse: [v, 2.0 * v, 0.0],
+            rms_over_components: v,
+            samples: 1,
+        };
+        let sp = Spread::of(&[s(1.0), s(3.0)]);
+        assert_eq!(sp.mean, [2.0, 4.0, 0.0, 2.0]);
+        assert!((sp.std[0] - 2f64.sqrt()).abs() < 1e-12);
+        assert!((sp.std[1] - 2.0 * 2f64.sqrt()).abs() < 1e-12);
+        assert_eq!(Spread::of(&[s(1.0)]).std, [0.0; 4]);
+    }
+}

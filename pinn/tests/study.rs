@@ -1,0 +1,137 @@
+//! The study's bookkeeping on tiny cases (coarse truth, 60 s mission, a few steps): shards
+//! cover every case exactly once, completed cases are skipped on rerun, and merging shard
+//! directories gives the unsharded summary.
+
+use std::path::{Path, PathBuf};
+
+use pinn::data::ObservationSource;
+use pinn::eval::GridSpec;
+use pinn::loss::LossConfig;
+use pinn::model::PinnConfig;
+use pinn::reconstruct::ReconstructOptions;
+use pinn::study::case::{BoxKind, MissionKind};
+use pinn::study::summary::write_summary;
+use pinn::study::{Case, RunSpec, Shard, StudySpec, result_path, run_study};
+use pinn::training::TrainConfig;
+use sim_host::atmosphere::Regime;
+
+fn tiny() -> (StudySpec, RunSpec) {
+    let spec = StudySpec {
+        formations: vec![4, 5],
+        seeds: 2,
+        first_seed: 3,
+        boxes: vec![BoxKind::Paper],
+        missions: vec![MissionKind::Profile],
+    };
+    let train = TrainConfig::new(
+        PinnConfig::new().with_width(16).with_depth(2),
+        LossConfig::new(),
+    )
+    .with_steps(4)
+    .with_data_batch(128)
+    .with_colloc_batch(128);
+    let run = RunSpec {
+        regime: Regime::Moderate,
+        reconstruct: ReconstructOptions {
+            flight_log: PathBuf::new(),
+            out: PathBuf::new(),
+            weights: None,
+            truth: None,
+            regime: Regime::Moderate,
+            seed: 0,
+            observations: ObservationSource::Truth,
+            train,
+            grid: GridSpec {
+                horizontal: 4,
+                levels: 8,
+                t_step: 20.0,
+            },
+            stride: 4,
+            t_step: 20.0,
+            progress: false,
+        },
+        coarse_grid: Some((16, 24)),
+        duration_s: Some(60.0),
+        figures: false,
+    };
+    (spec, run)
+}
+
+fn case_dirs(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().join("result.json").is_file())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn shards_skip_and_merge_agree_with_the_whole_study() {
+    let root = std::env::temp_dir().join(format!("pinn-study-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let (spec, run) = tiny();
+    let cases: Vec<Case> = spec.cases().unwrap();
+    assert_eq!(cases.len(), 4);
+
+    let whole = root.join("whole");
+    assert_eq!(run_study(&whole, &cases, Shard::ALL, &run).unwrap(), (4, 0));
+    let names: Vec<String> = {
+        let mut v: Vec<String> = cases.iter().map(Case::name).collect();
+        v.sort();
+        v
+    };
+    assert_eq!(case_dirs(&whole), names);
+
+    // Skip on rerun: nothing runs, and the results are untouched.
+    let first = result_path(&whole, &cases[1]);
+    let before = std::fs::read(&first).unwrap();
+    let stamp = std::fs::metadata(&first).unwrap().modified().unwrap();
+    assert_eq!(run_study(&whole, &cases, Shard::ALL, &run).unwrap(), (0, 4));
+    assert_eq!(std::fs::read(&first).unwrap(), before);
+    assert_eq!(
+        std::fs::metadata(&first).unwrap().modified().unwrap(),
+        stamp
+    );
+
+    // Two shards: disjoint, together every case.
+    let (a, b) = (root.join("shard1"), root.join("shard2"));
+    let s1: Shard = "1/2".parse().unwrap();
+    let s2: Shard = "2/2".parse().unwrap();
+    assert_eq!(run_study(&a, &cases, s1, &run).unwrap(), (2, 0));
+    assert_eq!(run_study(&b, &cases, s2, &run).unwrap(), (2, 0));
+    let (da, db) = (case_dirs(&a), case_dirs(&b));
+    assert!(da.iter().all(|n| !db.contains(n)));
+    let mut both = [da, db].concat();
+    both.sort();
+    assert_eq!(both, names);
+
+    // The merged summary is the unsharded one, byte for byte.
+    let t_whole = write_summary(&[&whole], &whole).unwrap();
+    let merged = root.join("merged");
+    let t_merged = write_summary(&[&a, &b], &merged).unwrap();
+    assert_eq!(t_merged, t_whole);
+    for f in ["summary.csv", "summary.json"] {
+        let same = std::fs::read(merged.join(f)).unwrap() == std::fs::read(whole.join(f)).unwrap();
+        assert!(
+            same,
+            "{f} of the merged shards differs from the whole study's"
+        );
+    }
+    // Two seeds per cell, and the paper's row beside ours.
+    assert!(t_whole.contains("seeds [3, 4]"), "{t_whole}");
+    assert!(t_whole.contains("paper Table 1"), "{t_whole}");
+    let csv = std::fs::read_to_string(whole.join("summary.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 2 * 9, "{csv}");
+
+    // A result that disagrees with another directory's copy of the same case is refused.
+    let p = result_path(&b, &cases[1]);
+    let text = std::fs::read_to_string(&p).unwrap();
+    let tampered = text.replacen("\"n_observations\": ", "\"n_observations\": 1", 1);
+    std::fs::write(&p, tampered).unwrap();
+    let e = write_summary(&[&whole, &b], &merged).unwrap_err();
+    assert!(format!("{e:#}").contains(&cases[1].name()), "{e:#}");
+    let _ = std::fs::remove_dir_all(&root);
+}
