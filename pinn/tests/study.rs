@@ -1,6 +1,6 @@
 //! The study's bookkeeping on tiny cases (coarse truth, 60 s mission, a few steps): shards
 //! cover every case exactly once, completed cases are skipped on rerun, and merging shard
-//! directories gives the unsharded summary.
+//! directories gives the unsharded summary; the figures are drawn.
 
 use std::path::{Path, PathBuf};
 
@@ -100,8 +100,23 @@ fn shards_skip_and_merge_agree_with_the_whole_study() {
     let (a, b) = (root.join("shard1"), root.join("shard2"));
     let s1: Shard = "1/2".parse().unwrap();
     let s2: Shard = "2/2".parse().unwrap();
-    assert_eq!(run_study(&a, &cases, s1, &run).unwrap(), (2, 0));
-    assert_eq!(run_study(&b, &cases, s2, &run).unwrap(), (2, 0));
+    // The shards also draw Figures 11-13 (which must not change any result).
+    let (_, mut with_figures) = tiny();
+    with_figures.figures = true;
+    assert_eq!(run_study(&a, &cases, s1, &with_figures).unwrap(), (2, 0));
+    assert_eq!(run_study(&b, &cases, s2, &with_figures).unwrap(), (2, 0));
+    let fig_dir = a.join(cases[0].name());
+    for f in [
+        "fig11_xy_U_N.png",
+        "fig11_yz_U_E.png",
+        "fig11_xz_U_D.png",
+        "fig12_series_U_N.png",
+        "fig13_profile_speed.png",
+        "fig13_profile_direction.png",
+    ] {
+        let bytes = std::fs::read(fig_dir.join(f)).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG"), "{f} is not a PNG");
+    }
     let (da, db) = (case_dirs(&a), case_dirs(&b));
     assert!(da.iter().all(|n| !db.contains(n)));
     let mut both = [da, db].concat();
