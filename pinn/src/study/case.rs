@@ -37,14 +37,17 @@ pub enum MissionKind {
     /// The same climb, vehicle `i` starting `i * 160 / (n - 1)` s later (the swarm's starts
     /// spread over 160 s, so each height is seen at n times); 560 s.
     Staggered,
-    /// Up to 1000 m and back down at the paper's rate (each height seen twice, up to 680 s
-    /// apart); odd vehicles start 170 s later, so half the swarm climbs while the other half
-    /// descends; 870 s.
+    /// From 20 m up to 1000 m and back down at the paper's rate (each height seen twice, up to
+    /// 667 s apart); odd vehicles start half a leg (167 s) later, so half the swarm climbs
+    /// while the other half descends; 853 s.
     Updown,
 }
 
 /// The paper's climb rate, m/s (1000 m from 10 s to 350 s).
 const CLIMB_RATE_M_S: f64 = 1000.0 / 340.0;
+/// The up-down mission turns at this height, m: a descent to 0 m undershoots into the ground
+/// (measured: uas 0 hit the ground at 690.3 s, -0.73 m, on cross5 seed 1).
+const UPDOWN_BOTTOM_M: f64 = 20.0;
 /// The staggered mission spreads the swarm's starts over this long, s.
 const STAGGER_SPAN_S: f64 = 160.0;
 
@@ -122,12 +125,12 @@ impl MissionKind {
                 vehicles: Vec::new(),
             },
             Self::Updown => {
-                let leg = 1000.0 / CLIMB_RATE_M_S;
+                let leg = (1000.0 - UPDOWN_BOTTOM_M) / CLIMB_RATE_M_S;
                 Mission {
                     duration_s: 10.0 + 2.5 * leg + 10.0,
                     delay_step_s: 0.0,
                     pattern: Pattern::UpDown(UpDown {
-                        bottom_m: 0.0,
+                        bottom_m: UPDOWN_BOTTOM_M,
                         top_m: 1000.0,
                         start_s: 10.0,
                         rate_m_s: CLIMB_RATE_M_S,
@@ -253,13 +256,19 @@ mod tests {
             // Staggered: the last vehicle starts 160 s after the first.
             let s = MissionKind::Staggered.mission(n);
             assert!((s.delay_step_s * (n - 1) as f64 - STAGGER_SPAN_S).abs() < 1e-9);
-            // Up-down: vehicle 1 is half a leg behind vehicle 0.
+            // Up-down: vehicle 1 is half a leg behind vehicle 0, and nobody descends below
+            // the turning height.
             let t = MissionKind::Updown
                 .mission(n)
                 .tracks(&f, None, "t")
                 .unwrap();
             let top = |i: usize| t[i].knots().iter().find(|k| k.h >= 1000.0).unwrap().t;
-            assert!((top(1) - top(0) - 170.0).abs() < 1e-6);
+            let half_leg = 0.5 * (1000.0 - UPDOWN_BOTTOM_M) / CLIMB_RATE_M_S;
+            assert!((top(1) - top(0) - half_leg).abs() < 1e-6);
+            assert!(
+                t.iter()
+                    .all(|t| t.knots().iter().all(|k| k.h >= UPDOWN_BOTTOM_M))
+            );
         }
     }
 
