@@ -11,7 +11,7 @@ use pinn::data::{ObservationSource, observations_of};
 use pinn::eval::GridSpec;
 use pinn::loss::LossConfig;
 use pinn::model::PinnConfig;
-use pinn::reconstruct::{ReconstructOptions, Reconstruction, reconstruct_observations};
+use pinn::reconstruct::{ReconstructOptions, Reconstruction, reconstruct_on};
 use pinn::training::TrainConfig;
 use sim_host::atmosphere::{Atmosphere, Regime};
 use sim_host::eval::replay::ReplayedSample;
@@ -155,5 +155,5 @@ pub fn reconstruct_estimates(
         progress: !o.quiet,
     };
     let truth = "the flight's atmosphere (in memory, exact)";
-    reconstruct_observations(&obs, atmo, truth, &opts, started)
+    reconstruct_on(&opts, &obs, atmo, atmo.domain(), truth, started)
 }

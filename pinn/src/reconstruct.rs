@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use serde::Serialize;
-use sim_host::atmosphere::{Atmosphere, Regime};
+use sim_host::atmosphere::{Atmosphere, Domain, Regime};
 use sim_host::output::write_atomic;
 
 use crate::baseline::{HeightProfile, ProfileOf};
@@ -72,47 +72,54 @@ pub struct ReconstructReport {
     pub profile_of_true_wind: Metrics,
 }
 
-/// A reconstruction and what produced it, for callers that sample or draw the field further
-/// (the end-to-end pipeline's figures).
+/// A finished reconstruction: its report, the trained network and what it was scored with,
+/// for callers that sample or draw the field further (the study, the end-to-end pipeline).
 pub struct Reconstruction {
-    /// The scores and run facts, as written to `<out>.json`.
+    /// The scores and run facts (also written as `<out>.json`).
     pub report: ReconstructReport,
     /// The trained network, in inference mode.
     pub model: WindPinn,
-    /// The coordinate scaling (and the reconstruction window).
+    /// The coordinate scaling it was trained with (its window is the scored area).
     pub scaling: Scaling,
     /// Loss terms per step.
     pub history: Vec<LossTerms>,
-    /// Baseline 1: the swarm's average estimate per height.
+    /// Baseline 1's profile (the swarm's estimates).
     pub profile_of_estimates: HeightProfile,
-    /// Baseline 2: the same profile from the true wind at the vehicles.
+    /// Baseline 2's profile (the true wind at the vehicles).
     pub profile_of_true_wind: HeightProfile,
 }
 
-/// Runs one reconstruction from a flight log.
+/// Runs one reconstruction over the whole truth domain.
 pub fn reconstruct(o: &ReconstructOptions) -> anyhow::Result<ReconstructReport> {
     let started = Instant::now();
     let obs = read_observations(&o.flight_log, o.observations, o.weights.as_deref())?;
     let atmo = truth_atmosphere(o.truth.as_deref(), o.regime, o.seed)?;
-    let truth = match &o.truth {
+    let truth = truth_label(o);
+    Ok(reconstruct_on(o, &obs, &atmo, atmo.domain(), &truth, started)?.report)
+}
+
+/// Which truth `o` scores against, as the report says it.
+pub fn truth_label(o: &ReconstructOptions) -> String {
+    match &o.truth {
         Some(p) => format!("atmosphere rebuilt from {} (in memory, exact)", p.display()),
         None => format!(
             "atmosphere drawn from regime {} seed {} (in memory, exact)",
             o.regime, o.seed
         ),
-    };
-    Ok(reconstruct_observations(&obs, &atmo, &truth, o, started)?.report)
+    }
 }
 
-/// Trains on observations already in hand, scores against `atmo` (described by `truth` in the
-/// report), writes `o.out` and its JSON and loss curve. `o.flight_log` only names the source in
-/// the file's comment; `o.truth`, `o.regime`, `o.seed` and `o.weights` are not read. `started`
-/// is when the caller's run began (the report's wall time).
-pub fn reconstruct_observations(
+/// Reconstructs from `obs` over `area` (the truth's domain, or a part of it such as the
+/// central 210 m of a wider box), scored against `atmo` there (described by `truth` in the
+/// report), and writes `o.out` with its JSON and loss curve. `o.flight_log` only names the
+/// source; `o.truth`, `o.regime`, `o.seed` and `o.weights` are not read. `started` is when the
+/// caller's run began (the report's wall time).
+pub fn reconstruct_on(
+    o: &ReconstructOptions,
     obs: &[Observation],
     atmo: &Atmosphere,
+    area: &Domain,
     truth: &str,
-    o: &ReconstructOptions,
     started: Instant,
 ) -> anyhow::Result<Reconstruction> {
     anyhow::ensure!(
@@ -122,7 +129,7 @@ pub fn reconstruct_observations(
     );
     let t0 = obs.iter().map(|p| p.t).fold(f64::INFINITY, f64::min);
     let t1 = obs.iter().map(|p| p.t).fold(f64::NEG_INFINITY, f64::max);
-    let window = Window::new(atmo.domain(), [t0, t1]);
+    let window = Window::new(area, [t0, t1]);
     let scaling = Scaling::new(window);
 
     let stem = o.out.with_extension("");
@@ -140,7 +147,7 @@ pub fn reconstruct_observations(
     let profile_of_estimates = metrics(|p| profile_at(&p_est, p), obs, &grid);
     let profile_of_true_wind = metrics(|p| profile_at(&p_true, p), obs, &grid);
 
-    let rg = ReconGrid::of_truth(atmo, o.stride, o.t_step, t1);
+    let rg = ReconGrid::of_truth(atmo, area, o.stride, o.t_step, t1);
     let winds = predict(&trained.model, &scaling, &rg.points());
     write_recon_netcdf(
         &o.out,
