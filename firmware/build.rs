@@ -1,13 +1,21 @@
 //! Writes OUT_DIR/memory.x from memory-template.x onto the linker search path (cortex-m-rt's
 //! link.x includes it; a memory.x in the package directory would win over it, hence the other
-//! name), with the RAM cut to WINDSWARM_RAM_KIB (default 32, the default model's budget), and
+//! name), with the RAM cut to WINDSWARM_RAM_KIB (default 32, the default model's budget; 320
+//! with the `replay` feature), and
 //! prepares the size-study blob: WINDSWARM_BENCH_BLOB (default: none) is copied to OUT_DIR and
 //! its scratch length written to bench.rs, so `bench infer-blob` can size its scratch.
 use std::{env, fs, path::PathBuf};
 
 fn main() {
     let out = PathBuf::from(env::var_os("OUT_DIR").expect("OUT_DIR"));
-    let ram_kib = env::var("WINDSWARM_RAM_KIB").unwrap_or_else(|_| "32".into());
+    // The replay firmware holds a received blob of up to 256 KiB in RAM (its stand-in for
+    // flash), so its default RAM is 320 KiB.
+    let default_kib = if env::var_os("CARGO_FEATURE_REPLAY").is_some() {
+        "320"
+    } else {
+        "32"
+    };
+    let ram_kib = env::var("WINDSWARM_RAM_KIB").unwrap_or_else(|_| default_kib.into());
     assert!(
         ram_kib
             .parse::<u32>()

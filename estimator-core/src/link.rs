@@ -7,12 +7,15 @@
 //! whose COBS blocks, CRC or postcard body do not check is reported by [`Decoder::push`] and
 //! dropped; the frames after it are unaffected.
 //!
+//! Host to firmware goes [`ToDevice`] (frames, and first the weight blob in [`BlobChunk`]s),
+//! firmware to host [`FromDevice`] (estimates, and whether the blob was taken).
+//!
 //! No allocation and no panic: [`encode`] writes into the caller's buffer, [`Decoder`] collects
 //! into the caller's buffer (at least [`MAX_FRAME`] bytes for the messages defined here).
 //!
 //! ```
-//! use estimator_core::link::{self, Decoder, FrameMsg, MAX_FRAME};
-//! let msg = FrameMsg { seq: 7, reset: true, yaw: 0.0, frame: Default::default() };
+//! use estimator_core::link::{self, Decoder, FrameMsg, ToDevice, MAX_FRAME};
+//! let msg = ToDevice::Frame(FrameMsg { seq: 7, reset: true, yaw: 0.0, frame: Default::default() });
 //! let mut wire = [0u8; MAX_FRAME];
 //! let n = link::encode(&msg, &mut wire)?;
 //! let mut storage = [0u8; MAX_FRAME];
@@ -20,7 +23,7 @@
 //! let mut got = None;
 //! for &b in &wire[..n] {
 //!     if let Some(payload) = rx.push(b) {
-//!         got = Some(link::decode::<FrameMsg>(payload?)?);
+//!         got = Some(link::decode::<ToDevice>(payload?)?);
 //!     }
 //! }
 //! assert_eq!(got, Some(msg));
@@ -88,6 +91,167 @@ impl EstimateMsg {
             physics: estimate.physics,
             physics_sigma: estimate.physics_sigma,
         }
+    }
+}
+
+/// Bytes of the weight blob per [`BlobChunk`] (a chunk message stays within [`MAX_MESSAGE`]).
+pub const BLOB_CHUNK: usize = 48;
+
+/// Host to firmware: part of a weight blob, sent in order before the first frame.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BlobChunk<'a> {
+    /// Byte offset of `bytes` in the blob.
+    pub offset: u32,
+    /// Length of the whole blob, bytes (the same in every chunk).
+    pub total: u32,
+    /// At most [`BLOB_CHUNK`] bytes of the blob.
+    pub bytes: &'a [u8],
+}
+
+/// Everything the host sends to the firmware.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum ToDevice<'a> {
+    /// One 10 Hz frame, answered by [`FromDevice::Estimate`].
+    Frame(FrameMsg),
+    /// Part of the weight blob; the last one is answered by [`FromDevice::BlobLoaded`] or
+    /// [`FromDevice::BlobRefused`], an earlier one only if it is refused.
+    Blob(#[serde(borrow)] BlobChunk<'a>),
+}
+
+/// Everything the firmware sends to the host.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum FromDevice {
+    /// The estimate for one frame.
+    Estimate(EstimateMsg),
+    /// The blob arrived whole, passed `Blob::new_checked` and now drives the estimator.
+    BlobLoaded {
+        /// Its length, bytes.
+        len: u32,
+        /// CRC-32 of what the firmware received, for the host to compare with what it sent.
+        crc: u32,
+    },
+    /// The blob was not taken; the estimator carries on as before.
+    BlobRefused(BlobRefusal),
+}
+
+/// Why the firmware did not take a weight blob.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum BlobRefusal {
+    /// The blob is longer than the firmware's blob storage.
+    TooLarge {
+        /// Bytes announced.
+        total: u32,
+        /// Bytes the firmware holds.
+        capacity: u32,
+    },
+    /// A chunk did not start where the previous one ended, or disagreed on the total.
+    OutOfOrder {
+        /// Offset expected.
+        expected: u32,
+        /// Offset received.
+        got: u32,
+    },
+    /// A blob was already received (the firmware takes one per run).
+    AlreadyReceived,
+    /// `Blob::new_checked` refused the bytes (the host's own check says why).
+    Invalid,
+    /// The model is larger than the firmware's estimator (window or scratch).
+    DoesNotFit,
+}
+
+impl core::fmt::Display for BlobRefusal {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            Self::TooLarge { total, capacity } => write!(
+                f,
+                "blob of {total} bytes exceeds the firmware's {capacity}-byte blob storage"
+            ),
+            Self::OutOfOrder { expected, got } => write!(
+                f,
+                "blob chunk at offset {got}, expected {expected} (chunks go in order)"
+            ),
+            Self::AlreadyReceived => {
+                write!(f, "a blob was already received (the firmware takes one per run)")
+            }
+            Self::Invalid => write!(f, "the firmware's Blob::new_checked refused the blob"),
+            Self::DoesNotFit => write!(f, "the model does not fit the firmware's estimator"),
+        }
+    }
+}
+
+/// The chunks that carry `blob`, in order (none for an empty blob).
+pub fn blob_chunks(blob: &[u8]) -> impl Iterator<Item = BlobChunk<'_>> {
+    let total = u32::try_from(blob.len()).unwrap_or(u32::MAX);
+    blob.chunks(BLOB_CHUNK)
+        .enumerate()
+        .map(move |(k, bytes)| BlobChunk {
+            offset: u32::try_from(k * BLOB_CHUNK).unwrap_or(u32::MAX),
+            total,
+            bytes,
+        })
+}
+
+/// Collects [`BlobChunk`]s into the caller's storage (the firmware's flash, or RAM standing in
+/// for it), in order; consumed by [`BlobAssembler::into_blob`] once complete, so a blob the
+/// estimator borrows is never written again.
+#[derive(Debug)]
+pub struct BlobAssembler<'b> {
+    buf: &'b mut [u8],
+    received: usize,
+    total: Option<usize>,
+}
+
+impl<'b> BlobAssembler<'b> {
+    /// An assembler writing into `buf` (its length is the largest blob taken).
+    pub fn new(buf: &'b mut [u8]) -> Self {
+        Self {
+            buf,
+            received: 0,
+            total: None,
+        }
+    }
+
+    /// Takes the next chunk. `Ok(true)` when the blob is complete.
+    pub fn push(&mut self, chunk: &BlobChunk<'_>) -> Result<bool, BlobRefusal> {
+        let capacity = u32::try_from(self.buf.len()).unwrap_or(u32::MAX);
+        let total = chunk.total as usize;
+        let expected = u32::try_from(self.received).unwrap_or(u32::MAX);
+        if chunk.total > capacity {
+            return Err(BlobRefusal::TooLarge {
+                total: chunk.total,
+                capacity,
+            });
+        }
+        let end = self.received + chunk.bytes.len();
+        if chunk.offset != expected || self.total.is_some_and(|t| t != total) || end > total {
+            return Err(BlobRefusal::OutOfOrder {
+                expected,
+                got: chunk.offset,
+            });
+        }
+        self.buf
+            .get_mut(self.received..end)
+            .ok_or(BlobRefusal::TooLarge {
+                total: chunk.total,
+                capacity,
+            })?
+            .copy_from_slice(chunk.bytes);
+        self.received = end;
+        self.total = Some(total);
+        Ok(end == total)
+    }
+
+    /// Starts over (after a refusal): the next chunk must be at offset 0.
+    pub fn restart(&mut self) {
+        self.received = 0;
+        self.total = None;
+    }
+
+    /// The complete blob, `None` while chunks are missing.
+    pub fn into_blob(self) -> Option<&'b [u8]> {
+        let total = self.total.filter(|&t| t == self.received)?;
+        let buf: &'b [u8] = self.buf;
+        buf.get(..total)
     }
 }
 
@@ -341,11 +505,28 @@ mod tests {
     }
 
     #[test]
-    fn estimate_message_fits() {
-        let msg = EstimateMsg {
+    fn every_message_fits() {
+        let mut wire = [0u8; MAX_FRAME];
+        let frame = ToDevice::Frame(FrameMsg {
             seq: u32::MAX,
             ..Default::default()
-        };
+        });
+        assert!(encode(&frame, &mut wire).unwrap() <= MAX_FRAME);
+        let chunk = ToDevice::Blob(BlobChunk {
+            offset: u32::MAX,
+            total: u32::MAX,
+            bytes: &[0xff; BLOB_CHUNK],
+        });
+        assert!(encode(&chunk, &mut wire).unwrap() <= MAX_FRAME);
+        let refusal = FromDevice::BlobRefused(BlobRefusal::TooLarge {
+            total: u32::MAX,
+            capacity: u32::MAX,
+        });
+        assert!(encode(&refusal, &mut wire).unwrap() <= MAX_FRAME);
+        let msg = FromDevice::Estimate(EstimateMsg {
+            seq: u32::MAX,
+            ..Default::default()
+        });
         let mut wire = [0u8; MAX_FRAME];
         let n = encode(&msg, &mut wire).unwrap();
         assert!(n <= MAX_FRAME);
@@ -354,5 +535,65 @@ mod tests {
             encode(&msg, &mut small),
             Err(LinkError::OutputTooSmall { .. })
         ));
+    }
+
+    #[test]
+    fn a_blob_goes_over_in_chunks_and_back_whole() {
+        let blob: [u8; 1000] = core::array::from_fn(|i| (i * 31 % 251) as u8);
+        let mut storage = [0u8; 1024];
+        let mut asm = BlobAssembler::new(&mut storage);
+        let chunks: std::vec::Vec<_> = blob_chunks(&blob).collect();
+        assert_eq!(chunks.len(), 1000usize.div_ceil(BLOB_CHUNK));
+        for (k, c) in chunks.iter().enumerate() {
+            // Each chunk crosses the wire and back.
+            let mut wire = [0u8; MAX_FRAME];
+            let n = encode(&ToDevice::Blob(*c), &mut wire).unwrap();
+            let mut rx_buf = [0u8; MAX_FRAME];
+            let mut rx = Decoder::new(&mut rx_buf);
+            let (last, rest) = wire[..n].split_last().unwrap();
+            assert!(rest.iter().all(|&b| rx.push(b).is_none()));
+            let body = rx.push(*last).unwrap().unwrap();
+            let ToDevice::Blob(got) = decode::<ToDevice>(body).unwrap() else {
+                panic!("not a blob chunk")
+            };
+            assert_eq!(asm.push(&got), Ok(k + 1 == chunks.len()));
+        }
+        assert_eq!(asm.into_blob(), Some(&blob[..]));
+    }
+
+    #[test]
+    fn a_blob_out_of_order_too_large_or_incomplete_is_refused() {
+        let blob = [7u8; 200];
+        let chunks: std::vec::Vec<_> = blob_chunks(&blob).collect();
+        let mut storage = [0u8; 256];
+        let mut asm = BlobAssembler::new(&mut storage);
+        assert_eq!(asm.push(&chunks[0]), Ok(false));
+        assert_eq!(
+            asm.push(&chunks[2]),
+            Err(BlobRefusal::OutOfOrder {
+                expected: BLOB_CHUNK as u32,
+                got: 2 * BLOB_CHUNK as u32
+            })
+        );
+        let wrong_total = BlobChunk {
+            total: 150,
+            ..chunks[1]
+        };
+        assert!(matches!(
+            asm.push(&wrong_total),
+            Err(BlobRefusal::OutOfOrder { .. })
+        ));
+        asm.restart();
+        assert_eq!(asm.push(&chunks[0]), Ok(false));
+        assert_eq!(asm.into_blob(), None, "incomplete");
+        let mut small = [0u8; 100];
+        let mut asm = BlobAssembler::new(&mut small);
+        assert_eq!(
+            asm.push(&chunks[0]),
+            Err(BlobRefusal::TooLarge {
+                total: 200,
+                capacity: 100
+            })
+        );
     }
 }

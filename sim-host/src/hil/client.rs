@@ -1,8 +1,12 @@
-//! The host side of a framed replay: frames out with a bounded number in flight, estimates
-//! back, each answer matched to its frame by sequence number.
+//! The host side of a framed replay: the weight blob first where the peer takes it over the
+//! link, then frames out with a bounded number in flight, estimates back, each answer matched
+//! to its frame by sequence number.
 
 use super::transport::Transport;
-use estimator_core::link::{self, Decoder, EstimateMsg, FrameMsg, MAX_FRAME};
+use estimator_core::crc::crc32;
+use estimator_core::link::{
+    self, BlobRefusal, Decoder, EstimateMsg, FrameMsg, FromDevice, MAX_FRAME, ToDevice,
+};
 use std::time::Duration;
 
 /// Why a framed replay stopped.
@@ -38,6 +42,48 @@ pub enum ReplayError {
         /// The sequence number in the answer.
         seq: u32,
     },
+    /// A blob answer while frames were being answered, or an estimate while the blob was.
+    #[error("peer sent {got} while {expected} was expected")]
+    UnexpectedMessage {
+        /// What arrived.
+        got: &'static str,
+        /// What was awaited.
+        expected: &'static str,
+    },
+    /// Nothing arrived for `timeout_ms` after the weight blob was sent.
+    #[error("peer stalled: no answer to the weight blob within {timeout_ms} ms")]
+    BlobStalled {
+        /// The timeout, ms.
+        timeout_ms: u128,
+    },
+    /// The stream failed or the peer closed it while the blob was sent.
+    #[error("link to the peer failed while sending the weight blob: {0}")]
+    BlobIo(std::io::Error),
+    /// The peer did not take the weight blob.
+    #[error("the firmware refused the weight blob: {0}")]
+    BlobRefused(BlobRefusal),
+    /// The peer took a blob other than the one sent (length or CRC-32 differ).
+    #[error(
+        "the firmware loaded {got_len} bytes with CRC {got_crc:#010x}, sent {len} bytes with CRC {crc:#010x}"
+    )]
+    BlobMismatch {
+        /// Bytes sent.
+        len: u32,
+        /// CRC-32 of the bytes sent.
+        crc: u32,
+        /// Bytes the peer reports.
+        got_len: u32,
+        /// CRC-32 the peer reports.
+        got_crc: u32,
+    },
+}
+
+/// What an answer is, for [`ReplayError::UnexpectedMessage`].
+fn kind(msg: &FromDevice) -> &'static str {
+    match msg {
+        FromDevice::Estimate(_) => "an estimate",
+        FromDevice::BlobLoaded { .. } | FromDevice::BlobRefused(_) => "a blob answer",
+    }
 }
 
 /// Settings of a framed replay.
@@ -60,6 +106,54 @@ impl Default for StreamReplay {
 }
 
 impl StreamReplay {
+    /// Sends the weight blob over `link` in chunks and waits for the peer to report it loaded
+    /// (the length and CRC-32 it received must be what was sent).
+    pub fn send_blob(&self, link: &mut dyn Transport, blob: &[u8]) -> Result<(), ReplayError> {
+        let mut batch = Vec::with_capacity(blob.len() * 2);
+        let mut wire = [0u8; MAX_FRAME];
+        for chunk in link::blob_chunks(blob) {
+            // A chunk always fits MAX_FRAME (tested in estimator-core).
+            let n = link::encode(&ToDevice::Blob(chunk), &mut wire).unwrap_or(0);
+            batch.extend_from_slice(&wire[..n]);
+        }
+        link.send(&batch).map_err(ReplayError::BlobIo)?;
+        let mut storage = [0u8; MAX_FRAME];
+        let mut rx = Decoder::new(&mut storage);
+        loop {
+            let Some(bytes) = link.recv(self.timeout).map_err(ReplayError::BlobIo)? else {
+                return Err(ReplayError::BlobStalled {
+                    timeout_ms: self.timeout.as_millis(),
+                });
+            };
+            for &b in &bytes {
+                match rx.push(b).map(|p| p.and_then(link::decode::<FromDevice>)) {
+                    None => {}
+                    Some(Err(e)) => eprintln!("warning: dropped a corrupted answer frame: {e}"),
+                    Some(Ok(FromDevice::BlobRefused(r))) => return Err(ReplayError::BlobRefused(r)),
+                    Some(Ok(FromDevice::BlobLoaded { len, crc })) => {
+                        let (sent_len, sent_crc) = (blob.len() as u32, crc32(blob));
+                        return if (len, crc) == (sent_len, sent_crc) {
+                            Ok(())
+                        } else {
+                            Err(ReplayError::BlobMismatch {
+                                len: sent_len,
+                                crc: sent_crc,
+                                got_len: len,
+                                got_crc: crc,
+                            })
+                        };
+                    }
+                    Some(Ok(other)) => {
+                        return Err(ReplayError::UnexpectedMessage {
+                            got: kind(&other),
+                            expected: "the blob answer",
+                        });
+                    }
+                }
+            }
+        }
+    }
+
     /// Sends every frame over `link` and returns the estimates in frame order. A corrupted
     /// answer is reported on stderr and dropped (its frame then stalls the replay: the
     /// estimator state cannot be replayed, so there is no retry).
@@ -84,7 +178,7 @@ impl StreamReplay {
             batch.clear();
             while sent < total && sent < received + self.window.max(1) {
                 // A FrameMsg always fits MAX_FRAME (tested in estimator-core).
-                let n = link::encode(&frames[sent], &mut wire).unwrap_or(0);
+                let n = link::encode(&ToDevice::Frame(frames[sent]), &mut wire).unwrap_or(0);
                 batch.extend_from_slice(&wire[..n]);
                 sent += 1;
             }
@@ -103,16 +197,22 @@ impl StreamReplay {
                 });
             };
             for &b in &bytes {
-                match rx.push(b).map(|p| p.and_then(link::decode::<EstimateMsg>)) {
+                match rx.push(b).map(|p| p.and_then(link::decode::<FromDevice>)) {
                     None => {}
                     Some(Err(e)) => eprintln!("warning: dropped a corrupted estimate frame: {e}"),
-                    Some(Ok(msg)) => {
+                    Some(Ok(FromDevice::Estimate(msg))) => {
                         let slot = answers
                             .get_mut(msg.seq as usize)
                             .filter(|s| s.is_none() && (msg.seq as usize) < sent)
                             .ok_or(ReplayError::UnexpectedSeq { seq: msg.seq })?;
                         *slot = Some(msg);
                         received += 1;
+                    }
+                    Some(Ok(other)) => {
+                        return Err(ReplayError::UnexpectedMessage {
+                            got: kind(&other),
+                            expected: "an estimate",
+                        });
                     }
                 }
             }

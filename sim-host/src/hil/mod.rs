@@ -1,12 +1,14 @@
 //! Hardware-in-the-loop replay: a flight log's frames through the estimator core, either in
 //! this process or as the framed byte stream of [`estimator_core::link`] to a separate process
-//! that stands in for the firmware (over a pipe, loopback UDP or a serial device).
+//! that stands in for the firmware (over a pipe, loopback UDP or a serial device), or to the
+//! Cortex-M4F firmware under qemu-system-arm.
 //!
 //! Every route computes with the same [`Onboard`] estimator and writes the same
 //! `estimates.csv` bytes ([`write_estimates`]); only the carrier of the frames differs.
 
 mod client;
 mod onboard;
+pub mod qemu;
 mod rows;
 pub mod standin;
 mod transport;
@@ -30,6 +32,9 @@ pub enum Route {
     Udp,
     /// A serial device given by the user (the firmware, or a stand-in on a pseudo-terminal).
     Serial,
+    /// The Cortex-M4F replay firmware under qemu-system-arm, over its emulated UART; the
+    /// weight blob goes over the link first.
+    Qemu,
 }
 
 impl fmt::Display for Route {
@@ -39,6 +44,7 @@ impl fmt::Display for Route {
             Self::Pipe => "pipe",
             Self::Udp => "udp",
             Self::Serial => "serial",
+            Self::Qemu => "qemu",
         })
     }
 }

@@ -1,8 +1,12 @@
 //! The firmware stand-in's side of the stream: frames in, one estimate frame out per frame,
-//! computed by the same [`Onboard`] estimator as the in-process route.
+//! computed by the same [`Onboard`] estimator as the in-process route; a weight blob sent
+//! over the link is taken as the replay firmware takes it.
 
 use super::onboard::Onboard;
-use estimator_core::link::{self, Decoder, FrameMsg, MAX_FRAME};
+use estimator_core::crc::crc32;
+use estimator_core::link::{
+    self, BlobAssembler, BlobChunk, BlobRefusal, Decoder, FromDevice, MAX_FRAME, ToDevice,
+};
 use std::io::{Read, Write};
 use std::net::UdpSocket;
 
@@ -12,7 +16,18 @@ pub struct Server<'a> {
     answered: u64,
     stall_after: Option<u64>,
     dropped: u64,
+    blob: LinkBlob,
 }
+
+/// A weight blob sent over the link: none yet, arriving, or received (one per run).
+enum LinkBlob {
+    None,
+    Receiving(BlobAssembler<'static>),
+    Received,
+}
+
+/// Largest blob the stand-in takes over the link, bytes.
+const MAX_LINK_BLOB: u32 = 64 << 20;
 
 impl<'a> Server<'a> {
     /// Answers with `onboard`; after `stall_after` answers, reads on but answers nothing.
@@ -22,6 +37,7 @@ impl<'a> Server<'a> {
             answered: 0,
             stall_after,
             dropped: 0,
+            blob: LinkBlob::None,
         }
     }
 
@@ -35,21 +51,70 @@ impl<'a> Server<'a> {
     pub fn answer(&mut self, rx: &mut Decoder<'_>, bytes: &[u8], out: &mut Vec<u8>) {
         let mut wire = [0u8; MAX_FRAME];
         for &b in bytes {
-            match rx.push(b).map(|p| p.and_then(link::decode::<FrameMsg>)) {
-                None => {}
+            let answer = match rx.push(b).map(|p| p.and_then(link::decode::<ToDevice>)) {
+                None => None,
                 Some(Err(e)) => {
                     self.dropped += 1;
                     eprintln!("windswarm-standin: dropped a frame: {e}");
+                    None
                 }
-                Some(Ok(frame)) => {
-                    if self.stall_after.is_some_and(|n| self.answered >= n) {
-                        continue;
-                    }
-                    let estimate = self.onboard.step(&frame);
-                    // An EstimateMsg always fits MAX_FRAME (tested in estimator-core).
-                    let n = link::encode(&estimate, &mut wire).unwrap_or(0);
-                    out.extend_from_slice(&wire[..n]);
+                Some(Ok(_)) if self.stall_after.is_some_and(|n| self.answered >= n) => None,
+                Some(Ok(ToDevice::Frame(frame))) => {
                     self.answered += 1;
+                    Some(FromDevice::Estimate(self.onboard.step(&frame)))
+                }
+                Some(Ok(ToDevice::Blob(chunk))) => self.take_chunk(&chunk),
+            };
+            if let Some(a) = answer {
+                // Every FromDevice fits MAX_FRAME (tested in estimator-core).
+                let n = link::encode(&a, &mut wire).unwrap_or(0);
+                out.extend_from_slice(&wire[..n]);
+            }
+        }
+    }
+
+    /// Takes one blob chunk as the replay firmware does (`firmware/src/bin/replay.rs`): the
+    /// answer to send, if any. The storage is sized by the first chunk and lives as long as
+    /// the process, like the firmware's static.
+    fn take_chunk(&mut self, chunk: &BlobChunk<'_>) -> Option<FromDevice> {
+        let refused = |r| Some(FromDevice::BlobRefused(r));
+        let assembler = match &mut self.blob {
+            LinkBlob::Received => return refused(BlobRefusal::AlreadyReceived),
+            LinkBlob::Receiving(a) => a,
+            none @ LinkBlob::None => {
+                let size = chunk.total.min(MAX_LINK_BLOB) as usize;
+                let storage = Box::leak(vec![0u8; size].into_boxed_slice());
+                *none = LinkBlob::Receiving(BlobAssembler::new(storage));
+                let LinkBlob::Receiving(a) = none else {
+                    return None;
+                };
+                a
+            }
+        };
+        match assembler.push(chunk) {
+            Err(r) => {
+                assembler.restart();
+                refused(r)
+            }
+            Ok(false) => None,
+            Ok(true) => {
+                let LinkBlob::Receiving(done) = std::mem::replace(&mut self.blob, LinkBlob::Received)
+                else {
+                    return None;
+                };
+                let bytes = done.into_blob()?;
+                match Onboard::new(Some(bytes)) {
+                    Ok(onboard) => {
+                        self.onboard = onboard;
+                        Some(FromDevice::BlobLoaded {
+                            len: bytes.len() as u32,
+                            crc: crc32(bytes),
+                        })
+                    }
+                    Err(e) => {
+                        eprintln!("windswarm-standin: weight blob refused: {e}");
+                        refused(BlobRefusal::Invalid)
+                    }
                 }
             }
         }

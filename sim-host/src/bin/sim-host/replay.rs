@@ -1,8 +1,10 @@
 //! `sim-host replay`: a flight log's frames through the estimator core, in process or over a
-//! framed byte stream to a firmware stand-in or a serial device, into `estimates.csv`.
+//! framed byte stream to a firmware stand-in, a serial device or the Cortex-M4F firmware under
+//! qemu-system-arm, into `estimates.csv`.
 
 use anyhow::Context;
 use sim_host::formats::flight_log::FlightLog;
+use sim_host::hil::qemu::{DEFAULT_FIRMWARE, spawn_qemu};
 use sim_host::hil::{
     Onboard, PipePeer, Route, SerialPeer, StreamReplay, Transport, UdpPeer, frames_of_log,
     load_blob, replay_in_process, write_estimates,
@@ -21,7 +23,7 @@ pub struct ReplayArgs {
     /// Weight blob; without it the drag inversion answers alone.
     #[arg(long)]
     weights: Option<PathBuf>,
-    /// Carrier of the frames (the qemu route is not implemented yet).
+    /// Carrier of the frames.
     #[arg(long, value_enum, default_value = "in-process")]
     via: Route,
     /// Serial device for `--via serial` (e.g. /dev/ttyACM0, or a stand-in's pseudo-terminal).
@@ -30,7 +32,10 @@ pub struct ReplayArgs {
     /// Give up when the peer sends nothing for this long, ms.
     #[arg(long, default_value_t = 5000)]
     timeout_ms: u64,
-    /// Stand-in program for `pipe` and `udp` (default: `windswarm-standin` beside this binary).
+    /// Stand-in program for `pipe` and `udp` (default: `windswarm-standin` beside this
+    /// binary); for `qemu` the replay firmware ELF (default:
+    /// firmware/target/thumbv7em-none-eabihf/release/windswarm-replay, what
+    /// `cd firmware && cargo build --release --features replay --bin windswarm-replay` builds).
     #[arg(long)]
     firmware: Option<PathBuf>,
     /// Log sample period, s (gaps reset the estimator).
@@ -79,6 +84,14 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
             &standin_args(&args, "--udp"),
             stream.timeout,
         )?)?,
+        Route::Qemu => {
+            let firmware = args.firmware.as_deref().unwrap_or(Path::new(DEFAULT_FIRMWARE));
+            let mut peer = spawn_qemu(firmware)?;
+            if let Some(b) = &blob {
+                stream.send_blob(&mut peer, b)?;
+            }
+            over(&mut peer)?
+        }
         Route::Serial => {
             let device = args.device.as_deref().unwrap_or(Path::new(""));
             over(&mut SerialPeer::open(device)?)?
