@@ -113,8 +113,8 @@ pub struct BlobChunk<'a> {
 pub enum ToDevice<'a> {
     /// One 10 Hz frame, answered by [`FromDevice::Estimate`].
     Frame(FrameMsg),
-    /// Part of the weight blob; the last one is answered by [`FromDevice::BlobLoaded`] or
-    /// [`FromDevice::BlobRefused`], an earlier one only if it is refused.
+    /// Part of the weight blob, answered by [`FromDevice::BlobChunkTaken`], or for the last
+    /// one [`FromDevice::BlobLoaded`], or by [`FromDevice::BlobRefused`].
     Blob(#[serde(borrow)] BlobChunk<'a>),
 }
 
@@ -123,6 +123,11 @@ pub enum ToDevice<'a> {
 pub enum FromDevice {
     /// The estimate for one frame.
     Estimate(EstimateMsg),
+    /// A blob chunk was stored (the host may send more: it keeps a bounded number in flight).
+    BlobChunkTaken {
+        /// Bytes of the blob received so far.
+        received: u32,
+    },
     /// The blob arrived whole, passed `Blob::new_checked` and now drives the estimator.
     BlobLoaded {
         /// Its length, bytes.
@@ -239,6 +244,11 @@ impl<'b> BlobAssembler<'b> {
         self.received = end;
         self.total = Some(total);
         Ok(end == total)
+    }
+
+    /// Bytes received so far.
+    pub fn received(&self) -> usize {
+        self.received
     }
 
     /// Starts over (after a refusal): the next chunk must be at offset 0.

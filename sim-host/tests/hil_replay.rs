@@ -1,5 +1,9 @@
 //! `sim-host replay` through every route: identical bytes, agreement with the library replay,
 //! and a stalled or dead peer ending in an error within the timeout, never a hang.
+//!
+//! The qemu route joins the comparison when qemu-system-arm is on PATH and the replay
+//! firmware is built (`WINDSWARM_QEMU_FIRMWARE`, default `firmware/target/...`, see
+//! `sim_host::hil::qemu`); with `WINDSWARM_REQUIRE_QEMU=1` (CI) their absence fails the test.
 
 use sim_host::formats::flight_log::FlightLog;
 use sim_host::hil::{Onboard, frames_of_log, replay_in_process};
@@ -86,12 +90,49 @@ fn replay(log: &Path, out: &Path, via: &str, extra: &[&str]) -> Output {
     run(&a)
 }
 
+/// The replay firmware ELF for the qemu route, if it and qemu-system-arm are there.
+fn qemu_firmware() -> Option<PathBuf> {
+    let fw = std::env::var_os("WINDSWARM_QEMU_FIRMWARE")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("..")
+                .join(sim_host::hil::qemu::DEFAULT_FIRMWARE)
+        });
+    let qemu = Command::new(sim_host::hil::qemu::QEMU)
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    let found = (qemu && fw.is_file()).then_some(fw.clone());
+    if found.is_none() {
+        assert!(
+            std::env::var("WINDSWARM_REQUIRE_QEMU").as_deref() != Ok("1"),
+            "WINDSWARM_REQUIRE_QEMU=1 but qemu-system-arm ({qemu}) or the replay firmware {} \
+             ({}) is missing; build it with `{}`",
+            fw.display(),
+            fw.is_file(),
+            sim_host::hil::qemu::BUILD_FIRMWARE
+        );
+        eprintln!(
+            "note: qemu route skipped (qemu-system-arm: {qemu}, firmware {}: {})",
+            fw.display(),
+            fw.is_file()
+        );
+    }
+    found
+}
+
 #[test]
 fn every_route_gives_identical_bytes() {
     let dir = tempfile::tempdir().unwrap();
     let log = mission(dir.path());
     let mut outputs = Vec::new();
-    for via in ["in-process", "pipe", "udp", "serial"] {
+    let firmware = qemu_firmware();
+    let mut routes = vec!["in-process", "pipe", "udp", "serial"];
+    if firmware.is_some() {
+        routes.push("qemu");
+    }
+    for via in routes {
         let out = dir.path().join(format!("est-{via}.csv"));
         let (mut child, device) = if via == "serial" {
             let (c, d) = pty_standin(&["--weights", golden_blob().to_str().unwrap()]);
@@ -99,10 +140,11 @@ fn every_route_gives_identical_bytes() {
         } else {
             (None, String::new())
         };
-        let extra: Vec<&str> = if via == "serial" {
-            vec!["--device", &device]
-        } else {
-            vec![]
+        let fw = firmware.as_deref().map(|p| p.to_str().unwrap());
+        let extra: Vec<&str> = match (via, fw) {
+            ("serial", _) => vec!["--device", &device],
+            ("qemu", Some(fw)) => vec!["--firmware", fw],
+            _ => vec![],
         };
         let o = replay(&log, &out, via, &extra);
         if let Some(c) = child.as_mut() {
@@ -237,16 +279,16 @@ fn a_dead_peer_or_a_missing_device_is_an_error() {
 
 #[test]
 fn the_standin_reports_and_skips_a_corrupted_frame_and_answers_the_rest() {
-    use estimator_core::link::{self, Decoder, EstimateMsg, FrameMsg, MAX_FRAME};
+    use estimator_core::link::{self, Decoder, FrameMsg, FromDevice, MAX_FRAME, ToDevice};
     use std::io::{Read, Write};
     let mut bytes = Vec::new();
     let mut ranges = Vec::new();
     for seq in 0..5u32 {
-        let msg = FrameMsg {
+        let msg = ToDevice::Frame(FrameMsg {
             seq,
             reset: seq == 0,
             ..Default::default()
-        };
+        });
         let mut wire = [0u8; MAX_FRAME];
         let n = link::encode(&msg, &mut wire).unwrap();
         ranges.push(bytes.len()..bytes.len() + n);
@@ -277,10 +319,144 @@ fn the_standin_reports_and_skips_a_corrupted_frame_and_answers_the_rest() {
     let mut seqs = Vec::new();
     for &b in &out {
         if let Some(p) = rx.push(b) {
-            seqs.push(link::decode::<EstimateMsg>(p.unwrap()).unwrap().seq);
+            match link::decode::<FromDevice>(p.unwrap()).unwrap() {
+                FromDevice::Estimate(e) => seqs.push(e.seq),
+                other => panic!("not an estimate: {other:?}"),
+            }
         }
     }
     assert_eq!(seqs, [0, 1, 4]);
     assert_eq!(err.matches("dropped a frame").count(), 2, "{err}");
     assert!(err.contains("2 corrupted frames dropped"), "{err}");
+}
+
+/// A directory holding a fake `qemu-system-arm` that runs the stand-in with `standin_args`
+/// (ignoring qemu's own), for the qemu route's plumbing without an emulator.
+fn fake_qemu(dir: &Path, standin_args: &str) -> PathBuf {
+    use std::os::unix::fs::PermissionsExt;
+    let bin = dir.join("fake-qemu");
+    std::fs::create_dir_all(&bin).unwrap();
+    let p = bin.join(sim_host::hil::qemu::QEMU);
+    std::fs::write(
+        &p,
+        format!("#!/bin/sh\nexec '{STANDIN}' --stdio {standin_args}\n"),
+    )
+    .unwrap();
+    std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
+    bin
+}
+
+fn replay_with_path(log: &Path, out: &Path, path: &Path, extra: &[&str]) -> Output {
+    let g = golden_blob();
+    Command::new(SIM_HOST)
+        .env("PATH", path)
+        .args(["replay", "--log", log.to_str().unwrap()])
+        .args(["--out", out.to_str().unwrap(), "--weights", g.to_str().unwrap()])
+        .args(["--via", "qemu"])
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn the_qemu_route_sends_the_blob_first_and_times_out_on_a_stall() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = mission(dir.path());
+    // The "firmware" only has to exist: the fake emulator ignores it.
+    let firmware = golden_blob();
+    let fw = firmware.to_str().unwrap();
+    // The stand-in takes the blob over the link as the firmware does: the same bytes as
+    // in process, where the blob is given by path.
+    let bin = fake_qemu(dir.path(), "");
+    let out = dir.path().join("fake-qemu.csv");
+    let o = replay_with_path(&log, &out, &bin, &["--firmware", fw]);
+    assert!(o.status.success(), "{}", text(&o));
+    let reference = dir.path().join("in-process.csv");
+    assert!(replay(&log, &reference, "in-process", &[]).status.success());
+    assert!(std::fs::read(&out).unwrap() == std::fs::read(&reference).unwrap());
+    // A stall after 25 estimates: an error naming the frame, within the timeout, no output.
+    let bin = fake_qemu(dir.path(), "--stall-after 25");
+    let out = dir.path().join("stall.csv");
+    let started = Instant::now();
+    let o = replay_with_path(&log, &out, &bin, &["--firmware", fw, "--timeout-ms", "300"]);
+    let t = text(&o);
+    assert!(!o.status.success());
+    assert!(t.contains("peer stalled") && t.contains("frame 25"), "{t}");
+    assert!(started.elapsed() < Duration::from_secs(20));
+    assert!(!out.exists());
+}
+
+#[test]
+fn the_qemu_route_without_emulator_or_firmware_says_how_to_get_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = mission(dir.path());
+    let out = dir.path().join("e.csv");
+    let fw = golden_blob();
+    let empty = dir.path().join("empty-path");
+    std::fs::create_dir_all(&empty).unwrap();
+    let o = replay_with_path(&log, &out, &empty, &["--firmware", fw.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(
+        text(&o).contains("qemu-system-arm not found on PATH") && text(&o).contains("apt-get"),
+        "{}",
+        text(&o)
+    );
+    let bin = fake_qemu(dir.path(), "");
+    let o = replay_with_path(&log, &out, &bin, &["--firmware", "/nonexistent/fw.elf"]);
+    assert!(!o.status.success());
+    assert!(
+        text(&o).contains("/nonexistent/fw.elf not found")
+            && text(&o).contains("cargo build --release --features replay"),
+        "{}",
+        text(&o)
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn a_blob_over_the_link_is_checked_and_a_bad_one_refused() {
+    use sim_host::hil::{PipePeer, ReplayError, StreamReplay};
+    let dir = tempfile::tempdir().unwrap();
+    let log = FlightLog::read(&mission(dir.path())).unwrap();
+    let frames = frames_of_log(&log, 0.1);
+    let bytes = std::fs::read(golden_blob()).unwrap();
+    let stream = StreamReplay::default();
+    let mut peer = PipePeer::spawn(Path::new(STANDIN), &["--stdio".into()]).unwrap();
+    stream.send_blob(&mut peer, &bytes).unwrap();
+    let got = stream.run(&mut peer, &frames.frames).unwrap();
+    let mut onboard = Onboard::new(Some(&bytes)).unwrap();
+    assert_eq!(got, replay_in_process(&mut onboard, &frames.frames));
+    // A second blob in the same run is refused.
+    let again = stream.send_blob(&mut peer, &bytes).unwrap_err();
+    assert!(matches!(again, ReplayError::BlobRefused(_)), "{again}");
+    // A damaged blob fails the device's own check.
+    let mut bad = bytes.clone();
+    bad[100] ^= 0x10;
+    let mut peer = PipePeer::spawn(Path::new(STANDIN), &["--stdio".into()]).unwrap();
+    let e = stream.send_blob(&mut peer, &bad).unwrap_err();
+    assert!(e.to_string().contains("refused the weight blob"), "{e}");
+}
+
+#[test]
+fn the_firmware_under_qemu_checks_the_blob_itself() {
+    use sim_host::hil::{ReplayError, StreamReplay, qemu::spawn_qemu};
+    let Some(fw) = qemu_firmware() else {
+        return;
+    };
+    let mut bad = std::fs::read(golden_blob()).unwrap();
+    bad[100] ^= 0x10;
+    let stream = StreamReplay::default();
+    let mut peer = spawn_qemu(&fw).unwrap();
+    let e = stream.send_blob(&mut peer, &bad).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ReplayError::BlobRefused(estimator_core::link::BlobRefusal::Invalid)
+        ),
+        "{e}"
+    );
+    // Larger than the firmware's blob storage: refused at the first chunk.
+    let mut peer = spawn_qemu(&fw).unwrap();
+    let e = stream.send_blob(&mut peer, &vec![1u8; 300 << 10]).unwrap_err();
+    assert!(e.to_string().contains("exceeds the firmware's"), "{e}");
 }

@@ -124,7 +124,9 @@ fn take_chunk(
             a.restart();
             Some(FromDevice::BlobRefused(r))
         }
-        Ok(false) => None,
+        Ok(false) => Some(FromDevice::BlobChunkTaken {
+            received: a.received() as u32,
+        }),
         Ok(true) => {
             let bytes = assembler.take()?.into_blob()?;
             Some(bind(bytes, estimator))

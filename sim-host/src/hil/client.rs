@@ -50,9 +50,15 @@ pub enum ReplayError {
         /// What was awaited.
         expected: &'static str,
     },
-    /// Nothing arrived for `timeout_ms` after the weight blob was sent.
-    #[error("peer stalled: no answer to the weight blob within {timeout_ms} ms")]
+    /// Nothing arrived for `timeout_ms` while blob chunks were unacknowledged.
+    #[error(
+        "peer stalled: no bytes for {timeout_ms} ms while sending the weight blob ({received} of {total} bytes taken)"
+    )]
     BlobStalled {
+        /// Blob bytes the peer acknowledged.
+        received: u32,
+        /// Blob bytes.
+        total: usize,
         /// The timeout, ms.
         timeout_ms: u128,
     },
@@ -82,7 +88,9 @@ pub enum ReplayError {
 fn kind(msg: &FromDevice) -> &'static str {
     match msg {
         FromDevice::Estimate(_) => "an estimate",
-        FromDevice::BlobLoaded { .. } | FromDevice::BlobRefused(_) => "a blob answer",
+        FromDevice::BlobChunkTaken { .. }
+        | FromDevice::BlobLoaded { .. }
+        | FromDevice::BlobRefused(_) => "a blob answer",
     }
 }
 
@@ -106,22 +114,31 @@ impl Default for StreamReplay {
 }
 
 impl StreamReplay {
-    /// Sends the weight blob over `link` in chunks and waits for the peer to report it loaded
-    /// (the length and CRC-32 it received must be what was sent).
+    /// Sends the weight blob over `link` in chunks, at most `window` of them ahead of the
+    /// peer's acknowledgements, and waits for the peer to report it loaded (the length and
+    /// CRC-32 it received must be what was sent).
     pub fn send_blob(&self, link: &mut dyn Transport, blob: &[u8]) -> Result<(), ReplayError> {
-        let mut batch = Vec::with_capacity(blob.len() * 2);
+        let chunks: Vec<_> = link::blob_chunks(blob).collect();
+        let (mut sent, mut taken, mut received) = (0usize, 0usize, 0u32);
+        let mut batch = Vec::with_capacity(self.window.max(1) * MAX_FRAME);
         let mut wire = [0u8; MAX_FRAME];
-        for chunk in link::blob_chunks(blob) {
-            // A chunk always fits MAX_FRAME (tested in estimator-core).
-            let n = link::encode(&ToDevice::Blob(chunk), &mut wire).unwrap_or(0);
-            batch.extend_from_slice(&wire[..n]);
-        }
-        link.send(&batch).map_err(ReplayError::BlobIo)?;
         let mut storage = [0u8; MAX_FRAME];
         let mut rx = Decoder::new(&mut storage);
         loop {
+            batch.clear();
+            while sent < chunks.len() && sent < taken + self.window.max(1) {
+                // A chunk always fits MAX_FRAME (tested in estimator-core).
+                let n = link::encode(&ToDevice::Blob(chunks[sent]), &mut wire).unwrap_or(0);
+                batch.extend_from_slice(&wire[..n]);
+                sent += 1;
+            }
+            if !batch.is_empty() {
+                link.send(&batch).map_err(ReplayError::BlobIo)?;
+            }
             let Some(bytes) = link.recv(self.timeout).map_err(ReplayError::BlobIo)? else {
                 return Err(ReplayError::BlobStalled {
+                    received,
+                    total: blob.len(),
                     timeout_ms: self.timeout.as_millis(),
                 });
             };
@@ -129,6 +146,10 @@ impl StreamReplay {
                 match rx.push(b).map(|p| p.and_then(link::decode::<FromDevice>)) {
                     None => {}
                     Some(Err(e)) => eprintln!("warning: dropped a corrupted answer frame: {e}"),
+                    Some(Ok(FromDevice::BlobChunkTaken { received: r })) => {
+                        taken += 1;
+                        received = r;
+                    }
                     Some(Ok(FromDevice::BlobRefused(r))) => return Err(ReplayError::BlobRefused(r)),
                     Some(Ok(FromDevice::BlobLoaded { len, crc })) => {
                         let (sent_len, sent_crc) = (blob.len() as u32, crc32(blob));
@@ -146,7 +167,7 @@ impl StreamReplay {
                     Some(Ok(other)) => {
                         return Err(ReplayError::UnexpectedMessage {
                             got: kind(&other),
-                            expected: "the blob answer",
+                            expected: "a blob answer",
                         });
                     }
                 }

@@ -96,7 +96,9 @@ impl<'a> Server<'a> {
                 assembler.restart();
                 refused(r)
             }
-            Ok(false) => None,
+            Ok(false) => Some(FromDevice::BlobChunkTaken {
+                received: assembler.received() as u32,
+            }),
             Ok(true) => {
                 let LinkBlob::Receiving(done) = std::mem::replace(&mut self.blob, LinkBlob::Received)
                 else {
