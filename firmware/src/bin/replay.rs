@@ -31,8 +31,14 @@ mod uart {
     const BAUDDIV: usize = BASE + 0x10;
     const TX_FULL: u32 = 1 << 0;
     const RX_FULL: u32 = 1 << 1;
+    const INTCLEAR: usize = BASE + 0x0C;
     const TX_EN: u32 = 1 << 0;
     const RX_EN: u32 = 1 << 1;
+    const RX_IRQ_EN: u32 = 1 << 3;
+    /// UART0's receive interrupt on the mps2-an386 NVIC.
+    const RX_IRQ: u32 = 1 << 0;
+    const NVIC_ISER0: usize = 0xE000_E100;
+    const NVIC_ICPR0: usize = 0xE000_E280;
 
     fn read_reg(addr: usize) -> u32 {
         // SAFETY: a UART0 register of the mps2 memory map, read as a 32-bit word.
@@ -44,17 +50,29 @@ mod uart {
         unsafe { core::ptr::write_volatile(addr as *mut u32, v) }
     }
 
-    /// Enables both directions. The divider's minimum (16) is the fastest the UART allows;
-    /// QEMU does not pace bytes by it.
+    /// Enables both directions and the receive interrupt, which only wakes the core from
+    /// `wfi` (interrupts stay masked: no handler runs). The divider's minimum (16) is the
+    /// fastest the UART allows; QEMU does not pace bytes by it.
     pub fn init() {
+        cortex_m::interrupt::disable();
         write_reg(BAUDDIV, 16);
-        write_reg(CTRL, TX_EN | RX_EN);
+        write_reg(CTRL, TX_EN | RX_EN | RX_IRQ_EN);
+        write_reg(NVIC_ISER0, RX_IRQ);
     }
 
-    /// The next received byte (waits for it).
+    /// The next received byte. Waits asleep, so the emulator's CPU thread leaves the host
+    /// core to the thread that feeds the UART (a busy poll halves the byte rate on a loaded
+    /// host).
     pub fn read() -> u8 {
-        while read_reg(STATE) & RX_FULL == 0 {}
-        (read_reg(DATA) & 0xff) as u8
+        while read_reg(STATE) & RX_FULL == 0 {
+            cortex_m::asm::wfi();
+        }
+        let b = (read_reg(DATA) & 0xff) as u8;
+        // Interrupt line first, then the NVIC's latch: a byte arriving in between leaves
+        // RX_FULL set, which the loop above sees before sleeping.
+        write_reg(INTCLEAR, RX_FULL);
+        write_reg(NVIC_ICPR0, RX_IRQ);
+        b
     }
 
     /// Sends `bytes`, each once the transmit register is free.
