@@ -61,7 +61,8 @@ fmt_check() {
 clippy() {
     cargo clippy --release -p estimator-core --all-targets --quiet -- -D warnings &&
         (cd estimator-core/capi && CARGO_TARGET_DIR=$T-capi cargo clippy --release --quiet --workspace --all-targets -- -D warnings) &&
-        (cd firmware && CARGO_TARGET_DIR=$T-firmware cargo clippy --release --quiet -- -D warnings)
+        (cd firmware && CARGO_TARGET_DIR=$T-firmware cargo clippy --release --quiet -- -D warnings) &&
+        (cd firmware && CARGO_TARGET_DIR=$T-firmware cargo clippy --release --quiet --features replay -- -D warnings)
 }
 
 nostd_proof() {
@@ -84,6 +85,19 @@ firmware_golden() {
     mv "$OUT/firmware-golden.txt" "$GOLDEN_OUT"
     grep -E '^(STACK|DONE)' "$GOLDEN_OUT"
     echo "firmware output: $GOLDEN_OUT"
+}
+
+# The replay firmware for `sim-host replay --via qemu` (its workspace test compares it with the
+# other routes: .ci/run points WINDSWARM_QEMU_FIRMWARE here). A smoke run: a byte stream with
+# one damaged frame is reported on semihosting stderr, and the firmware keeps running.
+REPLAY_FW=$T-firmware/thumbv7em-none-eabihf/release/windswarm-replay
+firmware_replay() {
+    (cd firmware && CARGO_TARGET_DIR=$T-firmware cargo build --release --quiet --features replay --bin windswarm-replay) || return 1
+    (printf 'not a frame\0'; sleep 2) | timeout 5 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -display none \
+        -monitor none -serial stdio -semihosting-config enable=on,target=native -kernel "$REPLAY_FW" \
+        >/dev/null 2>"$OUT/replay-smoke.txt"
+    grep -q 'windswarm-replay: dropped a frame' "$OUT/replay-smoke.txt" || { cat "$OUT/replay-smoke.txt"; return 1; }
+    echo "replay firmware: $REPLAY_FW"
 }
 
 # The Rust firmware built for the Cortex-M7 (-C target-cpu=cortex-m7, as count-instructions.sh
@@ -176,12 +190,12 @@ m7_counts() {
 
 fuzz() {
     local t rc
-    for t in blob_load push_frames capi_entry; do
+    for t in blob_load push_frames capi_entry link_decode; do
         rm -rf "$OUT/corpus-$t" && mkdir -p "$OUT/corpus-$t" || return 1
-        # push_frames runs only safe code: without AddressSanitizer it does 20x the inputs.
-        # capi_entry keeps it (raw pointers), as does blob_load.
+        # push_frames and link_decode run only safe code: without AddressSanitizer they do
+        # 20x the inputs. capi_entry keeps it (raw pointers), as does blob_load.
         local san=address
-        [ "$t" = push_frames ] && san=none
+        [ "$t" = push_frames ] || [ "$t" = link_decode ] && san=none
         # New inputs go to the temporary first corpus; the committed seeds stay untouched.
         (cd fuzz && CARGO_TARGET_DIR=$T-fuzz cargo +nightly fuzz run -O -s "$san" "$t" "$OUT/corpus-$t" \
             "corpus/$t" -- -max_total_time="$FUZZ_SECONDS" -max_len=8192) >"$OUT/fuzz-$t.log" 2>&1
@@ -199,13 +213,14 @@ step "rustfmt" fmt_check
 step "clippy (core denies unwrap/expect/panic/indexing outside tests)" clippy
 step "no_std proof (check-nostd staticlib, host + thumbv7em)" nostd_proof
 step "firmware golden run under qemu-system-arm -machine mps2-an386" firmware_golden
+step "replay firmware (sim-host replay --via qemu) builds and answers on its UART" firmware_replay
 step "Rust firmware for the M7 (mps2-an500): same bits" firmware_m7_golden
 step "C interface: header current, tests, gcc + arm-none-eabi-gcc programs give the same bits" c_interface
 step "host tests + firmware bits == host bits" host_tests
 step "budget gate refuses a zero or missing instruction count" gate_refuses_empty_counts
 step "M4F budgets (instructions, RAM, weights)" m4f_budgets
 step "M7 instructions and estimated cycles" m7_counts
-step "fuzz blob_load, push_frames and capi_entry (${FUZZ_SECONDS} s each)" fuzz
+step "fuzz blob_load, push_frames, capi_entry and link_decode (${FUZZ_SECONDS} s each)" fuzz
 
 if [ ${#FAILED[@]} -gt 0 ]; then
     printf 'FAIL: %s\n' "${FAILED[@]}"

@@ -176,7 +176,10 @@ impl core::fmt::Display for BlobRefusal {
                 "blob chunk at offset {got}, expected {expected} (chunks go in order)"
             ),
             Self::AlreadyReceived => {
-                write!(f, "a blob was already received (the firmware takes one per run)")
+                write!(
+                    f,
+                    "a blob was already received (the firmware takes one per run)"
+                )
             }
             Self::Invalid => write!(f, "the firmware's Blob::new_checked refused the blob"),
             Self::DoesNotFit => write!(f, "the model does not fit the firmware's estimator"),

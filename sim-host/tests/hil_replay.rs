@@ -351,7 +351,12 @@ fn replay_with_path(log: &Path, out: &Path, path: &Path, extra: &[&str]) -> Outp
     Command::new(SIM_HOST)
         .env("PATH", path)
         .args(["replay", "--log", log.to_str().unwrap()])
-        .args(["--out", out.to_str().unwrap(), "--weights", g.to_str().unwrap()])
+        .args([
+            "--out",
+            out.to_str().unwrap(),
+            "--weights",
+            g.to_str().unwrap(),
+        ])
         .args(["--via", "qemu"])
         .args(extra)
         .output()
@@ -457,6 +462,8 @@ fn the_firmware_under_qemu_checks_the_blob_itself() {
     );
     // Larger than the firmware's blob storage: refused at the first chunk.
     let mut peer = spawn_qemu(&fw).unwrap();
-    let e = stream.send_blob(&mut peer, &vec![1u8; 300 << 10]).unwrap_err();
+    let e = stream
+        .send_blob(&mut peer, &vec![1u8; 300 << 10])
+        .unwrap_err();
     assert!(e.to_string().contains("exceeds the firmware's"), "{e}");
 }

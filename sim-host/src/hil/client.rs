@@ -150,7 +150,9 @@ impl StreamReplay {
                         taken += 1;
                         received = r;
                     }
-                    Some(Ok(FromDevice::BlobRefused(r))) => return Err(ReplayError::BlobRefused(r)),
+                    Some(Ok(FromDevice::BlobRefused(r))) => {
+                        return Err(ReplayError::BlobRefused(r));
+                    }
                     Some(Ok(FromDevice::BlobLoaded { len, crc })) => {
                         let (sent_len, sent_crc) = (blob.len() as u32, crc32(blob));
                         return if (len, crc) == (sent_len, sent_crc) {

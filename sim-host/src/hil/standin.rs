@@ -100,7 +100,8 @@ impl<'a> Server<'a> {
                 received: assembler.received() as u32,
             }),
             Ok(true) => {
-                let LinkBlob::Receiving(done) = std::mem::replace(&mut self.blob, LinkBlob::Received)
+                let LinkBlob::Receiving(done) =
+                    std::mem::replace(&mut self.blob, LinkBlob::Received)
                 else {
                     return None;
                 };

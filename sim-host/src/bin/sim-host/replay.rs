@@ -85,7 +85,10 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
             stream.timeout,
         )?)?,
         Route::Qemu => {
-            let firmware = args.firmware.as_deref().unwrap_or(Path::new(DEFAULT_FIRMWARE));
+            let firmware = args
+                .firmware
+                .as_deref()
+                .unwrap_or(Path::new(DEFAULT_FIRMWARE));
             let mut peer = spawn_qemu(firmware)?;
             if let Some(b) = &blob {
                 stream.send_blob(&mut peer, b)?;
