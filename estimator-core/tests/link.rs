@@ -193,32 +193,3 @@ fn random_bytes_never_panic_and_never_pass_as_frames_by_accident() {
     // A random body passes the CRC-32 with probability 2^-32.
     assert_eq!(frames, 0);
 }
-
-/// The link fuzzer's seeds (fuzz/corpus/link_decode, written by hand from the wire format) are
-/// streams of frames that check and decode, so fuzzing starts from valid messages.
-#[test]
-fn the_fuzz_seeds_are_valid_streams() {
-    use estimator_core::link::{FromDevice, ToDevice};
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus/link_decode");
-    let decoded = |name: &str, to_device: bool| {
-        let bytes = std::fs::read(dir.join(name)).unwrap();
-        let mut storage = [0u8; MAX_FRAME];
-        let mut rx = Decoder::new(&mut storage);
-        let mut n = 0;
-        for &b in &bytes {
-            if let Some(p) = rx.push(b) {
-                let p = p.unwrap();
-                if to_device {
-                    link::decode::<ToDevice>(p).unwrap();
-                } else {
-                    link::decode::<FromDevice>(p).unwrap();
-                }
-                n += 1;
-            }
-        }
-        n
-    };
-    assert_eq!(decoded("frames.bin", true), 5);
-    assert_eq!(decoded("blob_chunks.bin", true), 3);
-    assert_eq!(decoded("answers.bin", false), 5);
-}

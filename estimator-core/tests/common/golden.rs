@@ -11,7 +11,7 @@ use estimator_core::{
 
 /// Values per golden frame: the 11 features, then the yaw.
 pub const FRAME_VALUES: usize = N_FEATURES + 1;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 pub const BLOB_FILE: &str = "golden_default.bin";
 pub const FRAMES_FILE: &str = "golden_frames.bin";
@@ -163,8 +163,9 @@ pub fn host_lines() -> Vec<Line> {
 /// (1-3 layers, the hybrid with a residual target, a training envelope); golden frame
 /// streams (11 features and the yaw per frame) behind push_frames' model byte (0: its small
 /// model; the fuzzer finds the default model's byte itself, and a seed with it made runs
-/// about 10 times slower); and capi_entry programs (init with a small blob, pushes,
-/// skip, reset, release).
+/// about 10 times slower); capi_entry programs (init with a small blob, pushes,
+/// skip, reset, release); and link_decode streams (frames and a small blob's chunks as the
+/// host sends them, and every answer the firmware gives).
 pub fn fuzz_seeds() -> Vec<(PathBuf, Vec<u8>)> {
     use estimator_core::{FeatureSet, Target};
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus");
@@ -236,5 +237,58 @@ pub fn fuzz_seeds() -> Vec<(PathBuf, Vec<u8>)> {
         p.extend_from_slice(&[5, 6, 7]);
         out.push((dir.join(format!("capi_entry/small_{i}_program.bin")), p));
     }
+    out.extend(link_seeds(&dir, &frames, &out[1].1.clone()));
     out
+}
+
+/// link_decode seeds: framed streams from `estimator_core::link::encode`.
+fn link_seeds(dir: &Path, frames: &[[f32; FRAME_VALUES]], blob: &[u8]) -> Vec<(PathBuf, Vec<u8>)> {
+    use estimator_core::link::{
+        self, BlobRefusal, EstimateMsg, FrameMsg, FromDevice, MAX_FRAME, ToDevice,
+    };
+    fn stream<T: serde::Serialize>(msgs: &[T]) -> Vec<u8> {
+        let mut wire = [0u8; MAX_FRAME];
+        msgs.iter()
+            .flat_map(|m| {
+                let n = link::encode(m, &mut wire).unwrap();
+                wire[..n].to_vec()
+            })
+            .collect()
+    }
+    let to_device: Vec<ToDevice<'_>> = (0..5u32)
+        .map(|k| {
+            let f = frames[k as usize];
+            ToDevice::Frame(FrameMsg {
+                seq: k,
+                reset: k == 0,
+                yaw: f[11],
+                frame: FeatureFrame::from_array(std::array::from_fn(|i| f[i])),
+            })
+        })
+        .collect();
+    let chunks: Vec<ToDevice<'_>> = link::blob_chunks(blob).map(ToDevice::Blob).collect();
+    let estimate = |seq| EstimateMsg {
+        seq,
+        status: 1,
+        source: 1,
+        ..Default::default()
+    };
+    let answers = [
+        FromDevice::BlobChunkTaken { received: 48 },
+        FromDevice::BlobLoaded {
+            len: blob.len() as u32,
+            crc: estimator_core::crc::crc32(blob),
+        },
+        FromDevice::BlobRefused(BlobRefusal::OutOfOrder {
+            expected: 48,
+            got: 96,
+        }),
+        FromDevice::Estimate(estimate(0)),
+        FromDevice::Estimate(estimate(1)),
+    ];
+    vec![
+        (dir.join("link_decode/frames.bin"), stream(&to_device)),
+        (dir.join("link_decode/blob_chunks.bin"), stream(&chunks)),
+        (dir.join("link_decode/answers.bin"), stream(&answers)),
+    ]
 }
