@@ -15,15 +15,18 @@
 //!
 //! ```
 //! use estimator_core::link::{self, Decoder, FrameMsg, ToDevice, MAX_FRAME};
-//! let msg = ToDevice::Frame(FrameMsg { seq: 7, reset: true, yaw: 0.0, frame: Default::default() });
+//! let msg = FrameMsg { seq: 7, reset: true, yaw: 0.0, frame: Default::default() };
 //! let mut wire = [0u8; MAX_FRAME];
-//! let n = link::encode(&msg, &mut wire)?;
+//! let n = link::encode(&ToDevice::Frame(msg), &mut wire)?;
 //! let mut storage = [0u8; MAX_FRAME];
 //! let mut rx = Decoder::new(&mut storage);
 //! let mut got = None;
 //! for &b in &wire[..n] {
 //!     if let Some(payload) = rx.push(b) {
-//!         got = Some(link::decode::<ToDevice>(payload?)?);
+//!         // A ToDevice borrows the decoder's buffer (blob chunks); a frame is copied out.
+//!         if let ToDevice::Frame(f) = link::decode::<ToDevice>(payload?)? {
+//!             got = Some(f);
+//!         }
 //!     }
 //! }
 //! assert_eq!(got, Some(msg));
