@@ -1,9 +1,7 @@
 //! `sim-host replay` through every route: identical bytes, agreement with the library replay,
 //! and a stalled or dead peer ending in an error within the timeout, never a hang.
 //!
-//! The qemu route joins the comparison when qemu-system-arm is on PATH and the replay
-//! firmware is built (`WINDSWARM_QEMU_FIRMWARE`, default `firmware/target/...`, see
-//! `sim_host::hil::qemu`); with `WINDSWARM_REQUIRE_QEMU=1` (CI) their absence fails the test.
+//! The qemu route joins the comparison when it can run (`support/qemu.rs`).
 
 use sim_host::formats::flight_log::FlightLog;
 use sim_host::hil::{Onboard, frames_of_log, replay_in_process};
@@ -11,6 +9,10 @@ use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
+
+#[path = "support/qemu.rs"]
+mod qemu;
+use qemu::qemu_firmware;
 
 const SIM_HOST: &str = env!("CARGO_BIN_EXE_sim-host");
 const STANDIN: &str = env!("CARGO_BIN_EXE_windswarm-standin");
@@ -88,38 +90,6 @@ fn replay(log: &Path, out: &Path, via: &str, extra: &[&str]) -> Output {
     ];
     a.extend_from_slice(extra);
     run(&a)
-}
-
-/// The replay firmware ELF for the qemu route, if it and qemu-system-arm are there.
-fn qemu_firmware() -> Option<PathBuf> {
-    let fw = std::env::var_os("WINDSWARM_QEMU_FIRMWARE")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("..")
-                .join(sim_host::hil::qemu::DEFAULT_FIRMWARE)
-        });
-    let qemu = Command::new(sim_host::hil::qemu::QEMU)
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    let found = (qemu && fw.is_file()).then_some(fw.clone());
-    if found.is_none() {
-        assert!(
-            std::env::var("WINDSWARM_REQUIRE_QEMU").as_deref() != Ok("1"),
-            "WINDSWARM_REQUIRE_QEMU=1 but qemu-system-arm ({qemu}) or the replay firmware {} \
-             ({}) is missing; build it with `{}`",
-            fw.display(),
-            fw.is_file(),
-            sim_host::hil::qemu::BUILD_FIRMWARE
-        );
-        eprintln!(
-            "note: qemu route skipped (qemu-system-arm: {qemu}, firmware {}: {})",
-            fw.display(),
-            fw.is_file()
-        );
-    }
-    found
 }
 
 #[test]

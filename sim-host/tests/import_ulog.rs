@@ -1,11 +1,15 @@
 //! `sim-host import-ulog` on ULogs written here byte by byte (PX4's published format:
-//! header, flag bits, formats, subscriptions, data), then replayed like a simulated log.
+//! header, flag bits, formats, subscriptions, data), then replayed like a simulated log
+//! (through the qemu route too when it can run: `support/qemu.rs`).
 
 use estimator_core::{DragInversion, FeatureFrame, PhysicsParams};
 use sim_host::formats::flight_log::FlightLog;
 use sim_host::px4::{ImportAirframe, ImportError, import_ulog};
 use std::path::Path;
 use std::process::Command;
+
+#[path = "support/qemu.rs"]
+mod qemu;
 
 /// A minimal ULog writer (file format version 1).
 struct ULog {
@@ -270,8 +274,19 @@ fn an_imported_flight_replays_through_the_routes_with_identical_bytes() {
     let golden = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../estimator-core/tests/data/golden_default.bin");
     let mut outs = Vec::new();
-    for via in ["in-process", "pipe", "udp"] {
+    let firmware = qemu::qemu_firmware();
+    let mut routes = vec!["in-process", "pipe", "udp"];
+    if firmware.is_some() {
+        routes.push("qemu");
+    }
+    for via in routes {
         let out = dir.path().join(format!("e-{via}.csv"));
+        let fw = firmware.as_deref().map(s).unwrap_or_default();
+        let extra: &[&str] = if via == "qemu" {
+            &["--firmware", &fw]
+        } else {
+            &[]
+        };
         let o = Command::new(sim_host)
             .args([
                 "replay",
@@ -284,6 +299,7 @@ fn an_imported_flight_replays_through_the_routes_with_identical_bytes() {
                 "--via",
                 via,
             ])
+            .args(extra)
             .output()
             .unwrap();
         assert!(
@@ -294,7 +310,7 @@ fn an_imported_flight_replays_through_the_routes_with_identical_bytes() {
         outs.push(std::fs::read(&out).unwrap());
     }
     assert_eq!(String::from_utf8_lossy(&outs[0]).lines().count(), 201);
-    assert!(outs[1] == outs[0] && outs[2] == outs[0]);
+    assert!(outs[1..].iter().all(|o| *o == outs[0]));
     let bad = dir.path().join("bad.toml");
     std::fs::write(&bad, "max_thrust_n = -1\n").unwrap();
     let o = Command::new(sim_host)
