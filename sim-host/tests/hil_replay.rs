@@ -359,6 +359,16 @@ fn the_qemu_route_sends_the_blob_first_and_times_out_on_a_stall() {
     assert!(t.contains("peer stalled") && t.contains("frame 25"), "{t}");
     assert!(started.elapsed() < Duration::from_secs(20));
     assert!(!out.exists());
+    // A peer silent from the start stalls the blob transfer: an error, not a hang.
+    let bin = fake_qemu(dir.path(), "--stall-after 0");
+    let o = replay_with_path(&log, &out, &bin, &["--firmware", fw, "--timeout-ms", "300"]);
+    let t = text(&o);
+    assert!(!o.status.success());
+    assert!(
+        t.contains("peer stalled") && t.contains("while sending the weight blob (0 of 45388"),
+        "{t}"
+    );
+    assert!(!out.exists());
 }
 
 #[test]
