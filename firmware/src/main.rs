@@ -20,7 +20,8 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 use estimator_core::activation::Activation;
 use estimator_core::{
-    Arch, Blob, DefaultEstimator, DragInversion, EstimatorParams, FeatureFrame, N_FEATURES, Source,
+    Arch, Blob, DefaultEstimator, DragInversion, EstimatorParams, FeatureFrame, MAX_INPUTS,
+    N_FEATURES, Source,
 };
 
 #[repr(C, align(4))]
@@ -250,14 +251,28 @@ fn bench_blob(frames: &[FeatureFrame; L], n: usize) -> bool {
         return false;
     };
     let mut scratch = [0.0f32; BENCH_SCRATCH];
+    // Rows of the widest input: the frame, then a physics wind (read only by a hybrid model,
+    // whose cost is its network's; the residual's causal mean is a few adds).
+    let mut rows = [[0.0f32; MAX_INPUTS]; L];
+    for (row, f) in rows.iter_mut().zip(frames) {
+        for (r, v) in row
+            .iter_mut()
+            .zip(f.to_array().iter().chain(&[-3.0, 1.5, 0.1]))
+        {
+            *r = *v;
+        }
+    }
     let mut sink = 0.0f32;
+    let mut answered = true;
     for _ in 0..n {
-        if let Ok(w) = model.infer(black_box(frames).iter(), &mut scratch) {
-            sink += w.n;
+        match model.infer_rows(black_box(&rows).iter(), &mut scratch) {
+            Ok(w) => sink += w.n,
+            Err(_) => answered = false,
         }
     }
     black_box(sink);
-    true
+    // A blob the bench cannot run must not pass as a cheap one.
+    answered
 }
 
 /// The semihosting command line (SYS_GET_CMDLINE), or "" if none.
