@@ -246,14 +246,19 @@ fn link_seeds(dir: &Path, frames: &[[f32; FRAME_VALUES]], blob: &[u8]) -> Vec<(P
     use estimator_core::link::{
         self, BlobRefusal, EstimateMsg, FrameMsg, FromDevice, MAX_FRAME, ToDevice,
     };
-    fn stream<T: serde::Serialize>(msgs: &[T]) -> Vec<u8> {
-        let mut wire = [0u8; MAX_FRAME];
-        msgs.iter()
-            .flat_map(|m| {
-                let n = link::encode(m, &mut wire).unwrap();
-                wire[..n].to_vec()
-            })
-            .collect()
+    // A macro, not a generic fn: a `serde::Serialize` bound would need serde in every crate
+    // that includes this file (the C interface's tests too).
+    macro_rules! stream {
+        ($msgs:expr) => {{
+            let mut wire = [0u8; MAX_FRAME];
+            $msgs
+                .iter()
+                .flat_map(|m| {
+                    let n = link::encode(m, &mut wire).unwrap();
+                    wire[..n].to_vec()
+                })
+                .collect::<Vec<u8>>()
+        }};
     }
     let to_device: Vec<ToDevice<'_>> = (0..5u32)
         .map(|k| {
@@ -287,8 +292,8 @@ fn link_seeds(dir: &Path, frames: &[[f32; FRAME_VALUES]], blob: &[u8]) -> Vec<(P
         FromDevice::Estimate(estimate(1)),
     ];
     vec![
-        (dir.join("link_decode/frames.bin"), stream(&to_device)),
-        (dir.join("link_decode/blob_chunks.bin"), stream(&chunks)),
-        (dir.join("link_decode/answers.bin"), stream(&answers)),
+        (dir.join("link_decode/frames.bin"), stream!(to_device)),
+        (dir.join("link_decode/blob_chunks.bin"), stream!(chunks)),
+        (dir.join("link_decode/answers.bin"), stream!(answers)),
     ]
 }
