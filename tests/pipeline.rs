@@ -505,8 +505,11 @@ fn an_interrupted_run_leaves_only_complete_files() {
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
     std::thread::sleep(std::time::Duration::from_millis(500));
+    // SIGTERM, not SIGINT: a test runner started in the background by a non-interactive shell
+    // passes SIGINT on as ignored, and the run would then finish. Either signal ends the
+    // process at once (no handler is installed), which is what Ctrl-C does in a terminal.
     let kill = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args(["-TERM", &child.id().to_string()])
         .status()
         .expect("kill");
     assert!(kill.success());
