@@ -6,7 +6,7 @@ use std::path::Path;
 
 use pinn::eval::predict;
 use pinn::reconstruct::Reconstruction;
-use sim_host::atmosphere::{Atmosphere, SamplePoint, WindNed};
+use sim_host::atmosphere::Atmosphere;
 use sim_host::eval::replay::ReplayedSample;
 use sim_host::figure::{
     FieldImage, FieldPanel, LineChart, Series, write_field_panels, write_line_chart,
@@ -39,20 +39,9 @@ pub fn draw_all(
     Ok(files)
 }
 
-/// The true wind at `points` (north, east, height, t).
+/// The true wind at `points` (north, east, height, t): pinn's one sampler of the truth.
 fn truth_at(atmo: &Atmosphere, points: &[[f64; 4]]) -> Vec<[f64; 3]> {
-    let sp: Vec<SamplePoint> = points
-        .iter()
-        .map(|p| SamplePoint {
-            north: p[0],
-            east: p[1],
-            height: p[2],
-            t: p[3],
-        })
-        .collect();
-    let mut out = vec![WindNed::new(0.0, 0.0, 0.0); sp.len()];
-    atmo.sample_batch(&sp, &mut out);
-    out.iter().map(|w| w.to_array()).collect()
+    pinn::eval::truth_at(atmo, points).full
 }
 
 /// Cell centres of `n` cells over `[lo, hi]`.
