@@ -5,7 +5,9 @@
 //! The first byte picks the model: [`DEFAULT_MODEL`] the default architecture (about 1.3 M
 //! instructions per full-window push), anything else a small 2-layer model (h = 4, L = 6),
 //! so that most inputs cost microseconds and the fuzzer explores the window and flag logic
-//! instead of waiting on matrix products. The seeds carry both.
+//! instead of waiting on matrix products. The seeds carry both. A default-model input stops
+//! after [`DEFAULT_MODEL_FRAMES`] frames (a full window and a few inferences past it): longer
+//! ones added no new paths and ran at a few hundred inputs per second, which starved the rest.
 #![no_main]
 
 use estimator_core::blob::{encode, encoded_len};
@@ -21,6 +23,8 @@ const L: usize = A.window as usize;
 const S: usize = A.scratch_len();
 /// First input byte that selects the default model.
 const DEFAULT_MODEL: u8 = 0xd5;
+/// Frames a default-model input runs: the window plus eight full-window pushes.
+const DEFAULT_MODEL_FRAMES: usize = L + 8;
 const SMALL: Arch = Arch {
     hidden: 4,
     window: 6,
@@ -52,9 +56,10 @@ fuzz_target!(|input: &[u8]| {
     let blob = Blob::new_checked(blob_bytes(model == DEFAULT_MODEL)).unwrap();
     let mut est = WindEstimator::<L, S, LeF32<'_>>::new(blob.model(), &Default::default()).unwrap();
     let window = usize::from(blob.arch().window);
+    let max_frames = if model == DEFAULT_MODEL { DEFAULT_MODEL_FRAMES } else { usize::MAX };
     let (mut since_nan, mut since_out) = (usize::MAX, usize::MAX);
     // Each frame: 11 features, then the yaw.
-    for chunk in data.chunks_exact(4 * (N_FEATURES + 1)) {
+    for chunk in data.chunks_exact(4 * (N_FEATURES + 1)).take(max_frames) {
         let a: [f32; N_FEATURES + 1] = core::array::from_fn(|i| {
             f32::from_le_bytes(chunk[4 * i..4 * i + 4].try_into().unwrap())
         });
