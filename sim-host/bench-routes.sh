@@ -17,6 +17,9 @@ if command -v qemu-system-arm >/dev/null && [ -f "$QEMU_FIRMWARE" ]; then
 else
     echo "qemu route skipped: qemu-system-arm or $QEMU_FIRMWARE missing" >&2
 fi
+# With no arguments the drag inversion answers alone (the stand-in then gets no blob).
+replay_args=("$@")
+[ $# -eq 0 ] && replay_args=(--weights physics)
 OUT=$(mktemp -d)
 trap 'rm -rf "$OUT"' EXIT
 for via in "${ROUTES[@]}"; do
@@ -30,7 +33,7 @@ for via in "${ROUTES[@]}"; do
     fi
     [ "$via" = qemu ] && extra=(--firmware "$QEMU_FIRMWARE")
     for _ in 1 2; do
-        "$B/sim-host" replay --log "$LOG" --out "$OUT/$via.csv" --via "$via" "${extra[@]}" "$@" 2>&1 |
+        "$B/sim-host" replay --log "$LOG" --out "$OUT/$via.csv" --via "$via" "${extra[@]}" "${replay_args[@]}" 2>&1 |
             grep 'frames/s'
     done
     [ -n "$pid" ] && kill "$pid"

@@ -9,4 +9,3 @@ pub mod figures;
 pub mod pipeline;
 pub mod reconstruction;
 pub mod summary;
-pub mod weights;

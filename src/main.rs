@@ -4,9 +4,9 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 use sim_host::flight::options::FlightOptions;
+use sim_host::weights::WeightsChoice;
 use windswarm::pipeline::{PipelineConfig, run};
 use windswarm::reconstruction::PinnStageOptions;
-use windswarm::weights::WeightsChoice;
 
 #[derive(Parser)]
 #[command(

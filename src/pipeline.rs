@@ -29,7 +29,7 @@ use sim_host::output::write_atomic;
 use crate::figures;
 use crate::reconstruction::{PinnStageOptions, ReconTarget, reconstruct_estimates};
 use crate::summary::print_summary;
-use crate::weights::WeightsChoice;
+use sim_host::weights::WeightsChoice;
 
 /// What to run. Defaults are the README's main job.
 #[derive(Clone, Debug)]

@@ -9,9 +9,9 @@ use sim_host::atmosphere::read_truth;
 use sim_host::flight::options::FlightOptions;
 use sim_host::formats::estimates::{self, Estimates};
 use sim_host::formats::flight_log::FlightLog;
+use sim_host::weights::WeightsChoice;
 use windswarm::pipeline::{PipelineConfig, run};
 use windswarm::reconstruction::PinnStageOptions;
-use windswarm::weights::WeightsChoice;
 
 /// The paper's mission on a coarse truth export, the drag inversion alone, and a PINN stage of
 /// a few small steps: every stage runs, cheaply.

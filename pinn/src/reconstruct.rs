@@ -50,6 +50,9 @@ pub struct ReconstructOptions {
 pub struct ReconstructReport {
     /// Observation source.
     pub observations: String,
+    /// The estimator blob behind `core` observations (none: the drag inversion alone, or
+    /// `truth` observations).
+    pub weights: Option<PathBuf>,
     /// Observations trained on.
     pub n_observations: usize,
     /// Which truth the scores use.
@@ -169,6 +172,10 @@ pub fn reconstruct_on(
         .unwrap_or(LossTerms::default());
     let report = ReconstructReport {
         observations: o.observations.to_string(),
+        weights: match o.observations {
+            ObservationSource::Core => o.weights.clone(),
+            ObservationSource::Truth => None,
+        },
         n_observations: obs.len(),
         truth: truth.to_string(),
         scaling,

@@ -14,6 +14,7 @@ use pinn::study::summary::write_summary;
 use pinn::study::{Case, RunSpec, Shard, StudySpec, result_path, run_study};
 use pinn::training::TrainConfig;
 use sim_host::atmosphere::Regime;
+use sim_host::flight::sensors::NoiseMode;
 
 fn tiny() -> (StudySpec, RunSpec) {
     let spec = StudySpec {
@@ -32,6 +33,7 @@ fn tiny() -> (StudySpec, RunSpec) {
     .with_colloc_batch(128);
     let run = RunSpec {
         regime: Regime::Moderate,
+        noise: NoiseMode::None,
         reconstruct: ReconstructOptions {
             flight_log: PathBuf::new(),
             out: PathBuf::new(),
@@ -95,6 +97,18 @@ fn shards_skip_and_merge_agree_with_the_whole_study() {
         std::fs::metadata(&first).unwrap().modified().unwrap(),
         stamp
     );
+    // A rerun with settings the case names do not carry is refused, not skipped or overwritten.
+    let (_, mut noisy) = tiny();
+    noisy.noise = NoiseMode::Typical;
+    let e = format!(
+        "{:#}",
+        run_study(&whole, &cases, Shard::ALL, &noisy).unwrap_err()
+    );
+    assert!(
+        e.contains("other settings") && e.contains("noise none") && e.contains("typical"),
+        "{e}"
+    );
+    assert_eq!(std::fs::read(&first).unwrap(), before);
 
     // Two shards: disjoint, together every case.
     let (a, b) = (root.join("shard1"), root.join("shard2"));

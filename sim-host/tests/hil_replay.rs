@@ -447,3 +447,43 @@ fn the_firmware_under_qemu_checks_the_blob_itself() {
         .unwrap_err();
     assert!(e.to_string().contains("exceeds the firmware's"), "{e}");
 }
+
+#[test]
+fn without_weights_the_log_noise_picks_the_shipped_blob() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = mission(dir.path());
+    let out = dir.path().join("est.csv");
+    let base = [
+        "replay",
+        "--log",
+        log.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    // The log does not say its noise: the shipped default needs --noise, and nothing is written.
+    let o = run(&base);
+    assert!(!o.status.success());
+    let t = text(&o);
+    assert!(
+        t.contains("--noise none") && t.contains("--noise typical"),
+        "{t}"
+    );
+    assert!(!out.exists());
+    // --noise typical replays through weights/typical.bin; --weights physics needs no noise.
+    let shipped = sim_host::weights::shipped_weights(sim_host::flight::sensors::NoiseMode::Typical);
+    let o = run(&[&base[..], &["--noise", "typical"]].concat());
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains(&shipped.display().to_string()),
+        "{}",
+        text(&o)
+    );
+    let with_typical = std::fs::read(&out).unwrap();
+    let o = run(&[&base[..], &["--weights", shipped.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(std::fs::read(&out).unwrap(), with_typical);
+    let o = run(&[&base[..], &["--weights", "physics"]].concat());
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("drag inversion alone"), "{}", text(&o));
+    assert_ne!(std::fs::read(&out).unwrap(), with_typical);
+}

@@ -9,6 +9,7 @@ use sim_host::atmosphere::{Atmosphere, Domain, Regime, WindConfig};
 use sim_host::flight::mission::{
     Formation, FormationPreset, Mission, Pattern, Profile, UpDown, VehicleOverride,
 };
+use sim_host::flight::sensors::NoiseMode;
 use sim_host::flight::{FlightPlan, fly_to_csv};
 
 /// The horizontal extent of the paper's box, m: the swarm and the scored grid stay in it.
@@ -176,23 +177,37 @@ pub fn repeat_period_s(atmo: &Atmosphere, t_end: f64) -> f64 {
     g.length_north.min(g.length_east) / speed.max(1e-9)
 }
 
-/// Flies the case's mission through `atmo` into `log` (sensor-noise seed `seed`); the
-/// mission must stay inside `area`.
-pub fn fly(
-    preset: FormationPreset,
-    mission: MissionKind,
-    atmo: &Atmosphere,
-    area: &Domain,
-    seed: u64,
-    duration_s: Option<f64>,
-    log: &Path,
-) -> anyhow::Result<()> {
+/// What a case flies: the formation, its mission and the vehicles' sensors.
+#[derive(Clone, Copy, Debug)]
+pub struct CaseFlight {
+    /// The formation preset.
+    pub preset: FormationPreset,
+    /// The mission kind.
+    pub mission: MissionKind,
+    /// Sensor noise on the logged states.
+    pub noise: NoiseMode,
+    /// Seed of the sensor noise.
+    pub seed: u64,
+    /// Mission length override, s.
+    pub duration_s: Option<f64>,
+}
+
+/// Flies `f` through `atmo` into `log`; the mission must stay inside `area`.
+pub fn fly(f: &CaseFlight, atmo: &Atmosphere, area: &Domain, log: &Path) -> anyhow::Result<()> {
+    let CaseFlight {
+        preset,
+        mission,
+        noise,
+        seed,
+        duration_s,
+    } = *f;
     let formation = Formation::preset(preset);
     let mut m = mission.mission(formation.len());
     if let Some(d) = duration_s {
         m.duration_s = d;
     }
     let mut plan = FlightPlan::paper(formation);
+    plan.config.noise_mode = noise;
     plan.mission = m;
     plan.mission_source = format!("study mission {}", mission.name());
     // The mission is checked against the scored area; the flight against the whole domain.

@@ -13,12 +13,13 @@ use std::time::Instant;
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
 use sim_host::atmosphere::{Atmosphere, Regime};
+use sim_host::flight::sensors::NoiseMode;
 use sim_host::output::write_atomic;
 
 use crate::data::read_observations;
 use crate::eval::Metrics;
 use crate::reconstruct::{ReconstructOptions, reconstruct_on, truth_label};
-use case::{BoxKind, MissionKind, fly, preset_of_size, repeat_period_s};
+use case::{BoxKind, CaseFlight, MissionKind, fly, preset_of_size, repeat_period_s};
 
 /// One case of a study.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -129,6 +130,8 @@ impl StudySpec {
 pub struct RunSpec {
     /// The truth regime.
     pub regime: Regime,
+    /// Sensor noise on the vehicles' logged states.
+    pub noise: NoiseMode,
     /// Reconstruction options shared by every case (observation source, training, grids);
     /// the per-case paths and seeds are filled in per case.
     pub reconstruct: ReconstructOptions,
@@ -149,6 +152,13 @@ pub struct CaseResult {
     pub regime: String,
     /// Observation source.
     pub observations: String,
+    /// Sensor noise on the logged states (results from before this field: none).
+    #[serde(default)]
+    pub noise: NoiseMode,
+    /// The estimator behind `core` observations: a blob's file name and CRC, or `physics`
+    /// (empty in results from before this field).
+    #[serde(default)]
+    pub estimator: String,
     /// Observations trained on.
     pub n_observations: usize,
     /// Box length over the advection speed, s (how often the eddies come round again).
@@ -170,6 +180,15 @@ pub struct CaseResult {
 }
 
 impl CaseResult {
+    /// Whether this result was measured with `spec`'s settings (the ones a case name does not
+    /// carry), so a rerun may keep it.
+    pub fn matches(&self, spec: &RunSpec) -> anyhow::Result<bool> {
+        Ok(self.regime == spec.regime.to_string()
+            && self.noise == spec.noise
+            && self.observations == spec.reconstruct.observations.to_string()
+            && self.estimator == estimator_label(spec)?)
+    }
+
     /// Whether two results measured the same thing with the same outcome (wall times aside).
     pub fn same_measurement(&self, other: &Self) -> bool {
         let timeless = |r: &Self| Self {
@@ -180,6 +199,28 @@ impl CaseResult {
         };
         timeless(self) == timeless(other)
     }
+}
+
+/// What produced a study's `core` observations: the blob's file name and the CRC-32 of the
+/// whole file (what the HIL link reports for a loaded blob), `physics` for the drag inversion alone, or `truth` for the logged wind.
+pub fn estimator_label(spec: &RunSpec) -> anyhow::Result<String> {
+    let o = &spec.reconstruct;
+    if o.observations == crate::data::ObservationSource::Truth {
+        return Ok("truth".into());
+    }
+    let Some(p) = &o.weights else {
+        return Ok("physics".into());
+    };
+    let bytes = std::fs::read(p).with_context(|| format!("cannot read weights {}", p.display()))?;
+    estimator_core::Blob::new_checked(&bytes)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
+    let name = p
+        .file_name()
+        .map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into());
+    Ok(format!(
+        "{name} (crc32 {:08x})",
+        estimator_core::crc::crc32(&bytes)
+    ))
 }
 
 /// The result file of a case under `dir`.
@@ -203,15 +244,14 @@ pub fn run_case(dir: &Path, case: &Case, spec: &RunSpec) -> anyhow::Result<CaseR
     let area = case.box_kind.scored_area(&atmo);
     let log = case_dir.join("flight.csv");
     let preset = preset_of_size(case.vehicles).map_err(anyhow::Error::msg)?;
-    fly(
+    let flight = CaseFlight {
         preset,
-        case.mission,
-        &atmo,
-        &area,
-        case.seed,
-        spec.duration_s,
-        &log,
-    )?;
+        mission: case.mission,
+        noise: spec.noise,
+        seed: case.seed,
+        duration_s: spec.duration_s,
+    };
+    fly(&flight, &atmo, &area, &log)?;
     let flight_s = started.elapsed().as_secs_f64();
 
     let base = &spec.reconstruct;
@@ -239,6 +279,8 @@ pub fn run_case(dir: &Path, case: &Case, spec: &RunSpec) -> anyhow::Result<CaseR
         case: case.clone(),
         regime: spec.regime.to_string(),
         observations: o.observations.to_string(),
+        noise: spec.noise,
+        estimator: estimator_label(spec)?,
         n_observations: r.report.n_observations,
         repeat_period_s: repeat_period_s(&atmo, t_end),
         truth: format!(
@@ -268,8 +310,9 @@ pub fn run_case(dir: &Path, case: &Case, spec: &RunSpec) -> anyhow::Result<CaseR
     Ok(result)
 }
 
-/// Runs the shard's cases of `cases` into `dir`, skipping those whose result.json exists;
-/// returns (ran, skipped).
+/// Runs the shard's cases of `cases` into `dir`, skipping those whose result.json exists and
+/// was measured with the same settings (a result with other settings is an error, never
+/// silently kept or overwritten); returns (ran, skipped).
 pub fn run_study(
     dir: &Path,
     cases: &[Case],
@@ -279,7 +322,26 @@ pub fn run_study(
     let (mut ran, mut skipped) = (0, 0);
     let mine: Vec<&Case> = cases.iter().filter(|c| shard.takes(c.index)).collect();
     for (k, c) in mine.iter().enumerate() {
-        if result_path(dir, c).exists() {
+        let path = result_path(dir, c);
+        if path.exists() {
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
+            let done: CaseResult = serde_json::from_str(&text)
+                .with_context(|| format!("{}: not a case result", path.display()))?;
+            anyhow::ensure!(
+                done.matches(spec)?,
+                "{}: measured with other settings (regime {}, noise {}, observations {}, \
+                 estimator {}) than this run ({}, {}, {}, {}); use another --out",
+                path.display(),
+                done.regime,
+                done.noise,
+                done.observations,
+                done.estimator,
+                spec.regime,
+                spec.noise,
+                spec.reconstruct.observations,
+                estimator_label(spec)?
+            );
             skipped += 1;
             eprintln!(
                 "[{}/{}] {}: done before, skipped",

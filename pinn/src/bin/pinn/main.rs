@@ -13,6 +13,8 @@ use pinn::study::summary::write_summary;
 use pinn::study::{RunSpec, Shard, StudySpec, run_study};
 use pinn::training::TrainConfig;
 use sim_host::atmosphere::Regime;
+use sim_host::flight::sensors::NoiseMode;
+use sim_host::weights::{LogWeightsArgs, WeightsChoice};
 
 #[derive(Parser)]
 #[command(
@@ -50,9 +52,14 @@ struct StudyArgs {
     /// Output directory: <out>/<case>/result.json per case, summary.csv and summary.json.
     #[arg(long)]
     out: PathBuf,
-    /// Estimator weight blob for `--observations core` (physics estimator alone without).
+    /// Estimator weight blob for `--observations core` (as `trainer export` writes), or
+    /// `physics` for the drag inversion alone; default: the shipped blob for --noise.
     #[arg(long)]
-    weights: Option<PathBuf>,
+    weights: Option<WeightsChoice>,
+    /// Sensor noise the vehicles' logged states carry: none (the paper's exact states; the
+    /// shipped weights/default.bin) or typical (weights/typical.bin).
+    #[arg(long, default_value = "none")]
+    noise: NoiseMode,
     /// Run only cases with index % N == K - 1 (K/N, 1-based).
     #[arg(long, default_value = "1/1")]
     shard: Shard,
@@ -145,9 +152,9 @@ struct ReconstructArgs {
     /// Output NetCDF; <stem>.json (scores, scaling, config) and <stem>.loss.csv go beside it.
     #[arg(long)]
     out: PathBuf,
-    /// Estimator weight blob for `--observations core` (physics estimator alone without).
-    #[arg(long)]
-    weights: Option<PathBuf>,
+    /// Estimator weights for `--observations core` (ignored with `truth`).
+    #[command(flatten)]
+    weights: LogWeightsArgs,
     /// Truth file (truth.nc) whose stored configuration rebuilds the atmosphere.
     #[arg(long)]
     truth: Option<PathBuf>,
@@ -167,10 +174,15 @@ struct ReconstructArgs {
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Reconstruct(a) => {
+            // Truth observations run no estimator, so they need no weights (nor --noise).
+            let weights = match a.train.observations {
+                ObservationSource::Core => a.weights.resolve()?,
+                ObservationSource::Truth => None,
+            };
             let opts = ReconstructOptions {
                 flight_log: a.mission,
                 out: a.out,
-                weights: a.weights,
+                weights,
                 truth: a.truth,
                 regime: a.regime,
                 seed: a.seed,
@@ -204,12 +216,17 @@ fn study(a: StudyArgs) -> anyhow::Result<()> {
         missions: a.missions.clone(),
     };
     let cases = spec.cases().map_err(anyhow::Error::msg)?;
+    let weights = match a.train.observations {
+        ObservationSource::Core => a.weights.clone().unwrap_or_default().resolve(a.noise)?,
+        ObservationSource::Truth => None,
+    };
     let run = RunSpec {
         regime: a.regime,
+        noise: a.noise,
         reconstruct: ReconstructOptions {
             flight_log: PathBuf::new(),
             out: PathBuf::new(),
-            weights: a.weights.clone(),
+            weights,
             truth: None,
             regime: a.regime,
             seed: 0,

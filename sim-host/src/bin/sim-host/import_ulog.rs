@@ -41,5 +41,8 @@ pub fn run(args: ImportUlogArgs) -> anyhow::Result<()> {
         airframe.max_thrust_n
     );
     eprintln!("note: a real flight has no true wind: wind_n, wind_e, wind_d are written as 0");
+    eprintln!(
+        "note: a real flight's states are noisy: replay it with --noise typical (weights/typical.bin) or name --weights"
+    );
     Ok(())
 }

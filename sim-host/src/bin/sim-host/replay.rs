@@ -9,6 +9,7 @@ use sim_host::hil::{
     Onboard, PipePeer, Route, SerialPeer, StreamReplay, Transport, UdpPeer, frames_of_log,
     load_blob, replay_in_process, write_estimates,
 };
+use sim_host::weights::LogWeightsArgs;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -20,9 +21,8 @@ pub struct ReplayArgs {
     /// Output: one row per log row, `t,uas,est_n,est_e,est_d,status,phys_n,phys_e,phys_d`.
     #[arg(long)]
     out: PathBuf,
-    /// Weight blob; without it the drag inversion answers alone.
-    #[arg(long)]
-    weights: Option<PathBuf>,
+    #[command(flatten)]
+    weights: LogWeightsArgs,
     /// Carrier of the frames.
     #[arg(long, value_enum, default_value = "in-process")]
     via: Route,
@@ -51,9 +51,9 @@ fn standin(args: &ReplayArgs) -> anyhow::Result<PathBuf> {
     Ok(exe.with_file_name("windswarm-standin"))
 }
 
-fn standin_args(args: &ReplayArgs, mode: &str) -> Vec<String> {
+fn standin_args(weights: Option<&Path>, mode: &str) -> Vec<String> {
     let mut a = vec![mode.to_string()];
-    if let Some(w) = &args.weights {
+    if let Some(w) = weights {
         a.push("--weights".into());
         a.push(w.display().to_string());
     }
@@ -61,9 +61,10 @@ fn standin_args(args: &ReplayArgs, mode: &str) -> Vec<String> {
 }
 
 pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
+    let weights = args.weights.resolve()?;
     let log = FlightLog::read(&args.log)?;
     let frames = frames_of_log(&log, args.sample_period);
-    let blob = args.weights.as_deref().map(load_blob).transpose()?;
+    let blob = weights.as_deref().map(load_blob).transpose()?;
     let stream = StreamReplay {
         timeout: Duration::from_millis(args.timeout_ms),
         ..StreamReplay::default()
@@ -77,11 +78,11 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
         }
         Route::Pipe => over(&mut PipePeer::spawn(
             &standin(&args)?,
-            &standin_args(&args, "--stdio"),
+            &standin_args(weights.as_deref(), "--stdio"),
         )?)?,
         Route::Udp => over(&mut UdpPeer::spawn(
             &standin(&args)?,
-            &standin_args(&args, "--udp"),
+            &standin_args(weights.as_deref(), "--udp"),
             stream.timeout,
         )?)?,
         Route::Qemu => {
@@ -102,8 +103,13 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
     };
     let seconds = started.elapsed().as_secs_f64();
     write_estimates(&args.out, &frames, &estimates)?;
+    let estimator = weights
+        .as_deref()
+        .map_or("the drag inversion alone".into(), |p| {
+            format!("weights {}", p.display())
+        });
     eprintln!(
-        "replay via {}: {} frames in {:.3} s ({:.0} frames/s) -> {}",
+        "replay via {} ({estimator}): {} frames in {:.3} s ({:.0} frames/s) -> {}",
         args.via,
         estimates.len(),
         seconds,

@@ -1,0 +1,83 @@
+//! `pinn reconstruct` as a user runs it: the estimator it uses for `core` observations
+//! (named blob, physics, or the shipped blob for the stated `--noise`), and `truth`
+//! observations that need none.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use pinn::study::case::{BoxKind, CaseFlight, MissionKind, fly};
+use sim_host::atmosphere::{Atmosphere, Regime};
+use sim_host::flight::mission::FormationPreset;
+use sim_host::flight::sensors::NoiseMode;
+use sim_host::weights::shipped_weights;
+
+const PINN: &str = env!("CARGO_BIN_EXE_pinn");
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// Reconstructs the 60 s log (a few steps on a small network) with `extra` options.
+fn reconstruct(log: &Path, out: &Path, extra: &[&str]) -> Output {
+    Command::new(PINN)
+        .args(["reconstruct", "--mission", log.to_str().unwrap()])
+        .args(["--out", out.to_str().unwrap(), "--seed", "7", "--quiet"])
+        .args([
+            "--steps", "3", "--width", "8", "--depth", "1", "--batch", "128",
+        ])
+        .args(["--stride", "16", "--t-step", "30"])
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default() {
+    let dir = tempfile::tempdir().unwrap();
+    let atmo = Atmosphere::new(&BoxKind::Paper.wind(Regime::Moderate, 7)).unwrap();
+    let area = BoxKind::Paper.scored_area(&atmo);
+    let log = dir.path().join("flight.csv");
+    let flight = CaseFlight {
+        preset: FormationPreset::Cross5,
+        mission: MissionKind::Profile,
+        noise: NoiseMode::Typical,
+        seed: 7,
+        duration_s: Some(60.0),
+    };
+    fly(&flight, &atmo, &area, &log).unwrap();
+    let out = dir.path().join("recon.nc");
+    let report = || -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(out.with_extension("json")).unwrap()).unwrap()
+    };
+
+    let o = reconstruct(&log, &out, &[]);
+    assert!(!o.status.success());
+    let t = text(&o);
+    assert!(
+        t.contains("--noise none") && t.contains("--noise typical"),
+        "{t}"
+    );
+    assert!(
+        !out.exists(),
+        "nothing is written before the estimator is known"
+    );
+
+    let o = reconstruct(&log, &out, &["--noise", "typical"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let typical = shipped_weights(NoiseMode::Typical);
+    assert_eq!(report()["weights"], typical.display().to_string());
+    assert!(std::fs::read(&out).unwrap().starts_with(b"CDF"));
+
+    let o = reconstruct(&log, &out, &["--weights", "physics"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(report()["weights"].is_null());
+
+    let o = reconstruct(&log, &out, &["--observations", "truth"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(report()["observations"], "truth");
+    assert!(report()["weights"].is_null());
+}
