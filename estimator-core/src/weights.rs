@@ -2,6 +2,9 @@
 //!
 //! Both storages run the same summation order, so borrowed and copied models give the same bits.
 
+#[cfg(target_arch = "x86_64")]
+mod sse;
+
 /// A contiguous run of f32 weights, however stored. Cheap to copy (a slice).
 pub trait WeightSlice: Copy {
     /// Number of f32 values.
@@ -21,6 +24,9 @@ pub trait WeightSlice: Copy {
     fn rows(self, cols: usize) -> impl Iterator<Item = Self>;
     /// The values in order.
     fn values(self) -> impl Iterator<Item = f32>;
+    /// The values as little-endian bytes (x86_64 is little-endian), for the SSE kernel.
+    #[cfg(target_arch = "x86_64")]
+    fn le_bytes(&self) -> &[u8];
 }
 
 /// f32 values stored as little-endian bytes at any alignment (a blob borrowed in place).
@@ -43,20 +49,12 @@ impl<'a> LeF32<'a> {
 /// One block of 4 weights, however stored (16 bytes, little-endian f32 lanes).
 trait Lanes: Copy {
     fn lane(&self, k: usize) -> f32;
-    /// Address of the 16 bytes (for unaligned SIMD loads on x86_64).
-    #[cfg(target_arch = "x86_64")]
-    fn as_f32_ptr(&self) -> *const f32;
 }
 
 impl Lanes for [f32; 4] {
     #[inline(always)]
     fn lane(&self, k: usize) -> f32 {
         self.get(k).copied().unwrap_or(0.0)
-    }
-    #[cfg(target_arch = "x86_64")]
-    #[inline(always)]
-    fn as_f32_ptr(&self) -> *const f32 {
-        self.as_ptr()
     }
 }
 
@@ -67,11 +65,6 @@ impl Lanes for [u8; 16] {
             Some(&[a, b, c, d]) => f32::from_le_bytes([a, b, c, d]),
             _ => 0.0,
         }
-    }
-    #[cfg(target_arch = "x86_64")]
-    #[inline(always)]
-    fn as_f32_ptr(&self) -> *const f32 {
-        self.as_ptr().cast()
     }
 }
 
@@ -128,7 +121,6 @@ fn dot4_blocks<B: Lanes, T: Iterator<Item = f32>>(rows: [(&[B], T); 4], x: &[f32
 }
 
 /// Per-row lane sums over the whole blocks: `acc[r][k] += w_r[i][k] * x[i][k]` in order of i.
-#[cfg(not(target_arch = "x86_64"))]
 #[inline(always)]
 fn block_sums<B: Lanes>(w: [&[B]; 4], xb: &[[f32; 4]]) -> [[f32; 4]; 4] {
     let [b0, b1, b2, b3] = w;
@@ -139,37 +131,6 @@ fn block_sums<B: Lanes>(w: [&[B]; 4], xb: &[[f32; 4]]) -> [[f32; 4]; 4] {
         mac4(a1, w1, xv);
         mac4(a2, w2, xv);
         mac4(a3, w3, xv);
-    }
-    acc
-}
-
-/// The same sums with one SSE register per row: `mulps`/`addps` are the lane-wise IEEE
-/// single-precision operations of the scalar version (no FMA, round to nearest), so the bits
-/// are those of every other target. (The compiler's own vectoriser transposed across rows.)
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-fn block_sums<B: Lanes>(w: [&[B]; 4], xb: &[[f32; 4]]) -> [[f32; 4]; 4] {
-    use core::arch::x86_64::{
-        __m128, _mm_add_ps, _mm_loadu_ps, _mm_mul_ps, _mm_setzero_ps, _mm_storeu_ps,
-    };
-    let [b0, b1, b2, b3] = w;
-    // SAFETY: SSE is part of the x86_64 baseline.
-    let mut a: [__m128; 4] = [unsafe { _mm_setzero_ps() }; 4];
-    for ((((xv, w0), w1), w2), w3) in xb.iter().zip(b0).zip(b1).zip(b2).zip(b3) {
-        // SAFETY: every pointer addresses 16 readable bytes (a `[f32; 4]` or `[u8; 16]`
-        // borrowed for the call); `loadu` has no alignment requirement.
-        unsafe {
-            let x = _mm_loadu_ps(xv.as_ptr());
-            a[0] = _mm_add_ps(a[0], _mm_mul_ps(_mm_loadu_ps(w0.as_f32_ptr()), x));
-            a[1] = _mm_add_ps(a[1], _mm_mul_ps(_mm_loadu_ps(w1.as_f32_ptr()), x));
-            a[2] = _mm_add_ps(a[2], _mm_mul_ps(_mm_loadu_ps(w2.as_f32_ptr()), x));
-            a[3] = _mm_add_ps(a[3], _mm_mul_ps(_mm_loadu_ps(w3.as_f32_ptr()), x));
-        }
-    }
-    let mut acc = [[0.0f32; 4]; 4];
-    for (out, v) in acc.iter_mut().zip(a) {
-        // SAFETY: `out` is 16 writable bytes; `storeu` has no alignment requirement.
-        unsafe { _mm_storeu_ps(out.as_mut_ptr(), v) };
     }
     acc
 }
@@ -216,6 +177,11 @@ impl WeightSlice for LeF32<'_> {
     fn values(self) -> impl Iterator<Item = f32> {
         le_values(self.0)
     }
+    #[cfg(target_arch = "x86_64")]
+    #[inline]
+    fn le_bytes(&self) -> &[u8] {
+        self.0
+    }
 }
 
 impl WeightSlice for &[f32] {
@@ -244,6 +210,14 @@ impl WeightSlice for &[f32] {
     fn values(self) -> impl Iterator<Item = f32> {
         self.iter().copied()
     }
+    #[cfg(target_arch = "x86_64")]
+    #[inline]
+    fn le_bytes(&self) -> &[u8] {
+        // SAFETY: the bytes of a borrowed `[f32]` (no padding, every byte initialised), read
+        // as `u8` (alignment 1) for the same lifetime. (bytemuck's `cast_slice` is not
+        // inlined here: an extra call per matrix.)
+        unsafe { core::slice::from_raw_parts(self.as_ptr().cast::<u8>(), size_of_val(*self)) }
+    }
 }
 
 /// Dot product over the common length: four interleaved partial sums (lane `k` takes
@@ -263,13 +237,37 @@ pub fn dot_f32(w: &[f32], x: &[f32]) -> f32 {
 /// time. Not inlined: one call per matrix keeps the kernel's setup out of the callers.
 #[inline(never)]
 pub(crate) fn affine<W: WeightSlice>(w: W, b: W, x: &[f32], out: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    let (w, b, out) = sse_groups(sse::Apply::Store, w, b, x, out);
     rows_apply(w, b, x, out, |o, v| *o = v);
 }
 
 /// `out[r] = out[r] + (dot(w_r, x) + b[r])`: burn adds the hidden transform to the input one.
 #[inline(never)]
 pub(crate) fn affine_add<W: WeightSlice>(w: W, b: W, x: &[f32], out: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    let (w, b, out) = sse_groups(sse::Apply::Add, w, b, x, out);
     rows_apply(w, b, x, out, |o, v| *o += v);
+}
+
+/// Runs the SSE kernel over the whole groups of 4 rows; the rest (fewer than 4 rows, or rows
+/// the storage does not fully cover) is left to the portable code, in the same order.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn sse_groups<'o, W: WeightSlice>(
+    apply: sse::Apply,
+    w: W,
+    b: W,
+    x: &[f32],
+    out: &'o mut [f32],
+) -> (W, W, &'o mut [f32]) {
+    let done = sse::affine_groups(apply, w.le_bytes(), b.le_bytes(), x, out);
+    let rest = |v: W, at: usize| v.split_at(at).map_or(v, |(_, r)| r);
+    (
+        rest(w, done * x.len()),
+        rest(b, done),
+        out.get_mut(done..).unwrap_or(&mut []),
+    )
 }
 
 #[inline(always)]
