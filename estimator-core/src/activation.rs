@@ -38,11 +38,30 @@ impl Activation {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
+mod sse;
+
 /// Static activation pair, so the LSTM cell loop is monomorphised per implementation.
 pub(crate) trait ActivationFns {
     fn sigmoid(x: f32) -> f32;
     fn tanh(x: f32) -> f32;
+    /// Four sigmoids, lane by lane the bits of [`ActivationFns::sigmoid`].
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn sigmoid4(x: Lanes4) -> Lanes4 {
+        sse::per_lane(x, Self::sigmoid)
+    }
+    /// Four tanhs, lane by lane the bits of [`ActivationFns::tanh`].
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn tanh4(x: Lanes4) -> Lanes4 {
+        sse::per_lane(x, Self::tanh)
+    }
 }
+
+/// Four f32 lanes in one SSE register.
+#[cfg(target_arch = "x86_64")]
+pub(crate) type Lanes4 = core::arch::x86_64::__m128;
 
 /// [`Activation::Libm`].
 pub(crate) struct LibmAct;
@@ -64,15 +83,29 @@ pub(crate) struct FastAct;
 impl ActivationFns for FastAct {
     #[inline]
     fn sigmoid(x: f32) -> f32 {
-        let e = exp_clamped(-clamp_keep_nan(x, 30.0));
+        let e = exp_clamped(-clamp_keep_nan(x, SIGMOID_LIMIT));
         1.0 / (1.0 + e)
     }
     #[inline]
     fn tanh(x: f32) -> f32 {
-        let e = exp_clamped(2.0 * clamp_keep_nan(x, 15.0));
+        let e = exp_clamped(2.0 * clamp_keep_nan(x, TANH_LIMIT));
         1.0 - 2.0 / (1.0 + e)
     }
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn sigmoid4(x: Lanes4) -> Lanes4 {
+        sse::sigmoid4(x)
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn tanh4(x: Lanes4) -> Lanes4 {
+        sse::tanh4(x)
+    }
 }
+
+/// Where sigmoid and tanh are clamped (the exact functions are within 1e-13 of their limits).
+const SIGMOID_LIMIT: f32 = 30.0;
+const TANH_LIMIT: f32 = 15.0;
 
 /// Clamps to [-limit, limit]; NaN stays NaN (both comparisons are false).
 #[inline]
@@ -93,16 +126,25 @@ const LN2_LO: f32 = 1.428_606_8e-6;
 /// Adding and subtracting 1.5 * 2^23 rounds to the nearest integer (ties to even).
 const ROUND_MAGIC: f32 = 12_582_912.0;
 
+/// The degree-6 Taylor coefficients of e^r, 1 / j!, rounded to f32.
+const EXP_TAYLOR: [f32; 7] = [
+    1.0,
+    1.0,
+    1.0 / 2.0,
+    1.0 / 6.0,
+    1.0 / 24.0,
+    1.0 / 120.0,
+    1.0 / 720.0,
+];
+
 /// e^x for x in [-30, 30] (or NaN), see the module docs.
 #[inline]
 pub(crate) fn exp_clamped(x: f32) -> f32 {
     let shifted = x * LOG2_E + ROUND_MAGIC;
     let k = shifted - ROUND_MAGIC;
     let r = (x - k * LN2_HI) - k * LN2_LO;
-    let p = 1.0
-        + r * (1.0
-            + r * (1.0 / 2.0
-                + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0))))));
+    let [c0, c1, c2, c3, c4, c5, c6] = EXP_TAYLOR;
+    let p = c0 + r * (c1 + r * (c2 + r * (c3 + r * (c4 + r * (c5 + r * c6)))));
     // The callers clamp x to [-30, 30], so |k| <= 44 and the biased exponent is in 83..=171
     // (a normal number); a NaN x gives some scale, and the product stays NaN through `p`.
     // k as an integer from the low mantissa bits of `shifted` (it has the exponent of

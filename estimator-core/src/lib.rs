@@ -41,6 +41,7 @@ pub mod activation;
 pub mod airframe;
 pub mod arch;
 pub mod blob;
+mod cell;
 pub mod crc;
 pub mod error;
 pub mod estimator;

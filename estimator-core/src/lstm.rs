@@ -10,6 +10,7 @@
 
 use crate::activation::{Activation, ActivationFns, FastAct, LibmAct};
 use crate::arch::Arch;
+use crate::cell;
 use crate::error::InferError;
 use crate::frame::{FeatureFrame, WindNed};
 use crate::meta::{FeatureSet, ModelMeta};
@@ -311,15 +312,7 @@ fn run_direction<A: ActivationFns, W: WeightSlice>(
         } else {
             affine_add(wts.w_hh, wts.b_hh, state.h_prev, state.gates);
         }
-        let (gi, rest) = state.gates.split_at(h.min(state.gates.len()));
-        let (gf, rest) = rest.split_at(h.min(rest.len()));
-        let (go, gc) = rest.split_at(h.min(rest.len()));
-        let cells = state.c.iter_mut().zip(state.h_new.iter_mut());
-        for ((((i, f), o), g), (c, hn)) in gi.iter().zip(gf).zip(go).zip(gc).zip(cells) {
-            let (i, f, o, g) = (A::sigmoid(*i), A::sigmoid(*f), A::sigmoid(*o), A::tanh(*g));
-            *c = f * *c + i * g;
-            *hn = o * A::tanh(*c);
-        }
+        cell::update::<A>(state.gates, state.c, state.h_new);
         core::mem::swap(&mut state.h_prev, &mut state.h_new);
         if let Some((buf, offset)) = out.as_mut() {
             let row = buf.get_mut(t * 2 * h..(t + 1) * 2 * h).unwrap_or(&mut []);
