@@ -347,4 +347,99 @@ mod tests {
         affine_add(w, b, &[1.0, 0.0], &mut out);
         assert_eq!(out, [5.0, 9.0]);
     }
+
+    /// Seeded values with many exact zeros of both signs (products and sums that are zero),
+    /// a few cancelling pairs, and ordinary magnitudes.
+    fn mixed_values(seed: u64, n: usize) -> Vec<f32> {
+        let mut state = seed;
+        (0..n)
+            .map(|_| {
+                // SplitMix64.
+                state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+                let mut z = state;
+                z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+                z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+                z ^= z >> 31;
+                let u = (z >> 11) as f32 / (1u64 << 53) as f32;
+                match z % 8 {
+                    0 => 0.0,
+                    1 => -0.0,
+                    2 => 1.0,
+                    3 => -1.0,
+                    _ => 8.0 * u - 4.0,
+                }
+            })
+            .collect()
+    }
+
+    /// The x86_64 SSE kernel and the portable row loop give the same bits for every row
+    /// length 0..=40 (every block count and tail length, the unrolled and counted loops), row
+    /// counts that leave 0..=3 rows to the portable remainder, both storages (bytes at an odd
+    /// offset), both the storing and the accumulating form; including all-`-0.0` weights and
+    /// biases, where only the order's handling of the sign of zero decides the bits.
+    #[test]
+    fn kernel_matches_the_portable_order_bitwise() {
+        for n in 0..=40usize {
+            for rows in [0usize, 1, 3, 4, 5, 8, 11, 16] {
+                for case in 0..4u64 {
+                    let seed = case * 1000 + (n * 17 + rows) as u64;
+                    // Cases 2 and 3: every weight and bias -0.0; in case 3 every x positive,
+                    // so every product is -0.0.
+                    let (w, b) = if case >= 2 {
+                        (vec![-0.0f32; rows * n], vec![-0.0f32; rows])
+                    } else {
+                        (mixed_values(seed, rows * n), mixed_values(seed ^ 7, rows))
+                    };
+                    let x = if case == 3 {
+                        vec![1.5f32; n]
+                    } else {
+                        mixed_values(seed ^ 99, n)
+                    };
+                    let start = mixed_values(seed ^ 5, rows);
+                    let mut wbytes = vec![0u8];
+                    let mut bbytes = vec![0u8, 0, 0];
+                    w.iter()
+                        .for_each(|v| wbytes.extend_from_slice(&v.to_le_bytes()));
+                    b.iter()
+                        .for_each(|v| bbytes.extend_from_slice(&v.to_le_bytes()));
+                    let (lw, lb) = (LeF32::new(&wbytes[1..]), LeF32::new(&bbytes[3..]));
+                    let mut want = start.clone();
+                    rows_apply(&w[..], &b[..], &x, &mut want[..], |o, v| *o = v);
+                    let mut want_add = start.clone();
+                    rows_apply(&w[..], &b[..], &x, &mut want_add[..], |o, v| *o += v);
+                    let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+                    for (label, got) in [
+                        ("f32 store", {
+                            let mut o = start.clone();
+                            affine(&w[..], &b[..], &x, &mut o);
+                            (o, false)
+                        }),
+                        ("bytes store", {
+                            let mut o = start.clone();
+                            affine(lw, lb, &x, &mut o);
+                            (o, false)
+                        }),
+                        ("f32 add", {
+                            let mut o = start.clone();
+                            affine_add(&w[..], &b[..], &x, &mut o);
+                            (o, true)
+                        }),
+                        ("bytes add", {
+                            let mut o = start.clone();
+                            affine_add(lw, lb, &x, &mut o);
+                            (o, true)
+                        }),
+                    ] {
+                        let (got, add) = got;
+                        let want = if add { &want_add } else { &want };
+                        assert_eq!(
+                            bits(&got),
+                            bits(want),
+                            "{label}: n {n}, rows {rows}, case {case}"
+                        );
+                    }
+                }
+            }
+        }
+    }
 }

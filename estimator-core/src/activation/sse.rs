@@ -5,8 +5,8 @@
 use super::{EXP_TAYLOR, LN2_HI, LN2_LO, LOG2_E, Lanes4, ROUND_MAGIC, SIGMOID_LIMIT, TANH_LIMIT};
 use core::arch::x86_64::{
     _mm_add_epi32, _mm_add_ps, _mm_castps_si128, _mm_castsi128_ps, _mm_div_ps, _mm_loadu_ps,
-    _mm_max_ps, _mm_min_ps, _mm_mul_ps, _mm_set1_epi32, _mm_set1_ps, _mm_slli_epi32,
-    _mm_storeu_ps, _mm_sub_epi32, _mm_sub_ps, _mm_xor_ps,
+    _mm_max_ps, _mm_min_ps, _mm_mul_ps, _mm_set1_epi32, _mm_set1_ps, _mm_slli_epi32, _mm_storeu_ps,
+    _mm_sub_epi32, _mm_sub_ps, _mm_xor_ps,
 };
 
 /// `f` on each lane (the implementations without an SSE form).
@@ -51,7 +51,10 @@ fn exp_clamped4(x: Lanes4) -> Lanes4 {
         }
         p = _mm_add_ps(c(c0), p);
         let bits = _mm_add_epi32(
-            _mm_sub_epi32(_mm_castps_si128(shifted), _mm_set1_epi32(ROUND_MAGIC.to_bits() as i32)),
+            _mm_sub_epi32(
+                _mm_castps_si128(shifted),
+                _mm_set1_epi32(ROUND_MAGIC.to_bits() as i32),
+            ),
             _mm_set1_epi32(127),
         );
         _mm_mul_ps(p, _mm_castsi128_ps(_mm_slli_epi32::<23>(bits)))
@@ -104,7 +107,8 @@ mod tests {
             for k in 0..4 {
                 let (x, ws, wt) = (q[k], FastAct::sigmoid(q[k]), FastAct::tanh(q[k]));
                 // NaN payloads may differ with operand order; NaN must stay NaN.
-                let same = |a: f32, b: f32| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+                let same =
+                    |a: f32, b: f32| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
                 assert!(same(s[k], ws), "sigmoid({x:e}) [{:#x}]", x.to_bits());
                 assert!(same(t[k], wt), "tanh({x:e}) [{:#x}]", x.to_bits());
             }

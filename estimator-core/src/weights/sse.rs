@@ -31,14 +31,14 @@ pub(super) fn affine_groups(apply: Apply, w: &[u8], b: &[u8], x: &[f32], out: &m
     let groups = (out.len() / 4).min(b.len() / 16).min(by_w);
     // One monomorphised loop per tail length, so each keeps only the tail columns it uses.
     match (apply, n % 4) {
-        (Apply::Store, 0) => groups_n::<false, 0>(groups, w, b, x, out),
-        (Apply::Store, 1) => groups_n::<false, 1>(groups, w, b, x, out),
-        (Apply::Store, 2) => groups_n::<false, 2>(groups, w, b, x, out),
-        (Apply::Store, _) => groups_n::<false, 3>(groups, w, b, x, out),
-        (Apply::Add, 0) => groups_n::<true, 0>(groups, w, b, x, out),
-        (Apply::Add, 1) => groups_n::<true, 1>(groups, w, b, x, out),
-        (Apply::Add, 2) => groups_n::<true, 2>(groups, w, b, x, out),
-        (Apply::Add, _) => groups_n::<true, 3>(groups, w, b, x, out),
+        (Apply::Store, 0) => quads::<false, 0>(groups, w, b, x, out),
+        (Apply::Store, 1) => quads::<false, 1>(groups, w, b, x, out),
+        (Apply::Store, 2) => quads::<false, 2>(groups, w, b, x, out),
+        (Apply::Store, _) => quads::<false, 3>(groups, w, b, x, out),
+        (Apply::Add, 0) => quads::<true, 0>(groups, w, b, x, out),
+        (Apply::Add, 1) => quads::<true, 1>(groups, w, b, x, out),
+        (Apply::Add, 2) => quads::<true, 2>(groups, w, b, x, out),
+        (Apply::Add, _) => quads::<true, 3>(groups, w, b, x, out),
     }
     4 * groups
 }
@@ -62,28 +62,58 @@ fn transpose(r: [__m128; 4]) -> [__m128; 4] {
     }
 }
 
-/// The group loop for row length `n` with `n % 4 == REM`; `groups` is within every bound.
+/// Dispatches on the number of whole blocks of 4 per row: rows of up to 8 blocks (32 values)
+/// run a loop with the blocks unrolled and `x` held in registers across the rows (short rows
+/// are where per-block loop overhead costs most); longer rows run the counted block loop.
 #[inline(always)]
-fn groups_n<const ADD: bool, const REM: usize>(
+fn quads<const ADD: bool, const REM: usize>(
     groups: usize,
     w: &[u8],
     b: &[u8],
     x: &[f32],
     out: &mut [f32],
 ) {
+    let k = (groups, w, b, x, out);
+    match x.len() / 4 {
+        1 => rows::<ADD, REM, 1>(k),
+        2 => rows::<ADD, REM, 2>(k),
+        3 => rows::<ADD, REM, 3>(k),
+        4 => rows::<ADD, REM, 4>(k),
+        5 => rows::<ADD, REM, 5>(k),
+        6 => rows::<ADD, REM, 6>(k),
+        7 => rows::<ADD, REM, 7>(k),
+        8 => rows::<ADD, REM, 8>(k),
+        _ => rows::<ADD, REM, 0>(k),
+    }
+}
+
+/// The rows `0..4 groups`, for row length `n = x.len()` with `n % 4 == REM` and `n / 4 == NB`
+/// whole blocks (`NB == 0`: any number, counted at run time); `groups` is within every bound
+/// (`affine_groups`).
+///
+/// The lane accumulators start from the first block's products rather than from `0 + p`:
+/// that differs only in the sign of a zero partial sum, and every row then adds the tail,
+/// which starts as `+0.0` and so is never `-0.0`, turning a `-0.0` sum into `+0.0` exactly as
+/// `+0.0` would. The result has the bits of the portable order (tested).
+#[inline(always)]
+fn rows<const ADD: bool, const REM: usize, const NB: usize>(
+    (groups, w, b, x, out): (usize, &[u8], &[u8], &[f32], &mut [f32]),
+) {
     let n = x.len();
-    let nb = n / 4;
+    let nb = if NB > 0 { NB } else { n / 4 };
+    let xp = x.as_ptr();
     let wp = w.as_ptr().cast::<f32>();
     let bp = b.as_ptr().cast::<f32>();
-    let xp = x.as_ptr();
     let op = out.as_mut_ptr();
-    // SAFETY: every read is below `4 * groups * n` values of `w`, `4 * groups` of `b` and `n`
-    // of `x`, every write below `4 * groups` of `out` (`affine_groups` bounds `groups` by all
-    // four lengths); `loadu`/`storeu` and `read_unaligned` need no alignment, and `x`/`out`
-    // are f32 slices, so their pointers are aligned for the scalar reads.
+    // SAFETY: the reads are below `4 groups n` values of `w`, `4 groups` of `b` and `n` of
+    // `x`, the writes below `4 groups` of `out` (the bounds of `affine_groups`); `loadu`,
+    // `storeu` and `read_unaligned` need no alignment, and `x` is an f32 slice, aligned for
+    // its reads.
     unsafe {
-        // The tail columns' x values, broadcast once per matrix.
-        let xt: [__m128; 4] = core::array::from_fn(|k| {
+        // x in registers for the unrolled loops (unused when NB == 0).
+        let xb: [__m128; NB] = core::array::from_fn(|i| _mm_loadu_ps(xp.add(4 * i)));
+        // The tail columns' x values, broadcast.
+        let xt: [__m128; 3] = core::array::from_fn(|k| {
             if k < REM {
                 _mm_set1_ps(*xp.add(4 * nb + k))
             } else {
@@ -92,12 +122,24 @@ fn groups_n<const ADD: bool, const REM: usize>(
         });
         for g in 0..groups {
             let p = wp.add(4 * n * g);
-            let rows = [p, p.add(n), p.add(2 * n), p.add(3 * n)];
+            let rq = [p, p.add(n), p.add(2 * n), p.add(3 * n)];
             let mut acc = [_mm_setzero_ps(); 4];
-            for i in 0..nb {
-                let xv = _mm_loadu_ps(xp.add(4 * i));
-                for (a, r) in acc.iter_mut().zip(rows) {
-                    *a = _mm_add_ps(*a, _mm_mul_ps(_mm_loadu_ps(r.add(4 * i)), xv));
+            if NB > 0 {
+                let x0 = xb.first().copied().unwrap_or(_mm_setzero_ps());
+                acc = rq.map(|r| _mm_mul_ps(_mm_loadu_ps(r), x0));
+                for (i, xv) in xb.iter().enumerate().skip(1) {
+                    for (a, r) in acc.iter_mut().zip(rq) {
+                        *a = _mm_add_ps(*a, _mm_mul_ps(_mm_loadu_ps(r.add(4 * i)), *xv));
+                    }
+                }
+            } else if nb > 0 {
+                let x0 = _mm_loadu_ps(xp);
+                acc = rq.map(|r| _mm_mul_ps(_mm_loadu_ps(r), x0));
+                for i in 1..nb {
+                    let xv = _mm_loadu_ps(xp.add(4 * i));
+                    for (a, r) in acc.iter_mut().zip(rq) {
+                        *a = _mm_add_ps(*a, _mm_mul_ps(_mm_loadu_ps(r.add(4 * i)), xv));
+                    }
                 }
             }
             let [c0, c1, c2, c3] = transpose(acc);
@@ -105,13 +147,13 @@ fn groups_n<const ADD: bool, const REM: usize>(
             let mut tail = _mm_setzero_ps();
             if REM > 0 && nb > 0 {
                 // The last 4 values of each row, transposed: column 4 - REM + k is tail value k.
-                let cols = transpose(rows.map(|r| _mm_loadu_ps(r.add(n - 4))));
+                let cols = transpose(rq.map(|r| _mm_loadu_ps(r.add(n - 4))));
                 for (c, xk) in cols.iter().skip(4 - REM).zip(xt) {
                     tail = _mm_add_ps(tail, _mm_mul_ps(*c, xk));
                 }
             } else {
                 for (k, xk) in xt.iter().enumerate().take(REM) {
-                    let [a, b, c, d] = rows.map(|r| r.add(4 * nb + k).read_unaligned());
+                    let [a, b, c, d] = rq.map(|r| r.add(4 * nb + k).read_unaligned());
                     tail = _mm_add_ps(tail, _mm_mul_ps(_mm_setr_ps(a, b, c, d), *xk));
                 }
             }
