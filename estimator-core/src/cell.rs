@@ -12,17 +12,13 @@ use crate::activation::ActivationFns;
 /// cell gates' pre-activations, `h` each), `h = c.len()`.
 #[inline(always)]
 pub(crate) fn update<A: ActivationFns>(gates: &[f32], c: &mut [f32], h_new: &mut [f32]) {
-    let h = c.len().min(h_new.len());
+    let h = c.len();
     let (gi, rest) = gates.split_at(h.min(gates.len()));
     let (gf, rest) = rest.split_at(h.min(rest.len()));
     let (go, gc) = rest.split_at(h.min(rest.len()));
     #[cfg(target_arch = "x86_64")]
-    let done = sse_units::<A>([gi, gf, go, gc], c, h_new);
-    #[cfg(not(target_arch = "x86_64"))]
-    let done = 0;
-    let gates = [gi, gf, go, gc].map(|g| g.get(done..).unwrap_or(&[]));
-    let [gi, gf, go, gc] = gates;
-    let cells = c.iter_mut().zip(h_new.iter_mut()).skip(done);
+    let ([gi, gf, go, gc], c, h_new) = sse_units::<A>([gi, gf, go, gc], c, h_new);
+    let cells = c.iter_mut().zip(h_new.iter_mut());
     for ((((i, f), o), g), (c, hn)) in gi.iter().zip(gf).zip(go).zip(gc).zip(cells) {
         let (i, f, o, g) = (A::sigmoid(*i), A::sigmoid(*f), A::sigmoid(*o), A::tanh(*g));
         *c = f * *c + i * g;
@@ -30,10 +26,19 @@ pub(crate) fn update<A: ActivationFns>(gates: &[f32], c: &mut [f32], h_new: &mut
     }
 }
 
-/// The first `4 * (n / 4)` units in SSE, `n` the shortest of the six runs; returns that count.
+/// The states of one step's units.
+#[cfg(target_arch = "x86_64")]
+type Units<'g, 'c> = ([&'g [f32]; 4], &'c mut [f32], &'c mut [f32]);
+
+/// The first `4 * (n / 4)` units in SSE, `n` the shortest of the six runs; returns the rest
+/// for the portable loop.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn sse_units<A: ActivationFns>(gates: [&[f32]; 4], c: &mut [f32], h_new: &mut [f32]) -> usize {
+fn sse_units<'g, 'c, A: ActivationFns>(
+    gates: [&'g [f32]; 4],
+    c: &'c mut [f32],
+    h_new: &'c mut [f32],
+) -> Units<'g, 'c> {
     use core::arch::x86_64::{_mm_add_ps, _mm_loadu_ps, _mm_mul_ps, _mm_storeu_ps};
     let [gi, gf, go, gc] = gates;
     let n = [gi.len(), gf.len(), go.len(), gc.len(), c.len(), h_new.len()]
@@ -54,5 +59,10 @@ fn sse_units<A: ActivationFns>(gates: [&[f32]; 4], c: &mut [f32], h_new: &mut [f
             _mm_storeu_ps(h_new.as_mut_ptr().add(at), _mm_mul_ps(o, A::tanh4(cn)));
         }
     }
-    4 * quads
+    let done = 4 * quads;
+    (
+        gates.map(|g| g.get(done..).unwrap_or(&[])),
+        c.get_mut(done..).unwrap_or(&mut []),
+        h_new.get_mut(done..).unwrap_or(&mut []),
+    )
 }
