@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # CI for estimator-core: lint, host tests, no_std proof, Cortex-M4F firmware under QEMU with
 # bit-identical golden vectors (and the Cortex-M7 build), the C interface (header, host gcc and
-# arm-none-eabi-gcc programs, same bits), M4F budgets, cycle estimates, bounded fuzzing.
+# arm-none-eabi-gcc programs, same bits), host instructions (callgrind), M4F budgets, cycle
+# estimates, bounded fuzzing.
 # Idempotent; installs what it needs.
 # Prints PASS/FAIL per step and exits nonzero if any step fails.
 #
@@ -145,6 +146,25 @@ host_tests() {
     WINDSWARM_FIRMWARE_OUT=$GOLDEN_OUT cargo test --release -p estimator-core --quiet
 }
 
+# Host (x86_64) instructions per inference by callgrind, (Ir(11) - Ir(1)) / 10 of
+# examples/infer_callgrind.rs, for the CI golden model and the shipped weights/default.bin:
+# at most 2 per multiply-add (issue 10's target), and at least 0.5 (4-lane SSE without FMA
+# needs 0.75: less means the counting broke).
+host_instructions() {
+    command -v valgrind >/dev/null || apt_install valgrind || return 1
+    cargo build --release --quiet -p estimator-core --example infer_callgrind || return 1
+    local ex=$T/release/examples/infer_callgrind blob a b macs
+    for blob in estimator-core/tests/data/golden_default.bin weights/default.bin; do
+        a=$(valgrind --tool=callgrind --callgrind-out-file=/dev/null "$ex" 1 "$blob" 2>&1 | sed -n 's/.*Collected : //p')
+        b=$(valgrind --tool=callgrind --callgrind-out-file=/dev/null "$ex" 11 "$blob" 2>&1 | sed -n 's/.*Collected : //p')
+        macs=$("$ex" 1 "$blob" 2>&1 >/dev/null | sed -n 's/.*: \([0-9]*\) multiply-adds.*/\1/p')
+        awk -v f="$blob" -v a="${a:-0}" -v b="${b:-0}" -v m="${macs:-0}" 'BEGIN {
+            per = (b - a) / 10
+            printf "%s: %.1f host instructions per inference, %.2f x its %d multiply-adds\n", f, per, (m > 0 ? per / m : 0), m
+            exit !(m > 0 && per >= 0.5 * m && per <= 2 * m) }' || return 1
+    done
+}
+
 # At least one M4F instruction per multiply-add of the default model
 # (Arch::DEFAULT.macs_per_inference() = 261 216): a count below it means the counting broke.
 MIN_PLAUSIBLE_INSNS=261216
@@ -217,6 +237,7 @@ step "replay firmware (sim-host replay --via qemu) builds and answers on its UAR
 step "Rust firmware for the M7 (mps2-an500): same bits" firmware_m7_golden
 step "C interface: header current, tests, gcc + arm-none-eabi-gcc programs give the same bits" c_interface
 step "host tests + firmware bits == host bits" host_tests
+step "host instructions per inference <= 2x the multiply-adds (callgrind)" host_instructions
 step "budget gate refuses a zero or missing instruction count" gate_refuses_empty_counts
 step "M4F budgets (instructions, RAM, weights)" m4f_budgets
 step "M7 instructions and estimated cycles" m7_counts
