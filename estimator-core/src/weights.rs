@@ -2,6 +2,9 @@
 //!
 //! Both storages run the same summation order, so borrowed and copied models give the same bits.
 
+#[cfg(target_arch = "x86_64")]
+mod sse;
+
 /// A contiguous run of f32 weights, however stored. Cheap to copy (a slice).
 pub trait WeightSlice: Copy {
     /// Number of f32 values.
@@ -21,6 +24,9 @@ pub trait WeightSlice: Copy {
     fn rows(self, cols: usize) -> impl Iterator<Item = Self>;
     /// The values in order.
     fn values(self) -> impl Iterator<Item = f32>;
+    /// The values as little-endian bytes (x86_64 is little-endian), for the SSE kernel.
+    #[cfg(target_arch = "x86_64")]
+    fn le_bytes(&self) -> &[u8];
 }
 
 /// f32 values stored as little-endian bytes at any alignment (a blob borrowed in place).
@@ -43,20 +49,12 @@ impl<'a> LeF32<'a> {
 /// One block of 4 weights, however stored (16 bytes, little-endian f32 lanes).
 trait Lanes: Copy {
     fn lane(&self, k: usize) -> f32;
-    /// Address of the 16 bytes (for unaligned SIMD loads on x86_64).
-    #[cfg(target_arch = "x86_64")]
-    fn as_f32_ptr(&self) -> *const f32;
 }
 
 impl Lanes for [f32; 4] {
     #[inline(always)]
     fn lane(&self, k: usize) -> f32 {
         self.get(k).copied().unwrap_or(0.0)
-    }
-    #[cfg(target_arch = "x86_64")]
-    #[inline(always)]
-    fn as_f32_ptr(&self) -> *const f32 {
-        self.as_ptr()
     }
 }
 
@@ -67,11 +65,6 @@ impl Lanes for [u8; 16] {
             Some(&[a, b, c, d]) => f32::from_le_bytes([a, b, c, d]),
             _ => 0.0,
         }
-    }
-    #[cfg(target_arch = "x86_64")]
-    #[inline(always)]
-    fn as_f32_ptr(&self) -> *const f32 {
-        self.as_ptr().cast()
     }
 }
 
@@ -128,7 +121,6 @@ fn dot4_blocks<B: Lanes, T: Iterator<Item = f32>>(rows: [(&[B], T); 4], x: &[f32
 }
 
 /// Per-row lane sums over the whole blocks: `acc[r][k] += w_r[i][k] * x[i][k]` in order of i.
-#[cfg(not(target_arch = "x86_64"))]
 #[inline(always)]
 fn block_sums<B: Lanes>(w: [&[B]; 4], xb: &[[f32; 4]]) -> [[f32; 4]; 4] {
     let [b0, b1, b2, b3] = w;
@@ -139,37 +131,6 @@ fn block_sums<B: Lanes>(w: [&[B]; 4], xb: &[[f32; 4]]) -> [[f32; 4]; 4] {
         mac4(a1, w1, xv);
         mac4(a2, w2, xv);
         mac4(a3, w3, xv);
-    }
-    acc
-}
-
-/// The same sums with one SSE register per row: `mulps`/`addps` are the lane-wise IEEE
-/// single-precision operations of the scalar version (no FMA, round to nearest), so the bits
-/// are those of every other target. (The compiler's own vectoriser transposed across rows.)
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-fn block_sums<B: Lanes>(w: [&[B]; 4], xb: &[[f32; 4]]) -> [[f32; 4]; 4] {
-    use core::arch::x86_64::{
-        __m128, _mm_add_ps, _mm_loadu_ps, _mm_mul_ps, _mm_setzero_ps, _mm_storeu_ps,
-    };
-    let [b0, b1, b2, b3] = w;
-    // SAFETY: SSE is part of the x86_64 baseline.
-    let mut a: [__m128; 4] = [unsafe { _mm_setzero_ps() }; 4];
-    for ((((xv, w0), w1), w2), w3) in xb.iter().zip(b0).zip(b1).zip(b2).zip(b3) {
-        // SAFETY: every pointer addresses 16 readable bytes (a `[f32; 4]` or `[u8; 16]`
-        // borrowed for the call); `loadu` has no alignment requirement.
-        unsafe {
-            let x = _mm_loadu_ps(xv.as_ptr());
-            a[0] = _mm_add_ps(a[0], _mm_mul_ps(_mm_loadu_ps(w0.as_f32_ptr()), x));
-            a[1] = _mm_add_ps(a[1], _mm_mul_ps(_mm_loadu_ps(w1.as_f32_ptr()), x));
-            a[2] = _mm_add_ps(a[2], _mm_mul_ps(_mm_loadu_ps(w2.as_f32_ptr()), x));
-            a[3] = _mm_add_ps(a[3], _mm_mul_ps(_mm_loadu_ps(w3.as_f32_ptr()), x));
-        }
-    }
-    let mut acc = [[0.0f32; 4]; 4];
-    for (out, v) in acc.iter_mut().zip(a) {
-        // SAFETY: `out` is 16 writable bytes; `storeu` has no alignment requirement.
-        unsafe { _mm_storeu_ps(out.as_mut_ptr(), v) };
     }
     acc
 }
@@ -216,6 +177,11 @@ impl WeightSlice for LeF32<'_> {
     fn values(self) -> impl Iterator<Item = f32> {
         le_values(self.0)
     }
+    #[cfg(target_arch = "x86_64")]
+    #[inline]
+    fn le_bytes(&self) -> &[u8] {
+        self.0
+    }
 }
 
 impl WeightSlice for &[f32] {
@@ -244,6 +210,14 @@ impl WeightSlice for &[f32] {
     fn values(self) -> impl Iterator<Item = f32> {
         self.iter().copied()
     }
+    #[cfg(target_arch = "x86_64")]
+    #[inline]
+    fn le_bytes(&self) -> &[u8] {
+        // SAFETY: the bytes of a borrowed `[f32]` (no padding, every byte initialised), read
+        // as `u8` (alignment 1) for the same lifetime. (bytemuck's `cast_slice` is not
+        // inlined here: an extra call per matrix.)
+        unsafe { core::slice::from_raw_parts(self.as_ptr().cast::<u8>(), size_of_val(*self)) }
+    }
 }
 
 /// Dot product over the common length: four interleaved partial sums (lane `k` takes
@@ -263,13 +237,37 @@ pub fn dot_f32(w: &[f32], x: &[f32]) -> f32 {
 /// time. Not inlined: one call per matrix keeps the kernel's setup out of the callers.
 #[inline(never)]
 pub(crate) fn affine<W: WeightSlice>(w: W, b: W, x: &[f32], out: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    let (w, b, out) = sse_groups(sse::Apply::Store, w, b, x, out);
     rows_apply(w, b, x, out, |o, v| *o = v);
 }
 
 /// `out[r] = out[r] + (dot(w_r, x) + b[r])`: burn adds the hidden transform to the input one.
 #[inline(never)]
 pub(crate) fn affine_add<W: WeightSlice>(w: W, b: W, x: &[f32], out: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    let (w, b, out) = sse_groups(sse::Apply::Add, w, b, x, out);
     rows_apply(w, b, x, out, |o, v| *o += v);
+}
+
+/// Runs the SSE kernel over the whole groups of 4 rows; the rest (fewer than 4 rows, or rows
+/// the storage does not fully cover) is left to the portable code, in the same order.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn sse_groups<'o, W: WeightSlice>(
+    apply: sse::Apply,
+    w: W,
+    b: W,
+    x: &[f32],
+    out: &'o mut [f32],
+) -> (W, W, &'o mut [f32]) {
+    let done = sse::affine_groups(apply, w.le_bytes(), b.le_bytes(), x, out);
+    let rest = |v: W, at: usize| v.split_at(at).map_or(v, |(_, r)| r);
+    (
+        rest(w, done * x.len()),
+        rest(b, done),
+        out.get_mut(done..).unwrap_or(&mut []),
+    )
 }
 
 #[inline(always)]
@@ -348,5 +346,100 @@ mod tests {
         assert_eq!(out, [3.5, 6.5]);
         affine_add(w, b, &[1.0, 0.0], &mut out);
         assert_eq!(out, [5.0, 9.0]);
+    }
+
+    /// Seeded values with many exact zeros of both signs (products and sums that are zero),
+    /// a few cancelling pairs, and ordinary magnitudes.
+    fn mixed_values(seed: u64, n: usize) -> Vec<f32> {
+        let mut state = seed;
+        (0..n)
+            .map(|_| {
+                // SplitMix64.
+                state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+                let mut z = state;
+                z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+                z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+                z ^= z >> 31;
+                let u = (z >> 11) as f32 / (1u64 << 53) as f32;
+                match z % 8 {
+                    0 => 0.0,
+                    1 => -0.0,
+                    2 => 1.0,
+                    3 => -1.0,
+                    _ => 8.0 * u - 4.0,
+                }
+            })
+            .collect()
+    }
+
+    /// The x86_64 SSE kernel and the portable row loop give the same bits for every row
+    /// length 0..=40 (every block count and tail length, the unrolled and counted loops), row
+    /// counts that leave 0..=3 rows to the portable remainder, both storages (bytes at an odd
+    /// offset), both the storing and the accumulating form; including all-`-0.0` weights and
+    /// biases, where only the order's handling of the sign of zero decides the bits.
+    #[test]
+    fn kernel_matches_the_portable_order_bitwise() {
+        for n in 0..=40usize {
+            for rows in [0usize, 1, 3, 4, 5, 8, 11, 16] {
+                for case in 0..4u64 {
+                    let seed = case * 1000 + (n * 17 + rows) as u64;
+                    // Cases 2 and 3: every weight and bias -0.0; in case 3 every x positive,
+                    // so every product is -0.0.
+                    let (w, b) = if case >= 2 {
+                        (vec![-0.0f32; rows * n], vec![-0.0f32; rows])
+                    } else {
+                        (mixed_values(seed, rows * n), mixed_values(seed ^ 7, rows))
+                    };
+                    let x = if case == 3 {
+                        vec![1.5f32; n]
+                    } else {
+                        mixed_values(seed ^ 99, n)
+                    };
+                    let start = mixed_values(seed ^ 5, rows);
+                    let mut wbytes = vec![0u8];
+                    let mut bbytes = vec![0u8, 0, 0];
+                    w.iter()
+                        .for_each(|v| wbytes.extend_from_slice(&v.to_le_bytes()));
+                    b.iter()
+                        .for_each(|v| bbytes.extend_from_slice(&v.to_le_bytes()));
+                    let (lw, lb) = (LeF32::new(&wbytes[1..]), LeF32::new(&bbytes[3..]));
+                    let mut want = start.clone();
+                    rows_apply(&w[..], &b[..], &x, &mut want[..], |o, v| *o = v);
+                    let mut want_add = start.clone();
+                    rows_apply(&w[..], &b[..], &x, &mut want_add[..], |o, v| *o += v);
+                    let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+                    for (label, got) in [
+                        ("f32 store", {
+                            let mut o = start.clone();
+                            affine(&w[..], &b[..], &x, &mut o);
+                            (o, false)
+                        }),
+                        ("bytes store", {
+                            let mut o = start.clone();
+                            affine(lw, lb, &x, &mut o);
+                            (o, false)
+                        }),
+                        ("f32 add", {
+                            let mut o = start.clone();
+                            affine_add(&w[..], &b[..], &x, &mut o);
+                            (o, true)
+                        }),
+                        ("bytes add", {
+                            let mut o = start.clone();
+                            affine_add(lw, lb, &x, &mut o);
+                            (o, true)
+                        }),
+                    ] {
+                        let (got, add) = got;
+                        let want = if add { &want_add } else { &want };
+                        assert_eq!(
+                            bits(&got),
+                            bits(want),
+                            "{label}: n {n}, rows {rows}, case {case}"
+                        );
+                    }
+                }
+            }
+        }
     }
 }
