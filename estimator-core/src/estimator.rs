@@ -56,12 +56,19 @@ pub const HOST_WINDOW: usize = FORMAT_MAX.window as usize;
 /// About 280 KB; build it with [`WindEstimator::new`] (or box it).
 pub type HostEstimator<'a> = WindEstimator<HOST_WINDOW, HOST_SCRATCH, LeF32<'a>>;
 
-/// An estimator sized for [`crate::Arch::DEFAULT`], weights as an aligned `&[f32]` in flash.
-pub type DefaultEstimator<'a> = WindEstimator<
-    { crate::Arch::DEFAULT.window as usize },
-    { crate::Arch::DEFAULT.scratch_len() },
-    &'a [f32],
->;
+/// Scratch of [`DefaultEstimator`]: the default architecture with the larger input set (the
+/// paper's 11 features plus the 3 physics features), so both the paper's model and the hybrid
+/// the project ships (`weights/default.bin`, `weights/typical.bin`) bind.
+pub const DEFAULT_SCRATCH: usize = crate::Arch {
+    inputs: crate::meta::MAX_INPUTS as u16,
+    ..crate::Arch::DEFAULT
+}
+.scratch_len();
+
+/// An estimator sized for [`crate::Arch::DEFAULT`] with 11 or 14 inputs, weights as an aligned
+/// `&[f32]` in flash: what the firmware and the C interface embed.
+pub type DefaultEstimator<'a> =
+    WindEstimator<{ crate::Arch::DEFAULT.window as usize }, DEFAULT_SCRATCH, &'a [f32]>;
 
 /// Local wind estimator with storage fixed at compile time: a window of up to `L` rows and
 /// `S` f32 of inference scratch (`Arch::scratch_len`), weights in `W` (borrowed blob bytes or

@@ -61,7 +61,8 @@ pub use arch::{Arch, TensorKind, TensorSpec};
 pub use blob::{Blob, Header};
 pub use error::{BlobError, EstimatorError, Field, InferError, ParamError, ValueLocation};
 pub use estimator::{
-    DefaultEstimator, EstimatorParams, HOST_SCRATCH, HOST_WINDOW, HostEstimator, WindEstimator,
+    DEFAULT_SCRATCH, DefaultEstimator, EstimatorParams, HOST_SCRATCH, HOST_WINDOW, HostEstimator,
+    WindEstimator,
 };
 pub use frame::{FeatureFrame, N_FEATURES, WindNed};
 pub use lstm::BiLstmModel;

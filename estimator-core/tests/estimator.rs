@@ -294,3 +294,24 @@ fn push_places_the_body_axis_with_the_logged_yaw() {
     assert!(north.n < -3.0 && north.e.abs() < 1e-3, "{north:?}");
     assert!(east.e < -3.0 && east.n.abs() < 1e-3, "{east:?}");
 }
+
+#[test]
+fn the_shipped_blobs_bind_in_the_firmware_sized_estimator() {
+    use estimator_core::DefaultEstimator;
+    // The 14-input hybrids the project ships need more scratch than the 11-input default
+    // architecture; the estimator the firmware and the C interface embed must take them.
+    for name in ["default.bin", "typical.bin"] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../weights")
+            .join(name);
+        let bytes = std::fs::read(&path).unwrap();
+        let mut buf = vec![0u8; bytes.len() + 4];
+        let start = (4 - buf.as_ptr() as usize % 4) % 4;
+        buf[start..start + bytes.len()].copy_from_slice(&bytes);
+        let blob = Blob::new_checked(&buf[start..start + bytes.len()]).unwrap();
+        assert_eq!(blob.arch().inputs, 14, "{name}");
+        let model = blob.model_aligned().unwrap();
+        let est = DefaultEstimator::new(model, &EstimatorParams::default());
+        assert!(est.is_ok(), "{name}: {:?}", est.err());
+    }
+}
