@@ -56,7 +56,11 @@ fuzz_target!(|input: &[u8]| {
     let blob = Blob::new_checked(blob_bytes(model == DEFAULT_MODEL)).unwrap();
     let mut est = WindEstimator::<L, S, LeF32<'_>>::new(blob.model(), &Default::default()).unwrap();
     let window = usize::from(blob.arch().window);
-    let max_frames = if model == DEFAULT_MODEL { DEFAULT_MODEL_FRAMES } else { usize::MAX };
+    let max_frames = if model == DEFAULT_MODEL {
+        DEFAULT_MODEL_FRAMES
+    } else {
+        usize::MAX
+    };
     let (mut since_nan, mut since_out) = (usize::MAX, usize::MAX);
     // Each frame: 11 features, then the yaw.
     for chunk in data.chunks_exact(4 * (N_FEATURES + 1)).take(max_frames) {
