@@ -279,8 +279,9 @@ impl Atmosphere {
     }
 
     /// Samples every point of `points` into `out`, allocating nothing. Points are handled in
-    /// blocks: all of a block's cells are located before any is loaded, so the memory accesses
-    /// of different points overlap; consecutive points at the same time share the gust terms.
+    /// blocks: all of a block's cells are located and prefetched before any is interpolated,
+    /// so the cache misses of different points overlap; consecutive points at the same time
+    /// share the gust terms. Each output has the bits [`Atmosphere::sample`] gives.
     ///
     /// # Panics
     /// When `out` and `points` differ in length.
@@ -290,7 +291,8 @@ impl Atmosphere {
             out.len(),
             "sample_batch: points and out differ in length"
         );
-        const BLOCK: usize = 16;
+        // 8 points (128 prefetched lines) kept the memory system as busy as 16 did.
+        const BLOCK: usize = 8;
         let mut t_last = f64::NAN;
         let mut gust = (0.0, 0.0);
         let mut prepared = [([0.0f64; 2], CellPoint::default()); BLOCK];
@@ -301,6 +303,7 @@ impl Atmosphere {
                     gust = self.table.gust_terms(p.t);
                 }
                 *slot = self.prepare(p, gust);
+                self.turbulence.prefetch(&slot.1);
             }
             for ((mean, cell), o) in prepared.iter().zip(ob.iter_mut()) {
                 *o = Self::combine(*mean, self.turbulence.interpolate(cell));

@@ -9,10 +9,13 @@
 //! sample. Height
 //! stays linear: advection is horizontal, so the truth is sampled on its levels anyway.
 
+use std::ops::Range;
 use std::sync::Arc;
 
 use rustfft::num_complex::Complex;
 use rustfft::{Fft, FftPlanner};
+
+use super::synth::transpose;
 
 /// The B-spline lives on a grid this many times finer than the nodes in north and east, filled
 /// by trigonometric (exact, periodic) interpolation: a cubic B-spline on the nodes themselves
@@ -118,6 +121,10 @@ impl TurbulenceGrid {
         let mut coef = vec![[0.0f32; 4]; gx * gy * nz];
         let mut refine = Refine::new(nx, ny);
         let mut plane = vec![Complex::new(0.0, 0.0); nx * ny];
+        // The refined index behind each ghosted one: rows -1, fx, fx + 1 (and alike in east)
+        // are periodic images.
+        let ghosted = |f: usize| -> Vec<usize> { (0..f + 3).map(|g| (g + f - 1) % f).collect() };
+        let (ghost_x, ghost_y) = (ghosted(fx), ghosted(fy));
         for (level, out) in nodes
             .chunks_exact(nx * ny)
             .zip(coef.chunks_exact_mut(gx * gy))
@@ -129,11 +136,8 @@ impl TurbulenceGrid {
                     *p = Complex::new(v[pair[0]] as f64, v.get(pair[1]).map_or(0.0, |&x| x as f64));
                 }
                 let fine = refine.apply(&mut plane);
-                // Ghost rows -1, fx, fx + 1 (and alike in east) are periodic images.
-                for (gi, row) in out.chunks_exact_mut(gy).enumerate() {
-                    let px = (gi + fx - 1) % fx;
-                    for (gj, o) in row.iter_mut().enumerate() {
-                        let py = (gj + fy - 1) % fy;
+                for (&px, row) in ghost_x.iter().zip(out.chunks_exact_mut(gy)) {
+                    for (&py, o) in ghost_y.iter().zip(row.iter_mut()) {
                         let f = fine[px * fy + py];
                         o[pair[0]] = f.re as f32;
                         if pair[1] < 3 {
@@ -190,6 +194,36 @@ impl TurbulenceGrid {
         }
     }
 
+    /// Asks the memory system for the coefficient lines [`Self::interpolate`] will read at `p`,
+    /// without waiting for them: a batch issues this for many points before it interpolates
+    /// any, so their cache misses overlap (random points over the 35 MB of coefficients miss
+    /// on nearly every line; this doubled the batch throughput). A hint only: no effect on
+    /// any value.
+    #[inline(always)]
+    pub fn prefetch(&self, p: &CellPoint) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+            let gy = REFINE * self.ny + 3;
+            let level = (REFINE * self.nx + 3) * gy;
+            let first = self.coef.as_ptr().wrapping_add(p.base);
+            for i in 0..4 {
+                let row = first.wrapping_add(i * gy);
+                // A row of four coefficients spans at most two lines: its first and last.
+                for tap in [row, row.wrapping_add(3)] {
+                    for line in [tap, tap.wrapping_add(level)] {
+                        // SAFETY: a prefetch is a hint that never faults and reads nothing
+                        // into the program, whatever the address (computed with wrapping
+                        // arithmetic, never dereferenced).
+                        unsafe { _mm_prefetch::<_MM_HINT_T0>(line.cast::<i8>()) };
+                    }
+                }
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = p;
+    }
+
     /// Interpolation inside a located cell: `[n, e, d, 0]`.
     #[inline(always)]
     pub fn interpolate(&self, p: &CellPoint) -> [f32; 4] {
@@ -238,39 +272,49 @@ fn bspline_weights(f: f32) -> [f32; 4] {
     ]
 }
 
-/// Separable 2-D FFTs of an `n0 x n1` plane (index i0 * n1 + i1), unnormalised.
+/// Separable 2-D FFTs of an `n0 x n1` plane (index i0 * n1 + i1), unnormalised. Both passes
+/// run as batches over contiguous lines: the plane is transposed for the pass along i0 (a
+/// column walk with a stride of n1 points missed the L1 cache on every load).
 struct Fft2 {
     n: [usize; 2],
     fwd: [Arc<dyn Fft<f64>>; 2],
     inv: [Arc<dyn Fft<f64>>; 2],
-    column: Vec<Complex<f64>>,
+    transposed: Vec<Complex<f64>>,
+    scratch: Vec<Complex<f64>>,
 }
 
 impl Fft2 {
     fn new(planner: &mut FftPlanner<f64>, n0: usize, n1: usize) -> Self {
+        let fwd = [planner.plan_fft_forward(n0), planner.plan_fft_forward(n1)];
+        let inv = [planner.plan_fft_inverse(n0), planner.plan_fft_inverse(n1)];
+        let scratch = fwd
+            .iter()
+            .chain(&inv)
+            .map(|p| p.get_inplace_scratch_len())
+            .max()
+            .unwrap_or(0);
         Self {
             n: [n0, n1],
-            fwd: [planner.plan_fft_forward(n0), planner.plan_fft_forward(n1)],
-            inv: [planner.plan_fft_inverse(n0), planner.plan_fft_inverse(n1)],
-            column: vec![Complex::new(0.0, 0.0); n0],
+            fwd,
+            inv,
+            transposed: vec![Complex::new(0.0, 0.0); n0 * n1],
+            scratch: vec![Complex::new(0.0, 0.0); scratch],
         }
     }
 
-    fn process(&mut self, plane: &mut [Complex<f64>], forward: bool) {
-        let n1 = self.n[1];
+    /// Transforms `plane` in place. Only the lines i0 in `live` may be non-zero on entry (the
+    /// others are skipped in the first pass: their transform is zero).
+    fn process(&mut self, plane: &mut [Complex<f64>], forward: bool, live: [Range<usize>; 2]) {
+        let [n0, n1] = self.n;
         let plans = if forward { &self.fwd } else { &self.inv };
-        for row in plane.chunks_exact_mut(n1) {
-            plans[1].process(row);
-        }
-        for i1 in 0..n1 {
-            for (i0, c) in self.column.iter_mut().enumerate() {
-                *c = plane[i0 * n1 + i1];
-            }
-            plans[0].process(&mut self.column);
-            for (i0, c) in self.column.iter().enumerate() {
-                plane[i0 * n1 + i1] = *c;
+        for rows in live {
+            if let Some(lines) = plane.get_mut(rows.start * n1..rows.end * n1) {
+                plans[1].process_with_scratch(lines, &mut self.scratch);
             }
         }
+        transpose(plane, &mut self.transposed, n0, n1);
+        plans[0].process_with_scratch(&mut self.transposed, &mut self.scratch);
+        transpose(&self.transposed, plane, n1, n0);
     }
 }
 
@@ -313,7 +357,7 @@ impl Refine {
     fn apply(&mut self, plane: &mut [Complex<f64>]) -> &[Complex<f64>] {
         let [nx, ny] = self.n;
         let (fx, fy) = (REFINE * nx, REFINE * ny);
-        self.coarse.process(plane, true);
+        self.coarse.process(plane, true, [0..nx, 0..0]);
         self.spectrum.fill(Complex::new(0.0, 0.0));
         let targets = |m: usize, n: usize, f: usize| -> ([usize; 2], usize, f64) {
             if 2 * m == n {
@@ -343,7 +387,9 @@ impl Refine {
                 *v *= scale * wx * wy;
             }
         }
-        self.fine.process(&mut self.spectrum, false);
+        // Rows px in (nx / 2, fx - nx / 2) hold the zero padding.
+        self.fine
+            .process(&mut self.spectrum, false, [0..nx / 2 + 1, fx - nx / 2..fx]);
         &self.spectrum
     }
 }

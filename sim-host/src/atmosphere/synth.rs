@@ -236,7 +236,7 @@ impl TurbulenceSynth {
 
 /// Writes the transpose of the `rows` x `cols` row-major matrix `src` into `dst`, in tiles
 /// so that both sides stay in cache.
-fn transpose(src: &[C64], dst: &mut [C64], rows: usize, cols: usize) {
+pub(super) fn transpose(src: &[C64], dst: &mut [C64], rows: usize, cols: usize) {
     const TILE: usize = 16;
     for r0 in (0..rows).step_by(TILE) {
         for c0 in (0..cols).step_by(TILE) {
