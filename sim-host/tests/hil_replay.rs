@@ -446,6 +446,16 @@ fn the_firmware_under_qemu_checks_the_blob_itself() {
         .send_blob(&mut peer, &vec![1u8; 300 << 10])
         .unwrap_err();
     assert!(e.to_string().contains("exceeds the firmware's"), "{e}");
+    // The shipped 14-input blobs bind in the firmware's estimator.
+    for noise in [
+        sim_host::flight::sensors::NoiseMode::None,
+        sim_host::flight::sensors::NoiseMode::Typical,
+    ] {
+        let blob = std::fs::read(sim_host::weights::shipped_weights(noise)).unwrap();
+        let mut peer = spawn_qemu(&fw).unwrap();
+        let r = stream.send_blob(&mut peer, &blob);
+        assert!(r.is_ok(), "{noise}: {:?}", r.err());
+    }
 }
 
 #[test]
