@@ -1,4 +1,6 @@
-"""Causal floor of the paper's label against PERFECT wind knowledge: for each test realization
+"""Usage: python3 trainer/scripts/label_floor.py DATASET_DIR (a `sim-host dataset` folder).
+
+Causal floor of the paper's label against PERFECT wind knowledge: for each test realization
 in the domain, the true wind up to sample k (the log's wind_* column) through causal moving
 means of 1..21 samples, scored against the centred median-21 label at k + 1 (the time the core's estimate after frame k is for) (per component, per
 regime; the best window per regime and component is the floor of that smoother family)."""
