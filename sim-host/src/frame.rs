@@ -1,12 +1,184 @@
-//! Where the vehicle's NED frame meets the atmosphere's height axis: the one place that
-//! writes `height = -down` (and back), so a sign error can live in one line only.
+//! Where the vehicle's NED frame meets the atmosphere's height axis, and the host's vector
+//! vocabulary: the one place that writes `height = -down` (and back), the 3-2-1 Euler
+//! convention and the aliases that say which frame a vector lives in.
 //!
 //! Vectors in the host: a wind is a [`WindNed<f64>`] wherever it is stored or passed (the
-//! type the core uses, so no bare `[f64; 3]` can be mistaken for a velocity); vector algebra
-//! on it is nalgebra's, through [`wind_vector`] and [`wind_of`].
+//! type the core uses); every other three-axis quantity is an nalgebra [`Vector3<f64>`] under
+//! an alias naming its frame ([`PositionNed`], [`VelocityNed`], [`AccelNed`] in NED,
+//! [`BodyRates`], [`TorqueBody`] in the body frame); an attitude is an [`Euler321`], and the
+//! rotation it stands for a [`Rotation3`]. Algebra on a wind goes through [`wind_vector`] and
+//! [`wind_of`].
 
 use estimator_core::WindNed;
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Rotation3, Vector3};
+
+/// Position (north, east, down), m. Height above ground is [`height_of_down`]`(pos.z)`.
+pub type PositionNed = Vector3<f64>;
+/// Velocity (north, east, down), m/s.
+pub type VelocityNed = Vector3<f64>;
+/// Acceleration (north, east, down), m/s^2.
+pub type AccelNed = Vector3<f64>;
+/// Body angular rates (p, q, r) in the forward-right-down body frame, rad/s.
+pub type BodyRates = Vector3<f64>;
+/// Body torque (tau_x, tau_y, tau_z) in the forward-right-down body frame, N m.
+pub type TorqueBody = Vector3<f64>;
+
+/// An attitude as the aerospace 3-2-1 Euler angles in NED, rad: yaw psi about down, then
+/// pitch theta about the new east, then roll phi about the body forward axis. Every log and
+/// the paper's R_zyx use this sequence; [`Euler321::rotation_ned_from_body`] writes it once.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Euler321 {
+    /// Roll phi, rad.
+    pub roll: f64,
+    /// Pitch theta, rad (nose up positive).
+    pub pitch: f64,
+    /// Yaw psi, rad (from north towards east).
+    pub yaw: f64,
+}
+
+impl Euler321 {
+    /// Builds an attitude from roll, pitch and yaw, rad.
+    #[inline]
+    pub const fn new(roll: f64, pitch: f64, yaw: f64) -> Self {
+        Self { roll, pitch, yaw }
+    }
+
+    /// The angles as a vector (roll, pitch, yaw), for the integrator's algebra.
+    #[inline]
+    pub fn to_vector(self) -> Vector3<f64> {
+        Vector3::new(self.roll, self.pitch, self.yaw)
+    }
+
+    /// The attitude whose (roll, pitch, yaw) are `v`'s components.
+    #[inline]
+    pub fn from_vector(v: Vector3<f64>) -> Self {
+        Self::new(v.x, v.y, v.z)
+    }
+
+    /// True when every angle is finite.
+    pub fn is_finite(&self) -> bool {
+        self.roll.is_finite() && self.pitch.is_finite() && self.yaw.is_finite()
+    }
+
+    /// The attitude of a body-to-NED unit quaternion (w, x, y, z), as PX4 logs it.
+    pub fn from_quaternion(q: [f64; 4]) -> Self {
+        let [w, x, y, z] = q;
+        let roll = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
+        let pitch = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
+        let yaw = (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z));
+        Self::new(roll, pitch, yaw)
+    }
+
+    /// The sines and cosines of the three angles, which the rotation and the Euler-angle
+    /// kinematics share.
+    #[inline]
+    pub fn trig(&self) -> EulerTrig {
+        let (sf, cf) = libm::sincos(self.roll);
+        let (st, ct) = libm::sincos(self.pitch);
+        let (sp, cp) = libm::sincos(self.yaw);
+        EulerTrig {
+            sf,
+            cf,
+            st,
+            ct,
+            sp,
+            cp,
+        }
+    }
+
+    /// The paper's rotation R_zyx(phi, theta, psi), body (forward-right-down) to NED, exactly
+    /// as printed.
+    #[inline]
+    pub fn rotation_ned_from_body(&self) -> Rotation3<f64> {
+        self.trig().rotation_ned_from_body()
+    }
+}
+
+/// sin and cos of roll (`sf`, `cf`), pitch (`st`, `ct`) and yaw (`sp`, `cp`) of an [`Euler321`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[allow(missing_docs)]
+pub struct EulerTrig {
+    pub sf: f64,
+    pub cf: f64,
+    pub st: f64,
+    pub ct: f64,
+    pub sp: f64,
+    pub cp: f64,
+}
+
+impl EulerTrig {
+    /// The body z axis (thrust axis, `-z_b` is up) in NED: the third column of R_zyx.
+    #[inline]
+    pub fn body_z_ned(&self) -> Vector3<f64> {
+        let Self {
+            sf,
+            cf,
+            st,
+            ct,
+            sp,
+            cp,
+        } = *self;
+        Vector3::new(cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf)
+    }
+
+    /// R_zyx(phi, theta, psi), body to NED, as the paper prints it.
+    #[inline]
+    pub fn rotation_ned_from_body(&self) -> Rotation3<f64> {
+        let Self {
+            sf,
+            cf,
+            st,
+            ct,
+            sp,
+            cp,
+        } = *self;
+        let x = Vector3::new(ct * cp, sp * ct, -st);
+        let y = Vector3::new(cp * st * sf - sp * cf, sp * st * sf + cp * cf, ct * sf);
+        Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, self.body_z_ned()]))
+    }
+}
+
+/// The three components of `v` as separate mutable places (x, y, z), for code that pairs
+/// each with a name (a file column).
+#[inline]
+pub fn components_mut(v: &mut Vector3<f64>) -> [&mut f64; 3] {
+    let [[x, y, z]] = &mut v.data.0;
+    [x, y, z]
+}
+
+/// A north/east/down triple of something other than a vector (a per-component score, a
+/// per-axis statistic): three named values, not an algebraic quantity.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Ned<T> {
+    /// North component.
+    pub n: T,
+    /// East component.
+    pub e: T,
+    /// Down component.
+    pub d: T,
+}
+
+impl<T: Copy> Ned<T> {
+    /// Builds a triple from its north, east and down values.
+    pub const fn new(n: T, e: T, d: T) -> Self {
+        Self { n, e, d }
+    }
+
+    /// The values in N, E, D order.
+    pub const fn to_array(self) -> [T; 3] {
+        [self.n, self.e, self.d]
+    }
+
+    /// Builds from an `[n, e, d]` array.
+    pub const fn from_array(a: [T; 3]) -> Self {
+        Self::new(a[0], a[1], a[2])
+    }
+
+    /// Applies `f` to each value.
+    pub fn map<U: Copy>(self, mut f: impl FnMut(T) -> U) -> Ned<U> {
+        Ned::new(f(self.n), f(self.e), f(self.d))
+    }
+}
 
 /// Height above ground (positive up) of a NED down coordinate, m.
 #[inline]

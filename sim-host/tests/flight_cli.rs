@@ -167,7 +167,7 @@ fn fly_writes_log_and_truth_and_noise_changes_only_navigation_columns() {
             (y.t, y.uas, y.thrust_cmd, y.pos_ref, y.wind)
         );
         assert_ne!(x.vel, y.vel);
-        assert!((x.euler[0] - y.euler[0]).abs() < 0.05);
+        assert!((x.euler.roll - y.euler.roll).abs() < 0.05);
     }
 }
 

@@ -79,7 +79,7 @@ fn hover_holds_position_and_rotor_speeds_settle_at_trim() {
         let s = &mut swarm.states_mut()[0];
         s.pos[2] += 1.0;
         s.rotor = s.rotor.map(|w| 0.95 * w);
-        s.euler[0] = 2f64.to_radians();
+        s.euler.roll = 2f64.to_radians();
     }
     let wind = calm();
     // The height integrator (K_iv = 0.04 against k_v K_pv = 5.5) leaves a slow mode with a
@@ -105,7 +105,7 @@ fn hover_holds_position_and_rotor_speeds_settle_at_trim() {
         "{:?}",
         s.pos
     );
-    assert!(s.euler.iter().all(|a| a.abs() < 1e-4));
+    assert!(s.euler.to_vector().iter().all(|a| a.abs() < 1e-4));
 }
 
 #[test]
@@ -132,7 +132,7 @@ fn north_step_with_paper_gains_is_stable_but_barely_damped() {
 #[test]
 fn doubling_attitude_kp_damps_the_step() {
     let mut config = FlightConfig::default();
-    config.controller.kp_att = [2.6, 2.6, 1.2];
+    config.controller.kp_att = nalgebra::Vector3::new(2.6, 2.6, 1.2);
     let series = north_step(&config, 60.0);
     let (overshoot, period, settle) = step_metrics(&series, 5.0);
     println!(
@@ -227,7 +227,8 @@ fn steady_tilt(wind: WindNed<f64>, pattern: Pattern, at: f64) -> ([f64; 3], [f64
     let n = need.iter().map(|x| x * x).sum::<f64>().sqrt();
     let zb = need.map(|x| -x / n);
     let predicted = [(-zb[1]).asin(), zb[0].atan2(zb[2]), 0.0];
-    (s.euler, predicted, speed)
+    let e = s.euler;
+    ([e.roll, e.pitch, e.yaw], predicted, speed)
 }
 
 #[test]
@@ -342,7 +343,7 @@ fn logged_acceleration_is_dv_dt_at_the_sample_instant() {
     let mut swarm = Swarm::new(&config, &f, tracks, 0).unwrap();
     let h = swarm.step_s();
     let mut checked = 0;
-    let mut previous_vel: Option<[f64; 3]> = None;
+    let mut previous_vel: Option<sim_host::frame::VelocityNed> = None;
     while swarm.time() < 60.0 {
         let vel_before = swarm.states()[0].vel;
         let logged = swarm.step(&Gusty).map(|rows| rows[0].acc);

@@ -41,7 +41,8 @@ fn diff(a: &[FlightLogRow], b: &[FlightLogRow]) -> [f64; 4] {
             d[0] = d[0].max((x.pos[i] - y.pos[i]).abs());
             d[1] = d[1].max((x.vel[i] - y.vel[i]).abs());
             d[2] = d[2].max((x.acc[i] - y.acc[i]).abs());
-            d[3] = d[3].max((x.euler[i] - y.euler[i]).abs());
+            let (xe, ye) = (x.euler.to_vector(), y.euler.to_vector());
+            d[3] = d[3].max((xe[i] - ye[i]).abs());
         }
     }
     d

@@ -164,30 +164,34 @@ fn a_yawing_flight_imports_at_10_hz_with_its_euler_attitude() {
         // The setpoint holds the last 1 Hz step.
         assert_eq!(
             r.pos_ref,
-            [(at - 1e-9).floor().max(1.0), 0.5, -10.0],
+            sim_host::frame::PositionNed::new((at - 1e-9).floor().max(1.0), 0.5, -10.0),
             "ref at {at}"
         );
         let yaw = YAW_RATE * (at - 1.0);
-        close(r.euler[2], yaw.sin().atan2(yaw.cos()), "yaw");
+        close(r.euler.yaw, yaw.sin().atan2(yaw.cos()), "yaw");
         // The logged attitude, as 3-2-1 Euler angles.
-        close(r.euler[0], ROLL, "roll");
-        close(r.euler[1], PITCH, "pitch");
+        close(r.euler.roll, ROLL, "roll");
+        close(r.euler.pitch, PITCH, "pitch");
         // The drag inversion with the logged yaw sees the vehicle the network sees at yaw 0.
         let mut frame =
             FeatureFrame::from_array([0.5, 0.25, -0.1, 0.01, 0.0, -0.02, 25.0, 0.0, 0.0, 0.0, 0.0]);
-        frame.roll = r.euler[0] as f32;
-        frame.pitch = r.euler[1] as f32;
-        let w_logged = phys_logged.update(&frame, r.euler[2] as f32).unwrap().wind;
+        frame.roll = r.euler.roll as f32;
+        frame.pitch = r.euler.pitch as f32;
+        let w_logged = phys_logged.update(&frame, r.euler.yaw as f32).unwrap().wind;
         let w_tilt = phys_tilt
-            .update(&frame.yaw_free(r.euler[2] as f32), 0.0)
+            .update(&frame.yaw_free(r.euler.yaw as f32), 0.0)
             .unwrap()
             .wind;
         for (x, y) in w_tilt.to_array().into_iter().zip(w_logged.to_array()) {
             assert!((x - y).abs() < 1e-3, "physics at {at}: {x} vs {y}");
         }
     }
-    let (r, p, y) = sim_host::px4::euler_321(quaternion(ROLL, PITCH, 0.3));
-    assert!((r - ROLL).abs() < 1e-12 && (p - PITCH).abs() < 1e-12 && (y - 0.3).abs() < 1e-12);
+    let e = sim_host::frame::Euler321::from_quaternion(quaternion(ROLL, PITCH, 0.3));
+    assert!(
+        (e.roll - ROLL).abs() < 1e-12
+            && (e.pitch - PITCH).abs() < 1e-12
+            && (e.yaw - 0.3).abs() < 1e-12
+    );
 }
 
 #[test]

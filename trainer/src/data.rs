@@ -154,7 +154,7 @@ pub fn series_of(log: &FlightLog, flight: usize) -> Vec<Series> {
             current.uas = row.uas;
         }
         // The network sees the yaw-free tilt, exactly as the core computes it in flight.
-        let paper = row.features().yaw_free(row.euler[2] as f32).to_array();
+        let paper = row.features().yaw_free(row.euler.yaw as f32).to_array();
         let mut features = [0.0f32; MAX_INPUTS];
         features[..N_FEATURES].copy_from_slice(&paper);
         features[N_FEATURES..].copy_from_slice(&phys);

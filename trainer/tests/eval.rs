@@ -95,7 +95,7 @@ fn eval_table_matches_an_independent_replay() {
             let n: Vec<[f64; 3]> = rows
                 .iter()
                 .map(|r| {
-                    net.push(&r.features(), r.euler[2] as f32)
+                    net.push(&r.features(), r.euler.yaw as f32)
                         .wind
                         .to_array()
                         .map(f64::from)
@@ -104,7 +104,7 @@ fn eval_table_matches_an_independent_replay() {
             let p: Vec<[f64; 3]> = rows
                 .iter()
                 .map(|r| {
-                    phys.push(&r.features(), r.euler[2] as f32)
+                    phys.push(&r.features(), r.euler.yaw as f32)
                         .wind
                         .to_array()
                         .map(f64::from)

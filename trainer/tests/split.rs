@@ -67,13 +67,13 @@ fn split_by_realization_and_left_domain_flights_excluded() {
         s0.features[5][..N_FEATURES],
         rows[5]
             .features()
-            .yaw_free(rows[5].euler[2] as f32)
+            .yaw_free(rows[5].euler.yaw as f32)
             .to_array()
     );
     let mut physics = DragInversion::new(&PhysicsParams::DEFAULT);
     for (i, r) in rows.iter().enumerate().take(50) {
         let w = physics
-            .update(&r.features(), r.euler[2] as f32)
+            .update(&r.features(), r.euler.yaw as f32)
             .unwrap()
             .wind
             .to_array();

@@ -12,6 +12,7 @@ use crate::eval::labels::{LABEL_MEDIAN_WIDTH, centred_median};
 use crate::eval::metrics::{ComponentErrors, ErrorAccumulator};
 use crate::flight::config::FlightConfig;
 use crate::formats::flight_log::{FlightLog, FlightLogRow};
+use crate::frame::PositionNed;
 
 /// The estimator parameters for logs flown with `config`: its airframe and its log period
 /// (the drag inversion must invert the vehicle that flew, at the rate it was logged).
@@ -63,7 +64,7 @@ pub struct ReplayedSample {
     /// Vehicle index.
     pub uas: u32,
     /// Position (n, e, d), m.
-    pub pos: [f64; 3],
+    pub pos: PositionNed,
     /// What the estimator said.
     pub estimate: Estimate,
     /// True wind at the vehicle.
@@ -115,7 +116,7 @@ pub fn replay<E: FrameEstimator>(
                 t: row.t,
                 uas,
                 pos: row.pos,
-                estimate: est.push(&row.features(), row.euler[2] as f32),
+                estimate: est.push(&row.features(), row.euler.yaw as f32),
                 truth: row.wind,
                 truth_filtered: WindNed::new(filtered[0][i], filtered[1][i], filtered[2][i]),
             });

@@ -167,9 +167,9 @@ mod tests {
             "t",
         )
         .unwrap();
-        assert_eq!(c.controller.kp_att, [2.6, 2.6, 1.2]);
+        assert_eq!(c.controller.kp_att, nalgebra::Vector3::new(2.6, 2.6, 1.2));
         assert_eq!(c.controller.kd_att, ControllerParams::PAPER.kd_att);
-        assert_eq!(c.noise.velocity.white, [0.1; 3]);
+        assert_eq!(c.noise.velocity.white, nalgebra::Vector3::repeat(0.1));
         assert_eq!(c.noise_mode, NoiseMode::Typical);
     }
 

@@ -7,9 +7,10 @@ use crate::flight::config::FlightConfig;
 use crate::flight::mission::{Formation, Mission, MissionError};
 use crate::flight::swarm::{FlightError, FlightReport, Swarm};
 use crate::formats::flight_log::{FlightLogRow, FlightLogWriter};
-use crate::frame::height_of_down;
+use crate::frame::{height_of_down, wind_of, wind_vector};
 use crate::output::AtomicFile;
 use estimator_core::WindNed;
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -129,10 +130,10 @@ impl FlightSummary {
 #[derive(Default)]
 struct Accumulator {
     n: usize,
-    sum: [f64; 3],
-    sum2: [f64; 3],
-    min: [f64; 3],
-    max: [f64; 3],
+    sum: Vector3<f64>,
+    sum2: Vector3<f64>,
+    min: Vector3<f64>,
+    max: Vector3<f64>,
     err_xy: f64,
     err_h: f64,
     min_h: f64,
@@ -142,38 +143,36 @@ struct Accumulator {
 
 impl Accumulator {
     fn add(&mut self, r: &FlightLogRow) {
-        let w = r.wind.to_array();
+        let w = wind_vector(r.wind);
         if self.n == 0 {
             self.min = w;
             self.max = w;
             self.min_h = f64::MAX;
         }
-        self.min_h = self.min_h.min(height_of_down(r.pos[2]));
+        self.min_h = self.min_h.min(height_of_down(r.pos.z));
         self.n += 1;
-        for (i, &x) in w.iter().enumerate() {
-            self.sum[i] += x;
-            self.sum2[i] += x * x;
-            self.min[i] = self.min[i].min(x);
-            self.max[i] = self.max[i].max(x);
-        }
-        let dn = r.pos[0] - r.pos_ref[0];
-        let de = r.pos[1] - r.pos_ref[1];
-        self.err_xy = self.err_xy.max((dn * dn + de * de).sqrt());
-        self.err_h = self.err_h.max((r.pos[2] - r.pos_ref[2]).abs());
+        self.sum += w;
+        self.sum2 += w.component_mul(&w);
+        self.min = self.min.zip_map(&w, f64::min);
+        self.max = self.max.zip_map(&w, f64::max);
+        let err = r.pos - r.pos_ref;
+        self.err_xy = self.err_xy.max((err.x * err.x + err.y * err.y).sqrt());
+        self.err_h = self.err_h.max(err.z.abs());
         if self.keep {
-            self.samples.push(WindNed::from_array(w.map(|x| x as f32)));
+            self.samples
+                .push(WindNed::from_array(r.wind.to_array().map(|x| x as f32)));
         }
     }
 
     fn stats(&self) -> WindStats {
         let n = self.n.max(1) as f64;
-        let mean = self.sum.map(|s| s / n);
-        let std = core::array::from_fn(|i| (self.sum2[i] / n - mean[i] * mean[i]).max(0.0).sqrt());
+        let mean = self.sum / n;
+        let variance = self.sum2 / n - mean.component_mul(&mean);
         WindStats {
-            mean: WindNed::from_array(mean),
-            std: WindNed::from_array(std),
-            min: WindNed::from_array(self.min),
-            max: WindNed::from_array(self.max),
+            mean: wind_of(mean),
+            std: wind_of(variance.map(|v| v.max(0.0).sqrt())),
+            min: wind_of(self.min),
+            max: wind_of(self.max),
         }
     }
 }

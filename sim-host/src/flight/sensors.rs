@@ -7,7 +7,9 @@
 //! and is logged exactly.
 
 use crate::flight::control::wrap_pi;
+use crate::frame::{AccelNed, Euler321, PositionNed, VelocityNed};
 use crate::validate::{ParamError, ensure, is_non_negative, is_positive};
+use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -54,20 +56,23 @@ impl FromStr for NoiseMode {
 #[serde(deny_unknown_fields)]
 pub struct AxisErrors {
     /// White noise per logged sample, per axis.
-    pub white: [f64; 3],
+    pub white: Vector3<f64>,
     /// Constant bias drawn once per vehicle per flight, per axis.
-    pub bias: [f64; 3],
+    pub bias: Vector3<f64>,
     /// Stationary standard deviation of the Gauss-Markov error, per axis.
-    pub markov: [f64; 3],
+    pub markov: Vector3<f64>,
     /// Correlation time of the Gauss-Markov error, s.
     pub markov_tau_s: f64,
 }
 
+/// No error on any axis.
+const ZERO3: Vector3<f64> = Vector3::new(0.0, 0.0, 0.0);
+
 impl AxisErrors {
     const ZERO: Self = Self {
-        white: [0.0; 3],
-        bias: [0.0; 3],
-        markov: [0.0; 3],
+        white: ZERO3,
+        bias: ZERO3,
+        markov: ZERO3,
         markov_tau_s: 1.0,
     };
 }
@@ -112,27 +117,27 @@ impl SensorNoiseParams {
     ///   1 deg bias.
     pub const TYPICAL: Self = Self {
         position: AxisErrors {
-            white: [0.1, 0.1, 0.2],
-            bias: [0.0; 3],
-            markov: [1.0, 1.0, 2.0],
+            white: Vector3::new(0.1, 0.1, 0.2),
+            bias: ZERO3,
+            markov: Vector3::new(1.0, 1.0, 2.0),
             markov_tau_s: 100.0,
         },
         velocity: AxisErrors {
-            white: [0.05, 0.05, 0.08],
-            bias: [0.01, 0.01, 0.02],
-            markov: [0.0; 3],
+            white: Vector3::new(0.05, 0.05, 0.08),
+            bias: Vector3::new(0.01, 0.01, 0.02),
+            markov: ZERO3,
             markov_tau_s: 1.0,
         },
         acceleration: AxisErrors {
-            white: [0.05, 0.05, 0.05],
-            bias: [0.02, 0.02, 0.03],
-            markov: [0.0; 3],
+            white: Vector3::new(0.05, 0.05, 0.05),
+            bias: Vector3::new(0.02, 0.02, 0.03),
+            markov: ZERO3,
             markov_tau_s: 1.0,
         },
         attitude_deg: AxisErrors {
-            white: [0.2, 0.2, 0.5],
-            bias: [0.1, 0.1, 1.0],
-            markov: [0.0; 3],
+            white: Vector3::new(0.2, 0.2, 0.5),
+            bias: Vector3::new(0.1, 0.1, 1.0),
+            markov: ZERO3,
             markov_tau_s: 1.0,
         },
     };
@@ -174,23 +179,23 @@ impl Default for SensorNoiseParams {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct NavError {
     /// Position error (n, e, d), m.
-    pub pos: [f64; 3],
+    pub pos: PositionNed,
     /// Velocity error, m/s.
-    pub vel: [f64; 3],
+    pub vel: VelocityNed,
     /// Acceleration error, m/s^2.
-    pub acc: [f64; 3],
-    /// Attitude error (roll, pitch, yaw), rad.
-    pub euler: [f64; 3],
+    pub acc: AccelNed,
+    /// Attitude error per angle, rad.
+    pub euler: Euler321,
 }
 
 impl NavError {
     /// Applies the attitude error, wrapping yaw to (-pi, pi].
-    pub fn add_euler(&self, euler: [f64; 3]) -> [f64; 3] {
-        [
-            euler[0] + self.euler[0],
-            euler[1] + self.euler[1],
-            wrap_pi(euler[2] + self.euler[2]),
-        ]
+    pub fn add_euler(&self, euler: Euler321) -> Euler321 {
+        Euler321::new(
+            euler.roll + self.euler.roll,
+            euler.pitch + self.euler.pitch,
+            wrap_pi(euler.yaw + self.euler.yaw),
+        )
     }
 }
 
@@ -202,8 +207,8 @@ impl NavError {
 pub struct NavErrorSource {
     params: SensorNoiseParams,
     rng: Xoshiro256PlusPlus,
-    bias: [[f64; 3]; 4],
-    markov: [[f64; 3]; 4],
+    bias: [Vector3<f64>; 4],
+    markov: [Vector3<f64>; 4],
     markov_decay: [f64; 4],
 }
 
@@ -230,7 +235,7 @@ impl NavErrorSource {
     /// The error of the next logged sample.
     pub fn sample(&mut self) -> NavError {
         let groups = self.params.groups();
-        let mut out = [[0.0; 3]; 4];
+        let mut out = [ZERO3; 4];
         for (g, (_, q)) in groups.iter().enumerate() {
             let a = self.markov_decay[g];
             let drive = (1.0 - a * a).sqrt();
@@ -244,7 +249,7 @@ impl NavErrorSource {
             pos: out[0],
             vel: out[1],
             acc: out[2],
-            euler: out[3].map(f64::to_radians),
+            euler: Euler321::from_vector(out[3].map(f64::to_radians)),
         }
     }
 }
@@ -268,13 +273,13 @@ mod tests {
     #[test]
     fn typical_white_noise_has_stated_size() {
         let mut p = SensorNoiseParams::TYPICAL;
-        p.acceleration.bias = [0.0; 3];
+        p.acceleration.bias = ZERO3;
         let mut s = NavErrorSource::new(p, 11, 0.1);
         let n = 20_000;
-        let mut sum2 = [0.0; 3];
+        let mut sum2 = ZERO3;
         for _ in 0..n {
             let e = s.sample();
-            for (acc2, a) in sum2.iter_mut().zip(e.acc) {
+            for (acc2, a) in sum2.iter_mut().zip(e.acc.iter()) {
                 *acc2 += a * a;
             }
         }

@@ -7,15 +7,14 @@
 use crate::atmosphere::Domain;
 use crate::atmosphere::WindField;
 use crate::flight::config::{ConfigError, FlightConfig};
-use crate::flight::control::{ControlOutput, Controller, ControllerState, PositionRef, wrap_pi};
+use crate::flight::control::{ControlOutput, Controller, ControllerState, wrap_pi};
 use crate::flight::mission::{Formation, Track};
 use crate::flight::sensors::{NavErrorSource, NoiseMode};
 use crate::flight::vehicle::{StepWind, VehicleModel, VehicleState, WindSampling, rk4_step};
 use crate::formats::flight_log::FlightLogRow;
-use crate::frame::{down_of_height, height_of_down};
+use crate::frame::{Euler321, PositionNed, down_of_height, height_of_down};
 use crate::seed;
 use estimator_core::WindNed;
-use nalgebra::Vector3;
 
 /// Why a flight stopped.
 #[derive(Debug, thiserror::Error)]
@@ -179,7 +178,7 @@ impl Swarm {
         };
         for i in 0..n {
             let r = swarm.reference(i, 0.0);
-            let s = VehicleState::hover_at(&swarm.model, [r.n, r.e, r.d]);
+            let s = VehicleState::hover_at(&swarm.model, r);
             swarm.states.push(s);
         }
         Ok(swarm)
@@ -220,15 +219,11 @@ impl Swarm {
         &self.model
     }
 
-    /// Vehicle `i`'s position reference at `t` (NED).
-    pub fn reference(&mut self, i: usize, t: f64) -> PositionRef {
+    /// Vehicle `i`'s position reference at `t` (NED, m).
+    pub fn reference(&mut self, i: usize, t: f64) -> PositionNed {
         let p = self.tracks[i].at(t, &mut self.cursors[i]);
         let [n0, e0] = self.slots[i];
-        PositionRef {
-            n: n0 + p.dn,
-            e: e0 + p.de,
-            d: down_of_height(p.h),
-        }
+        PositionNed::new(n0 + p.dn, e0 + p.de, down_of_height(p.h))
     }
 
     /// Advances every vehicle by one step. When the step starts on a log instant, returns the
@@ -292,7 +287,7 @@ impl Swarm {
             if !s.is_finite() || !w.to_array().iter().all(|x| x.is_finite()) {
                 return Err(FlightError::NonFinite { uas, t, wind: *w });
             }
-            let (n, e, h) = (s.pos[0], s.pos[1], height_of_down(s.pos[2]));
+            let (n, e, h) = (s.pos.x, s.pos.y, height_of_down(s.pos.z));
             if h < -GROUND_TOLERANCE_M {
                 return Err(FlightError::BelowGround { uas, t, h });
             }
@@ -319,7 +314,7 @@ impl Swarm {
         for i in 0..self.states.len() {
             let r = self.reference(i, t);
             let state = self.states[i];
-            self.winds[i] = wind.wind_at_ned(state.pos, t);
+            self.winds[i] = wind.wind_at_ned(state.pos.into(), t);
             self.commands[i] =
                 self.controller
                     .update(&self.model, &mut self.memory[i], &state, &r, self.step_s);
@@ -339,7 +334,7 @@ impl Swarm {
             let step_wind = StepWind {
                 at_start: self.winds[i],
                 sampling: self.sampling,
-                field: |p: &[f64; 3], ts: f64| wind.wind_at_ned(*p, ts),
+                field: |p: &PositionNed, ts: f64| wind.wind_at_ned((*p).into(), ts),
             };
             let s = &self.states[i];
             self.states[i] = rk4_step(
@@ -356,7 +351,7 @@ impl Swarm {
 
     /// The log row of vehicle `i` at this instant: its state (plus navigation error), dv/dt
     /// from the dynamics, the thrust command, reference and true wind.
-    fn row(&mut self, i: usize, t: f64, r: &PositionRef) -> FlightLogRow {
+    fn row(&mut self, i: usize, t: f64, r: &PositionNed) -> FlightLogRow {
         let s = &self.states[i];
         let wind = self.winds[i];
         let acc = self
@@ -371,16 +366,18 @@ impl Swarm {
             vel: s.vel,
             acc,
             thrust_cmd: self.commands[i].thrust_cmd,
-            euler: [s.euler[0], s.euler[1], wrap_pi(s.euler[2])],
-            pos_ref: [r.n, r.e, r.d],
+            euler: Euler321 {
+                yaw: wrap_pi(s.euler.yaw),
+                ..s.euler
+            },
+            pos_ref: *r,
             wind,
         };
         if let Some(src) = self.noise.get_mut(i) {
             let err = src.sample();
-            let add = |a: [f64; 3], b: [f64; 3]| (Vector3::from(a) + Vector3::from(b)).into();
-            row.pos = add(row.pos, err.pos);
-            row.vel = add(row.vel, err.vel);
-            row.acc = add(row.acc, err.acc);
+            row.pos += err.pos;
+            row.vel += err.vel;
+            row.acc += err.acc;
             row.euler = err.add_euler(row.euler);
         }
         row

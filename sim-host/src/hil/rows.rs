@@ -33,7 +33,7 @@ pub fn frames_of_log(log: &FlightLog, sample_period: f64) -> ReplayFrames {
             out.frames.push(FrameMsg {
                 seq: out.frames.len() as u32,
                 reset: gap,
-                yaw: row.euler[2] as f32,
+                yaw: row.euler.yaw as f32,
                 frame: row.features(),
             });
             out.row_of.push(i);

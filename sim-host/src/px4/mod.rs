@@ -34,9 +34,10 @@
 mod resample;
 mod topics;
 
-pub use resample::{MAX_BRIDGE_S, euler_321};
+pub use resample::MAX_BRIDGE_S;
 
 use crate::formats::flight_log::FlightLogRow;
+use crate::frame::{AccelNed, Euler321, PositionNed, VelocityNed};
 use resample::Series;
 use std::path::Path;
 use topics::Topics;
@@ -197,15 +198,14 @@ pub fn import_ulog(
             file: file.clone(),
             t_s,
         })?;
-        let (roll, pitch, yaw) = euler_321(q);
         rows.push(FlightLogRow {
             t: t_s,
             uas,
-            pos: [lp[0], lp[1], lp[2]],
-            vel: [lp[3], lp[4], lp[5]],
-            acc: [lp[6], lp[7], lp[8]],
+            pos: PositionNed::new(lp[0], lp[1], lp[2]),
+            vel: VelocityNed::new(lp[3], lp[4], lp[5]),
+            acc: AccelNed::new(lp[6], lp[7], lp[8]),
             thrust_cmd: -th[0] * airframe.max_thrust_n,
-            euler: [roll, pitch, yaw],
+            euler: Euler321::from_quaternion(q),
             pos_ref,
             wind: Default::default(),
         });

@@ -66,12 +66,3 @@ impl Series {
         self.v.get(j.checked_sub(1)?).map(Vec::as_slice)
     }
 }
-
-/// From a body-to-NED quaternion (w, x, y, z): the 3-2-1 Euler angles (roll, pitch, yaw), rad.
-pub fn euler_321(q: [f64; 4]) -> (f64, f64, f64) {
-    let [w, x, y, z] = q;
-    let roll = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
-    let pitch = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
-    let yaw = (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z));
-    (roll, pitch, yaw)
-}

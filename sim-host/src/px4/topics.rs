@@ -2,6 +2,7 @@
 
 use super::ImportError;
 use super::resample::Series;
+use crate::frame::PositionNed;
 use std::collections::HashMap;
 use std::path::Path;
 use yule_log::builder::ULogParserBuilder;
@@ -190,7 +191,7 @@ impl Topics {
 
     /// The reference position at `t`: per axis the held trajectory setpoint, else the held
     /// local position setpoint; `None` if an axis has neither finite.
-    pub fn reference(&self, t: f64) -> Option<[f64; 3]> {
+    pub fn reference(&self, t: f64) -> Option<PositionNed> {
         let a = self.trajectory.hold(t);
         let b = self.position_setpoint.hold(t);
         let axis = |k: usize| {
@@ -200,6 +201,6 @@ impl Topics {
                 .filter_map(|v| v.get(k).copied())
                 .find(|x| x.is_finite())
         };
-        Some([axis(0)?, axis(1)?, axis(2)?])
+        Some(PositionNed::new(axis(0)?, axis(1)?, axis(2)?))
     }
 }

@@ -10,26 +10,15 @@ mod params;
 pub use params::ControllerParams;
 
 use crate::flight::vehicle::{VehicleModel, VehicleState};
-use crate::frame::height_of_down;
+use crate::frame::{AccelNed, Euler321, PositionNed, TorqueBody, height_of_down};
 use crate::validate::ParamError;
 use nalgebra::{Vector2, Vector3};
-
-/// Position the controller is asked to hold at this instant (NED, m).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PositionRef {
-    /// North reference n_ref, m.
-    pub n: f64,
-    /// East reference e_ref, m.
-    pub e: f64,
-    /// Down reference d_ref = -h_ref, m.
-    pub d: f64,
-}
 
 /// Integrator memory of one vehicle's controller.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ControllerState {
     /// Integral of the north and east position errors, m s.
-    pub int_xy: [f64; 2],
+    pub int_xy: Vector2<f64>,
     /// Integral of the height error h_ref - h, m s.
     pub int_h: f64,
 }
@@ -40,13 +29,13 @@ pub struct ControlOutput {
     /// Collective thrust command T_cmd, N (before allocation clipping): the logged feature.
     pub thrust_cmd: f64,
     /// Saturated body torque command (tau_x, tau_y, tau_z), N m.
-    pub torque_cmd: [f64; 3],
+    pub torque_cmd: TorqueBody,
     /// Commanded rotor speeds after clipping and saturation, rad/s.
     pub rotor_cmd: [f64; 4],
     /// Commanded NED acceleration (a_n, a_e, a_d) after the limits, m/s^2.
-    pub accel_cmd: [f64; 3],
-    /// Desired roll and pitch extracted from the thrust direction, rad.
-    pub attitude_des: [f64; 2],
+    pub accel_cmd: AccelNed,
+    /// Desired attitude: roll and pitch extracted from the thrust direction, yaw 0, rad.
+    pub attitude_des: Euler321,
     /// The lateral acceleration limit cut the horizontal command this update.
     pub lateral_limited: bool,
     /// The vertical acceleration limit cut the vertical command this update.
@@ -75,14 +64,15 @@ impl Controller {
         self.a_xy_max
     }
 
-    /// One controller update at the integration rate: reads the state and reference, advances
-    /// the integrators by `dt` and returns the rotor commands to hold over the next step.
+    /// One controller update at the integration rate: reads the state and the position
+    /// `reference` it is asked to hold at this instant (NED, m), advances the integrators by
+    /// `dt` and returns the rotor commands to hold over the next step.
     pub fn update(
         &self,
         model: &VehicleModel,
         mem: &mut ControllerState,
         state: &VehicleState,
-        reference: &PositionRef,
+        reference: &PositionNed,
         dt: f64,
     ) -> ControlOutput {
         let p = &self.params;
@@ -90,19 +80,15 @@ impl Controller {
         let m = model.airframe.mass;
 
         // Horizontal PID on position errors, lateral limit, back-calculation anti-windup.
-        let e_xy = [reference.n - state.pos[0], reference.e - state.pos[1]];
-        let mut a_pid = [0.0; 2];
-        for i in 0..2 {
-            mem.int_xy[i] += e_xy[i] * dt;
-            a_pid[i] =
-                p.kp_xy[i] * e_xy[i] + p.ki_xy[i] * mem.int_xy[i] - p.kd_xy[i] * state.vel[i];
-        }
-        let a_norm = Vector2::from(a_pid).norm();
+        let e_xy = reference.xy() - state.pos.xy();
+        mem.int_xy += e_xy * dt;
+        let a_pid = p.kp_xy.component_mul(&e_xy) + p.ki_xy.component_mul(&mem.int_xy)
+            - p.kd_xy.component_mul(&state.vel.xy());
+        let a_norm = a_pid.norm();
         let mut a_xy = a_pid;
         if a_norm > self.a_xy_max {
-            let scale = self.a_xy_max / a_norm;
+            a_xy = a_pid * (self.a_xy_max / a_norm);
             for i in 0..2 {
-                a_xy[i] = a_pid[i] * scale;
                 // As printed: a discrete correction per controller update (no dt factor).
                 if p.ki_xy[i] != 0.0 {
                     mem.int_xy[i] -= p.ki_back_xy * (a_pid[i] - a_xy[i]) / p.ki_xy[i];
@@ -111,9 +97,9 @@ impl Controller {
         }
 
         // Vertical: the paper's z-up channel on height h = -d and climb rate -v_d.
-        let h = height_of_down(state.pos[2]);
-        let h_ref = height_of_down(reference.d);
-        let climb = -state.vel[2];
+        let h = height_of_down(state.pos.z);
+        let h_ref = height_of_down(reference.z);
+        let climb = -state.vel.z;
         let e_h = h_ref - h;
         mem.int_h += e_h * dt;
         let v_ref = (p.k_v * e_h).clamp(-p.vz_max, p.vz_max);
@@ -126,29 +112,29 @@ impl Controller {
         // Thrust direction: the specific force m (a - g e_down) must point along -z_body, so the
         // desired body z axis is (-a_n, -a_e, g + a_up) / norm. With yaw 0 the body z axis of
         // R_zyx is (s_theta c_phi, -s_phi, c_theta c_phi).
-        let zb = [-a_xy[0], -a_xy[1], g + a_up];
-        let zn = Vector3::from(zb).norm();
-        let roll_des = libm::asin((-zb[1] / zn).clamp(-1.0, 1.0));
-        let pitch_des = libm::atan2(zb[0], zb[2]);
-        let yaw_des = 0.0;
+        let zb = Vector3::new(-a_xy.x, -a_xy.y, g + a_up);
+        let zn = zb.norm();
+        let des = Euler321::new(
+            libm::asin((-zb.y / zn).clamp(-1.0, 1.0)),
+            libm::atan2(zb.x, zb.z),
+            0.0,
+        );
 
         // Attitude PD with torque limits.
-        let err = [
-            roll_des - state.euler[0],
-            pitch_des - state.euler[1],
-            wrap_pi(yaw_des - state.euler[2]),
-        ];
-        let torque_cmd: [f64; 3] = core::array::from_fn(|i| {
-            (p.kp_att[i] * err[i] - p.kd_att[i] * state.rate[i])
-                .clamp(-p.torque_max[i], p.torque_max[i])
-        });
+        let err = Vector3::new(
+            des.roll - state.euler.roll,
+            des.pitch - state.euler.pitch,
+            wrap_pi(des.yaw - state.euler.yaw),
+        );
+        let torque_cmd = (p.kp_att.component_mul(&err) - p.kd_att.component_mul(&state.rate))
+            .zip_map(&p.torque_max, |tau, max| tau.clamp(-max, max));
 
         // Collective thrust; z_b,z of the paper (the body thrust axis' vertical part) is
         // cos(phi) cos(theta) in NED.
-        let tilt_cos = libm::cos(state.euler[0]) * libm::cos(state.euler[1]);
+        let tilt_cos = libm::cos(state.euler.roll) * libm::cos(state.euler.pitch);
         let thrust_cmd = m * (g + a_up) / tilt_cos.max(p.min_tilt_cos);
 
-        let wrench = [thrust_cmd, torque_cmd[0], torque_cmd[1], torque_cmd[2]];
+        let wrench = [thrust_cmd, torque_cmd.x, torque_cmd.y, torque_cmd.z];
         let rotor_cmd = model
             .allocation
             .rotor_thrusts(&wrench)
@@ -158,8 +144,8 @@ impl Controller {
             thrust_cmd,
             torque_cmd,
             rotor_cmd,
-            accel_cmd: [a_xy[0], a_xy[1], -a_up],
-            attitude_des: [roll_des, pitch_des],
+            accel_cmd: AccelNed::new(a_xy.x, a_xy.y, -a_up),
+            attitude_des: des,
             lateral_limited: a_norm > self.a_xy_max,
             vertical_limited: a_up != a_up_raw,
         }

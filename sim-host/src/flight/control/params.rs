@@ -1,6 +1,7 @@
 //! Gains and limits of the cascaded controller, defaulting to the paper's (Section 4).
 
 use crate::validate::{ParamError, each, ensure, is_positive, non_negative};
+use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// The cascaded controller's gains. [`ControllerParams::PAPER`] (also `Default`) is the paper's
@@ -12,11 +13,11 @@ use serde::{Deserialize, Serialize};
 #[serde(deny_unknown_fields)]
 pub struct ControllerParams {
     /// Horizontal proportional gains (K_p,x, K_p,y), 1/s^2. Paper: (1.3, 1.3).
-    pub kp_xy: [f64; 2],
+    pub kp_xy: Vector2<f64>,
     /// Horizontal integral gains (K_i,x, K_i,y), 1/s^3. Paper: (0.15, 0.08).
-    pub ki_xy: [f64; 2],
+    pub ki_xy: Vector2<f64>,
     /// Horizontal derivative (velocity) gains (K_d,x, K_d,y), 1/s. Paper: (1.4, 1.4).
-    pub kd_xy: [f64; 2],
+    pub kd_xy: Vector2<f64>,
     /// Lateral acceleration limit as a fraction of g tan(tilt). Paper: 0.95.
     pub lateral_accel_g_fraction: f64,
     /// Tilt angle in the lateral acceleration limit, deg. Paper: 35.
@@ -38,11 +39,11 @@ pub struct ControllerParams {
     /// Vertical back-calculation anti-windup gain K_i,back,z. Paper: 0.3.
     pub ki_back_z: f64,
     /// Attitude proportional gains K_p,att (roll, pitch, yaw), N m / rad. Paper: (1.3, 1.3, 1.2).
-    pub kp_att: [f64; 3],
+    pub kp_att: Vector3<f64>,
     /// Attitude rate damping K_d,att (roll, pitch, yaw), N m s / rad. Paper: (0.9, 0.9, 0.7).
-    pub kd_att: [f64; 3],
+    pub kd_att: Vector3<f64>,
     /// Body torque limits tau_max, N m. Paper: (4, 4, 3).
-    pub torque_max: [f64; 3],
+    pub torque_max: Vector3<f64>,
     /// Floor of the tilt compensation: T_cmd = m (g + a_z) / max(this, cos phi cos theta). Paper: 0.2.
     pub min_tilt_cos: f64,
 }
@@ -50,9 +51,9 @@ pub struct ControllerParams {
 impl ControllerParams {
     /// The paper's gains, as printed in Section 4.
     pub const PAPER: Self = Self {
-        kp_xy: [1.3, 1.3],
-        ki_xy: [0.15, 0.08],
-        kd_xy: [1.4, 1.4],
+        kp_xy: Vector2::new(1.3, 1.3),
+        ki_xy: Vector2::new(0.15, 0.08),
+        kd_xy: Vector2::new(1.4, 1.4),
         lateral_accel_g_fraction: 0.95,
         lateral_tilt_deg: 35.0,
         ki_back_xy: 0.5,
@@ -63,9 +64,9 @@ impl ControllerParams {
         ki_v: 0.04,
         az_max: 5.0,
         ki_back_z: 0.3,
-        kp_att: [1.3, 1.3, 1.2],
-        kd_att: [0.9, 0.9, 0.7],
-        torque_max: [4.0, 4.0, 3.0],
+        kp_att: Vector3::new(1.3, 1.3, 1.2),
+        kd_att: Vector3::new(0.9, 0.9, 0.7),
+        torque_max: Vector3::new(4.0, 4.0, 3.0),
         min_tilt_cos: 0.2,
     };
 
@@ -73,12 +74,12 @@ impl ControllerParams {
     /// is the config file's (`controller.kp_att[2]`).
     pub fn validate(&self) -> Result<(), ParamError> {
         let arrays: [(&str, &[f64]); 6] = [
-            ("kp_xy", &self.kp_xy),
-            ("ki_xy", &self.ki_xy),
-            ("kd_xy", &self.kd_xy),
-            ("kp_att", &self.kp_att),
-            ("kd_att", &self.kd_att),
-            ("torque_max", &self.torque_max),
+            ("kp_xy", self.kp_xy.as_slice()),
+            ("ki_xy", self.ki_xy.as_slice()),
+            ("kd_xy", self.kd_xy.as_slice()),
+            ("kp_att", self.kp_att.as_slice()),
+            ("kd_att", self.kd_att.as_slice()),
+            ("torque_max", self.torque_max.as_slice()),
         ];
         let scalars = [
             ("lateral_accel_g_fraction", self.lateral_accel_g_fraction),

@@ -1,5 +1,6 @@
 use super::*;
 use crate::flight::vehicle::VehicleModel;
+use crate::frame::PositionNed;
 
 fn setup() -> (VehicleModel, Controller) {
     let m = VehicleModel::paper();
@@ -18,12 +19,8 @@ fn lateral_limit_is_095_g_tan35() {
 #[test]
 fn on_reference_in_hover_commands_hover() {
     let (m, c) = setup();
-    let s = VehicleState::hover_at(&m, [3.0, -2.0, -50.0]);
-    let r = PositionRef {
-        n: 3.0,
-        e: -2.0,
-        d: -50.0,
-    };
+    let s = VehicleState::hover_at(&m, PositionNed::new(3.0, -2.0, -50.0));
+    let r = PositionNed::new(3.0, -2.0, -50.0);
     let out = c.update(&m, &mut ControllerState::default(), &s, &r, 0.002);
     assert!((out.thrust_cmd - 2.59 * 9.81).abs() < 1e-12);
     for w in out.rotor_cmd {
@@ -34,20 +31,16 @@ fn on_reference_in_hover_commands_hover() {
 #[test]
 fn reference_north_pitches_nose_down_east_rolls_right_up_adds_thrust() {
     let (m, c) = setup();
-    let s = VehicleState::hover_at(&m, [0.0; 3]);
+    let s = VehicleState::hover_at(&m, PositionNed::zeros());
     let north = c.update(
         &m,
         &mut ControllerState::default(),
         &s,
-        &PositionRef {
-            n: 1.0,
-            e: 0.0,
-            d: 0.0,
-        },
+        &PositionNed::new(1.0, 0.0, 0.0),
         0.002,
     );
     assert!(
-        north.attitude_des[1] < 0.0 && north.attitude_des[0].abs() < 1e-12,
+        north.attitude_des.pitch < 0.0 && north.attitude_des.roll.abs() < 1e-12,
         "{north:?}"
     );
     assert!(north.torque_cmd[1] < 0.0, "nose-down torque: {north:?}");
@@ -55,15 +48,11 @@ fn reference_north_pitches_nose_down_east_rolls_right_up_adds_thrust() {
         &m,
         &mut ControllerState::default(),
         &s,
-        &PositionRef {
-            n: 0.0,
-            e: 1.0,
-            d: 0.0,
-        },
+        &PositionNed::new(0.0, 1.0, 0.0),
         0.002,
     );
     assert!(
-        east.attitude_des[0] > 0.0 && east.torque_cmd[0] > 0.0,
+        east.attitude_des.roll > 0.0 && east.torque_cmd[0] > 0.0,
         "{east:?}"
     );
     // A reference 1 m higher (d_ref = -1) asks for more thrust and an upward acceleration.
@@ -71,11 +60,7 @@ fn reference_north_pitches_nose_down_east_rolls_right_up_adds_thrust() {
         &m,
         &mut ControllerState::default(),
         &s,
-        &PositionRef {
-            n: 0.0,
-            e: 0.0,
-            d: -1.0,
-        },
+        &PositionNed::new(0.0, 0.0, -1.0),
         0.002,
     );
     assert!(
@@ -87,17 +72,13 @@ fn reference_north_pitches_nose_down_east_rolls_right_up_adds_thrust() {
 #[test]
 fn limits_saturate_and_back_calculate() {
     let (m, c) = setup();
-    let s = VehicleState::hover_at(&m, [0.0; 3]);
+    let s = VehicleState::hover_at(&m, PositionNed::zeros());
     let mut mem = ControllerState::default();
     let out = c.update(
         &m,
         &mut mem,
         &s,
-        &PositionRef {
-            n: 100.0,
-            e: 0.0,
-            d: -100.0,
-        },
+        &PositionNed::new(100.0, 0.0, -100.0),
         0.002,
     );
     let a = out.accel_cmd;
@@ -108,9 +89,9 @@ fn limits_saturate_and_back_calculate() {
     for (t, max) in out
         .torque_cmd
         .iter()
-        .zip(ControllerParams::PAPER.torque_max)
+        .zip(ControllerParams::PAPER.torque_max.iter())
     {
-        assert!(t.abs() <= max);
+        assert!(t.abs() <= *max);
     }
 }
 

@@ -2,7 +2,7 @@
 //! rotation, 3-2-1 Euler-angle kinematics and first-order motor lag.
 
 use super::{VehicleModel, VehicleState};
-use crate::frame::wind_vector;
+use crate::frame::{AccelNed, VelocityNed, wind_vector};
 use estimator_core::WindNed;
 use nalgebra::Vector3;
 
@@ -10,13 +10,13 @@ use nalgebra::Vector3;
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Derivative {
     /// d(pos)/dt = velocity, m/s.
-    pub pos: [f64; 3],
+    pub pos: VelocityNed,
     /// d(vel)/dt: the NED acceleration a flight controller reports, m/s^2.
-    pub vel: [f64; 3],
-    /// d(euler)/dt, rad/s.
-    pub euler: [f64; 3],
+    pub vel: AccelNed,
+    /// d(roll, pitch, yaw)/dt, rad/s.
+    pub euler: Vector3<f64>,
     /// d(body rates)/dt, rad/s^2.
-    pub rate: [f64; 3],
+    pub rate: Vector3<f64>,
     /// d(rotor speed)/dt, rad/s^2.
     pub rotor: [f64; 4],
 }
@@ -25,9 +25,8 @@ impl Derivative {
     /// `k1 + 2 k2 + 2 k3 + k4`: the RK4 weighted sum (the caller multiplies by h/6).
     #[inline]
     pub(super) fn rk4_combination(k1: &Self, k2: &Self, k3: &Self, k4: &Self) -> Self {
-        let c3 = |a: [f64; 3], b: [f64; 3], c: [f64; 3], d: [f64; 3]| {
-            let v = Vector3::from;
-            (v(a) + (v(b) + v(c)) * 2.0 + v(d)).into()
+        let c3 = |a: Vector3<f64>, b: Vector3<f64>, c: Vector3<f64>, d: Vector3<f64>| {
+            a + (b + c) * 2.0 + d
         };
         Self {
             pos: c3(k1.pos, k2.pos, k3.pos, k4.pos),
@@ -39,20 +38,6 @@ impl Derivative {
             }),
         }
     }
-}
-
-/// The paper's rotation matrix R_zyx(phi, theta, psi), body (forward-right-down) to NED,
-/// exactly as printed; row-major.
-#[inline]
-pub fn rotation_ned_from_body(euler: &[f64; 3]) -> [[f64; 3]; 3] {
-    let (sf, cf) = libm::sincos(euler[0]);
-    let (st, ct) = libm::sincos(euler[1]);
-    let (sp, cp) = libm::sincos(euler[2]);
-    [
-        [ct * cp, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
-        [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
-        [-st, ct * sf, ct * cf],
-    ]
 }
 
 impl VehicleModel {
@@ -74,34 +59,31 @@ impl VehicleModel {
         let [thrust, tau_x, tau_y, tau_z] = self.allocation.wrench(&forces);
 
         // Translation: m dv/dt = -T z_b + F_drag + m g e_down, z_b the body z axis in NED.
-        let (sf, cf) = libm::sincos(state.euler[0]);
-        let (st, ct) = libm::sincos(state.euler[1]);
-        let (sp, cp) = libm::sincos(state.euler[2]);
-        let z_body = [cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf];
-        let v_air = Vector3::from(state.vel) - wind_vector(wind);
+        // Only R_zyx's third column is needed; the sines serve the kinematics below too.
+        let trig = state.euler.trig();
+        let (sf, cf, st, ct) = (trig.sf, trig.cf, trig.st, trig.ct);
+        let z_body = trig.body_z_ned();
+        let v_air = state.vel - wind_vector(wind);
         let speed = v_air.norm();
-        let accel: [f64; 3] = core::array::from_fn(|i| {
-            (-thrust * z_body[i] - self.drag_gain[i] * speed * v_air[i]) * self.inv_mass
-        });
-        let vel_dot = [accel[0], accel[1], accel[2] + a.gravity];
+        let drag = (self.drag_gain * speed).component_mul(&v_air);
+        let mut vel_dot = (z_body * -thrust - drag) * self.inv_mass;
+        // Gravity on the down axis only (adding a zero elsewhere would turn -0.0 into +0.0).
+        vel_dot.z += a.gravity;
 
         // Euler-angle kinematics, the paper's E^-1(phi, theta) for the 3-2-1 sequence.
-        let [p, q, r] = state.rate;
+        let w = state.rate;
+        let (p, q, r) = (w.x, w.y, w.z);
         let tt = st / ct;
-        let euler_dot = [
+        let euler_dot = Vector3::new(
             p + sf * tt * q + cf * tt * r,
             cf * q - sf * r,
             (sf * q + cf * r) / ct,
-        ];
+        );
 
         // Rotation: J dw/dt = tau - w x (J w), J diagonal.
-        let w = Vector3::new(p, q, r);
         let gyro = w.cross(&Vector3::from(a.inertia).component_mul(&w));
-        let rate_dot = [
-            (tau_x - gyro[0]) * self.inv_inertia[0],
-            (tau_y - gyro[1]) * self.inv_inertia[1],
-            (tau_z - gyro[2]) * self.inv_inertia[2],
-        ];
+        let torque = Vector3::new(tau_x, tau_y, tau_z);
+        let rate_dot = (torque - gyro).component_mul(&self.inv_inertia);
 
         // First-order motor lag towards the (already saturated) command.
         let rotor_dot =

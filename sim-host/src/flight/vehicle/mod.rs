@@ -10,8 +10,9 @@ mod allocation;
 mod dynamics;
 
 pub use allocation::Allocation;
-pub use dynamics::{Derivative, rotation_ned_from_body};
+pub use dynamics::Derivative;
 
+use crate::frame::{BodyRates, Euler321, PositionNed, VelocityNed};
 use crate::validate::{ParamError, each, non_negative, positive};
 use estimator_core::{AirframeParams, WindNed};
 use nalgebra::Vector3;
@@ -59,10 +60,11 @@ pub struct VehicleModel {
     /// Thrust/torque allocation `A` and `A^-1` (paper Section 4, rotor allocation matrix).
     pub allocation: Allocation,
     inv_mass: f64,
-    inv_inertia: [f64; 3],
+    /// `1 / J` per body axis, 1/(kg m^2).
+    inv_inertia: Vector3<f64>,
     inv_motor_tau: f64,
     /// `0.5 rho [Cd_xy, Cd_xy, Cd_z]`, so the drag force is `-drag_gain * |V_air| * V_air`.
-    drag_gain: [f64; 3],
+    drag_gain: Vector3<f64>,
 }
 
 impl VehicleModel {
@@ -101,13 +103,13 @@ impl VehicleModel {
         Ok(Self {
             allocation,
             inv_mass: 1.0 / airframe.mass,
-            inv_inertia: airframe.inertia.map(|j| 1.0 / j),
+            inv_inertia: Vector3::from(airframe.inertia.map(|j| 1.0 / j)),
             inv_motor_tau: 1.0 / airframe.motor_tau,
-            drag_gain: [
+            drag_gain: Vector3::new(
                 half_rho * airframe.cd_xy,
                 half_rho * airframe.cd_xy,
                 half_rho * airframe.cd_z,
-            ],
+            ),
             airframe,
         })
     }
@@ -133,21 +135,21 @@ impl VehicleModel {
 /// that the motor lag makes states too.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct VehicleState {
-    /// Position (north, east, down), m. Height above ground is `-pos[2]`.
-    pub pos: [f64; 3],
+    /// Position (north, east, down), m.
+    pub pos: PositionNed,
     /// Velocity in NED, m/s.
-    pub vel: [f64; 3],
-    /// 3-2-1 Euler angles (roll phi, pitch theta, yaw psi), rad.
-    pub euler: [f64; 3],
-    /// Body angular rates (p, q, r) in the forward-right-down body frame, rad/s.
-    pub rate: [f64; 3],
+    pub vel: VelocityNed,
+    /// Attitude (roll phi, pitch theta, yaw psi), rad.
+    pub euler: Euler321,
+    /// Body angular rates (p, q, r), rad/s.
+    pub rate: BodyRates,
     /// Rotor speeds omega_1..4, rad/s.
     pub rotor: [f64; 4],
 }
 
 impl VehicleState {
     /// At rest and level at `pos`, every rotor at hover speed: the trim a mission starts from.
-    pub fn hover_at(model: &VehicleModel, pos: [f64; 3]) -> Self {
+    pub fn hover_at(model: &VehicleModel, pos: PositionNed) -> Self {
         Self {
             pos,
             rotor: [model.airframe.hover_omega(); 4],
@@ -157,24 +159,24 @@ impl VehicleState {
 
     /// True when every component is finite.
     pub fn is_finite(&self) -> bool {
-        self.pos
-            .iter()
-            .chain(&self.vel)
-            .chain(&self.euler)
-            .chain(&self.rate)
-            .chain(&self.rotor)
-            .all(|x| x.is_finite())
+        self.euler.is_finite()
+            && self
+                .pos
+                .iter()
+                .chain(&self.vel)
+                .chain(&self.rate)
+                .chain(&self.rotor)
+                .all(|x| x.is_finite())
     }
 
     /// `self + h * d`, the RK4 stage update.
     #[inline]
     fn advanced(&self, d: &Derivative, h: f64) -> Self {
-        let add3 = |x: [f64; 3], dx: [f64; 3]| (Vector3::from(x) + Vector3::from(dx) * h).into();
         Self {
-            pos: add3(self.pos, d.pos),
-            vel: add3(self.vel, d.vel),
-            euler: add3(self.euler, d.euler),
-            rate: add3(self.rate, d.rate),
+            pos: self.pos + d.pos * h,
+            vel: self.vel + d.vel * h,
+            euler: Euler321::from_vector(self.euler.to_vector() + d.euler * h),
+            rate: self.rate + d.rate * h,
             rotor: core::array::from_fn(|i| self.rotor[i] + h * d.rotor[i]),
         }
     }
@@ -195,7 +197,7 @@ pub enum WindSampling {
 }
 
 /// The wind an RK4 step sees: the sample at the step's start, and how the stages get theirs.
-pub struct StepWind<F: Fn(&[f64; 3], f64) -> WindNed<f64>> {
+pub struct StepWind<F: Fn(&PositionNed, f64) -> WindNed<f64>> {
     /// The wind at the state and time the step starts from (NED, m/s).
     pub at_start: WindNed<f64>,
     /// Hold `at_start` over the stages, or call `field` at each stage.
@@ -207,7 +209,7 @@ pub struct StepWind<F: Fn(&[f64; 3], f64) -> WindNed<f64>> {
 /// Advances `state` by one RK4 step of `h` seconds from time `t`, holding `rotor_cmd`
 /// (zero-order hold of the controller output), in the wind `wind`.
 #[inline]
-pub fn rk4_step<F: Fn(&[f64; 3], f64) -> WindNed<f64>>(
+pub fn rk4_step<F: Fn(&PositionNed, f64) -> WindNed<f64>>(
     model: &VehicleModel,
     state: &VehicleState,
     rotor_cmd: &[f64; 4],

@@ -1,4 +1,5 @@
 use super::*;
+use crate::frame::{Euler321, PositionNed};
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol
@@ -6,22 +7,23 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 
 #[test]
 fn rotation_is_orthonormal_and_matches_paper_layout() {
-    let r = rotation_ned_from_body(&[0.3, -0.2, 1.1]);
+    let r = Euler321::new(0.3, -0.2, 1.1).rotation_ned_from_body();
+    let r = r.matrix();
     for i in 0..3 {
         for j in 0..3 {
-            let dot: f64 = (0..3).map(|k| r[k][i] * r[k][j]).sum();
+            let dot: f64 = (0..3).map(|k| r[(k, i)] * r[(k, j)]).sum();
             assert!(close(dot, if i == j { 1.0 } else { 0.0 }, 1e-12));
         }
     }
     // Pure yaw of 90 deg turns body forward (x) to east.
-    let r = rotation_ned_from_body(&[0.0, 0.0, core::f64::consts::FRAC_PI_2]);
-    assert!(close(r[1][0], 1.0, 1e-12));
+    let r = Euler321::new(0.0, 0.0, core::f64::consts::FRAC_PI_2).rotation_ned_from_body();
+    assert!(close(r[(1, 0)], 1.0, 1e-12));
 }
 
 #[test]
 fn hover_trim_is_an_equilibrium() {
     let m = VehicleModel::paper();
-    let s = VehicleState::hover_at(&m, [0.0, 0.0, -10.0]);
+    let s = VehicleState::hover_at(&m, PositionNed::new(0.0, 0.0, -10.0));
     let d = m.derivative(&s, &s.rotor, WindNed::default());
     for x in d.vel.iter().chain(&d.rate).chain(&d.euler).chain(&d.rotor) {
         assert!(x.abs() < 1e-12, "{d:?}");
@@ -33,7 +35,7 @@ fn hover_trim_is_an_equilibrium() {
 #[test]
 fn gravity_is_down_and_thrust_is_up_in_ned() {
     let m = VehicleModel::paper();
-    let mut s = VehicleState::hover_at(&m, [0.0; 3]);
+    let mut s = VehicleState::hover_at(&m, PositionNed::zeros());
     s.rotor = [0.0; 4];
     let d = m.derivative(&s, &s.rotor, WindNed::default());
     assert!(
@@ -53,11 +55,11 @@ fn gravity_is_down_and_thrust_is_up_in_ned() {
 #[test]
 fn nose_down_accelerates_north_right_roll_accelerates_east() {
     let m = VehicleModel::paper();
-    let mut s = VehicleState::hover_at(&m, [0.0; 3]);
-    s.euler = [0.0, -0.1, 0.0];
+    let mut s = VehicleState::hover_at(&m, PositionNed::zeros());
+    s.euler = Euler321::new(0.0, -0.1, 0.0);
     let d = m.derivative(&s, &s.rotor, WindNed::default());
     assert!(d.vel[0] > 0.5 && d.vel[1].abs() < 1e-12, "{:?}", d.vel);
-    s.euler = [0.1, 0.0, 0.0];
+    s.euler = Euler321::new(0.1, 0.0, 0.0);
     let d = m.derivative(&s, &s.rotor, WindNed::default());
     assert!(d.vel[1] > 0.5 && d.vel[0].abs() < 1e-12, "{:?}", d.vel);
 }
@@ -65,7 +67,7 @@ fn nose_down_accelerates_north_right_roll_accelerates_east() {
 #[test]
 fn drag_pushes_along_the_wind() {
     let m = VehicleModel::paper();
-    let s = VehicleState::hover_at(&m, [0.0; 3]);
+    let s = VehicleState::hover_at(&m, PositionNed::zeros());
     // A 5 m/s wind toward north on a vehicle at rest: force 0.5 rho Cd_xy 25 north.
     let d = m.derivative(&s, &s.rotor, WindNed::new(5.0, 0.0, 0.0));
     let expected = 0.5 * 1.225 * 0.072 * 25.0 / 2.59;
@@ -98,7 +100,7 @@ fn allocation_matches_printed_torques_and_inverts() {
 #[test]
 fn positive_roll_torque_rolls_right() {
     let m = VehicleModel::paper();
-    let mut s = VehicleState::hover_at(&m, [0.0; 3]);
+    let mut s = VehicleState::hover_at(&m, PositionNed::zeros());
     // More thrust on rotor 4 (left) than rotor 2 (right): right wing down, positive p.
     s.rotor[3] *= 1.05;
     s.rotor[1] /= 1.05;
@@ -118,7 +120,7 @@ fn motor_lag_first_order() {
     let calm = StepWind {
         at_start: WindNed::default(),
         sampling: WindSampling::PerStep,
-        field: |_: &[f64; 3], _| WindNed::default(),
+        field: |_: &PositionNed, _| WindNed::default(),
     };
     for _ in 0..50 {
         x = rk4_step(&m, &x, &cmd, 0.0, 0.002, &calm);

@@ -12,6 +12,7 @@ mod read;
 pub use read::{FlightLog, FlightLogError};
 
 use crate::formats::csv::{CsvRow, RowWriter};
+use crate::frame::{AccelNed, Euler321, PositionNed, VelocityNed, components_mut};
 use estimator_core::{FeatureFrame, WindNed};
 
 /// Features of [`FeatureFrame::NAMES`] that are logged as they are, in model order: all but
@@ -58,17 +59,17 @@ pub struct FlightLogRow {
     /// Vehicle index in the formation.
     pub uas: u32,
     /// Position (n, e, d), m.
-    pub pos: [f64; 3],
+    pub pos: PositionNed,
     /// Velocity (vn, ve, vd), m/s.
-    pub vel: [f64; 3],
+    pub vel: VelocityNed,
     /// Acceleration dv/dt (an, ae, ad), m/s^2.
-    pub acc: [f64; 3],
+    pub acc: AccelNed,
     /// Commanded collective thrust T_cmd, N.
     pub thrust_cmd: f64,
-    /// Roll, pitch, yaw (3-2-1 in NED), rad.
-    pub euler: [f64; 3],
+    /// Roll, pitch, yaw, rad.
+    pub euler: Euler321,
     /// Position reference (n_ref, e_ref, d_ref), m.
-    pub pos_ref: [f64; 3],
+    pub pos_ref: PositionNed,
     /// True wind at the vehicle (U_N, U_E, U_D), m/s.
     pub wind: WindNed<f64>,
 }
@@ -83,11 +84,11 @@ impl FlightLogRow {
     /// The numeric columns after `uas`, in file order, for the reader to fill: the one place
     /// that pairs a column with a field.
     pub(crate) fn values_mut(&mut self) -> [&mut f64; N_COLUMNS - 2] {
-        let [n, e, d] = &mut self.pos;
-        let [vn, ve, vd] = &mut self.vel;
-        let [an, ae, ad] = &mut self.acc;
-        let [roll, pitch, yaw] = &mut self.euler;
-        let [nr, er, dr] = &mut self.pos_ref;
+        let [n, e, d] = components_mut(&mut self.pos);
+        let [vn, ve, vd] = components_mut(&mut self.vel);
+        let [an, ae, ad] = components_mut(&mut self.acc);
+        let Euler321 { roll, pitch, yaw } = &mut self.euler;
+        let [nr, er, dr] = components_mut(&mut self.pos_ref);
         let w = &mut self.wind;
         [
             n,
@@ -116,17 +117,17 @@ impl FlightLogRow {
     /// frame type of the workspace.
     pub fn features(&self) -> FeatureFrame {
         FeatureFrame {
-            vn: self.vel[0] as f32,
-            ve: self.vel[1] as f32,
-            vd: self.vel[2] as f32,
-            an: self.acc[0] as f32,
-            ae: self.acc[1] as f32,
-            ad: self.acc[2] as f32,
+            vn: self.vel.x as f32,
+            ve: self.vel.y as f32,
+            vd: self.vel.z as f32,
+            an: self.acc.x as f32,
+            ae: self.acc.y as f32,
+            ad: self.acc.z as f32,
             thrust_cmd: self.thrust_cmd as f32,
-            roll: self.euler[0] as f32,
-            pitch: self.euler[1] as f32,
-            dn: (self.pos[0] - self.pos_ref[0]) as f32,
-            de: (self.pos[1] - self.pos_ref[1]) as f32,
+            roll: self.euler.roll as f32,
+            pitch: self.euler.pitch as f32,
+            dn: (self.pos.x - self.pos_ref.x) as f32,
+            de: (self.pos.y - self.pos_ref.y) as f32,
         }
     }
 

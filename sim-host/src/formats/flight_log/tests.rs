@@ -1,15 +1,16 @@
 use super::*;
+use crate::frame::{Euler321, PositionNed};
 
 fn row(t: f64, uas: u32) -> FlightLogRow {
     FlightLogRow {
         t,
         uas,
-        pos: [1.5, -2.25, -100.0 / 3.0],
-        vel: [0.1, 0.2, -2.94],
-        acc: [1e-7, -0.0, 3.0e-17],
+        pos: PositionNed::new(1.5, -2.25, -100.0 / 3.0),
+        vel: PositionNed::new(0.1, 0.2, -2.94),
+        acc: PositionNed::new(1e-7, -0.0, 3.0e-17),
         thrust_cmd: 25.4079,
-        euler: [0.01, -0.02, 1e-300],
-        pos_ref: [0.0, -70.0, -33.0],
+        euler: Euler321::new(0.01, -0.02, 1e-300),
+        pos_ref: PositionNed::new(0.0, -70.0, -33.0),
         wind: WindNed::new(4.0, -1.0 / 7.0, 0.05),
     }
 }
