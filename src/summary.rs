@@ -10,7 +10,7 @@ fn local_row(name: &str, e: &ComponentErrors) {
     let (r, p) = (e.rmse, e.relative_error_pct);
     println!(
         "  {name:<40} {:>7.3} {:>7.3} {:>7.3}  | {:>6.2} {:>6.2} {:>6.2}",
-        r[0], r[1], r[2], p[0], p[1], p[2]
+        r.n, r.e, r.d, p.n, p.e, p.d
     );
 }
 
@@ -18,7 +18,7 @@ fn recon_row(name: &str, s: &Scores) {
     let r = s.rmse;
     println!(
         "  {name:<40} {:>7.3} {:>7.3} {:>7.3}  {:>8.3}",
-        r[0], r[1], r[2], s.rms_over_components
+        r.n, r.e, r.d, s.rms_over_components
     );
 }
 
@@ -85,9 +85,9 @@ pub fn print_summary(r: &PipelineReport) {
         Some(p) => println!(
             "  {:<40} {:>7.3} {:>7.3} {:>7.3}  {:>8.3} (overall, as printed)",
             format!("paper Table 1, {} UAS (compare to (c))", p.vehicles),
-            p.rmse[0],
-            p.rmse[1],
-            p.rmse[2],
+            p.rmse.n,
+            p.rmse.e,
+            p.rmse.d,
             p.rmse_overall
         ),
         None => println!("  paper Table 1: no cell for {} UAS", r.vehicles),

@@ -47,13 +47,17 @@ fn default_job_writes_every_file_and_scores_the_physics_estimator() {
     // frame error anywhere between the simulator and the core would show here.
     let raw = report.score.vs_raw_truth.rmse;
     assert!(
-        raw[0] < 0.01 && raw[1] < 0.01 && raw[2] < 0.05,
+        raw.n < 0.01 && raw.e < 0.01 && raw.d < 0.05,
         "physics RMSE vs raw truth {raw:?}"
     );
     // Against the filtered labels it cannot do better than the sub-2 s gusts it still sees.
     let filtered = report.score.vs_filtered_truth.rmse;
     assert!(
-        filtered.iter().zip(&raw).all(|(f, r)| f > r),
+        filtered
+            .to_array()
+            .iter()
+            .zip(&raw.to_array())
+            .all(|(f, r)| f > r),
         "{filtered:?} vs {raw:?}"
     );
     let metrics: serde_json::Value = serde_json::from_str(
@@ -95,7 +99,7 @@ fn airframe_override_reaches_the_estimator() {
     let report = run(&cfg).expect("pipeline with an airframe override");
     let raw = report.score.vs_raw_truth.rmse;
     assert!(
-        raw[0] < 0.01 && raw[1] < 0.01 && raw[2] < 0.05,
+        raw.n < 0.01 && raw.e < 0.01 && raw.d < 0.05,
         "physics RMSE vs raw truth with the flown airframe {raw:?}"
     );
 }

@@ -227,7 +227,7 @@ pub fn print_report(r: &ReconstructReport) {
         ] {
             println!(
                 "  {name:<21} {label:<15} {:>7.3} {:>7.3} {:>7.3}  {:>7.3}",
-                s.rmse[0], s.rmse[1], s.rmse[2], s.rms_over_components
+                s.rmse.n, s.rmse.e, s.rmse.d, s.rms_over_components
             );
         }
     }

@@ -207,11 +207,10 @@ fn recover(wind: impl Fn(f64) -> [f64; 3] + Copy, use_time: bool, tol: f64) {
         started.elapsed().as_secs_f64(),
         sc.rmse
     );
-    for c in 0..3 {
+    for (c, rmse) in sc.rmse.to_array().into_iter().enumerate() {
         assert!(
-            sc.rmse[c] < tol,
-            "component {c}: RMSE {} m/s over the grid (tolerance {tol})",
-            sc.rmse[c]
+            rmse < tol,
+            "component {c}: RMSE {rmse} m/s over the grid (tolerance {tol})"
         );
     }
 }

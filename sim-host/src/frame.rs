@@ -10,7 +10,7 @@
 //! [`wind_of`].
 
 use estimator_core::WindNed;
-use nalgebra::{Matrix3, Rotation3, Vector3};
+use nalgebra::{Matrix3, Rotation3, SVector, Vector3};
 
 /// Position (north, east, down), m. Height above ground is [`height_of_down`]`(pos.z)`.
 pub type PositionNed = Vector3<f64>;
@@ -147,8 +147,9 @@ pub fn components_mut(v: &mut Vector3<f64>) -> [&mut f64; 3] {
 }
 
 /// A north/east/down triple of something other than a vector (a per-component score, a
-/// per-axis statistic): three named values, not an algebraic quantity.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+/// per-axis statistic): three named values, not an algebraic quantity. Files hold it as an
+/// `[n, e, d]` array.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Ned<T> {
     /// North component.
     pub n: T,
@@ -180,6 +181,18 @@ impl<T: Copy> Ned<T> {
     }
 }
 
+impl<T: Copy + serde::Serialize> serde::Serialize for Ned<T> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.to_array().serialize(s)
+    }
+}
+
+impl<'de, T: Copy + serde::Deserialize<'de>> serde::Deserialize<'de> for Ned<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        <[T; 3]>::deserialize(d).map(Self::from_array)
+    }
+}
+
 /// Height above ground (positive up) of a NED down coordinate, m.
 #[inline]
 pub const fn height_of_down(down: f64) -> f64 {
@@ -202,6 +215,36 @@ pub fn wind_vector(w: WindNed<f64>) -> Vector3<f64> {
 #[inline]
 pub fn wind_of(v: Vector3<f64>) -> WindNed<f64> {
     WindNed::new(v.x, v.y, v.z)
+}
+
+/// Serde for a per-axis vector of a config table as a plain array (`kp_att = [1.3, 1.3, 1.2]`),
+/// used as `#[serde(with = "crate::frame::axes")]`. Written here rather than through
+/// nalgebra's serde feature, which would also switch on num-complex's and so rebuild every
+/// crate above it (burn included).
+pub mod axes {
+    use super::SVector;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    /// Writes the components as an array.
+    pub fn serialize<S: Serializer, const N: usize>(
+        v: &SVector<f64, N>,
+        s: S,
+    ) -> Result<S::Ok, S::Error> {
+        v.as_slice().serialize(s)
+    }
+
+    /// Reads an array of exactly `N` numbers.
+    pub fn deserialize<'de, D: Deserializer<'de>, const N: usize>(
+        d: D,
+    ) -> Result<SVector<f64, N>, D::Error> {
+        let values = Vec::<f64>::deserialize(d)?;
+        let got = values.len();
+        <[f64; N]>::try_from(values)
+            .map(SVector::from)
+            .map_err(|_| {
+                serde::de::Error::invalid_length(got, &format!("an array of {N} numbers").as_str())
+            })
+    }
 }
 
 #[cfg(test)]

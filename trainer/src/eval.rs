@@ -263,6 +263,7 @@ pub fn evaluate(weights: &Path, data: &Path, val: &Path, out: &Path) -> Result<E
             .map(|s| s.to_string_lossy().into_owned());
         for (e, est) in ESTIMATORS.iter().enumerate() {
             let c = s.labels[e].finish();
+            let (rmse, rel) = (c.rmse.to_array(), c.relative_error_pct.to_array());
             for (k, comp) in ["N", "E", "D"].iter().enumerate() {
                 writeln!(
                     per_flight,
@@ -271,8 +272,8 @@ pub fn evaluate(weights: &Path, data: &Path, val: &Path, out: &Path) -> Result<E
                     r.info.seed,
                     r.info.regime,
                     r.info.left_domain,
-                    c.rmse[k],
-                    c.relative_error_pct[k]
+                    rmse[k],
+                    rel[k]
                 )?;
             }
         }
@@ -327,12 +328,12 @@ fn write_table(path: &Path, table: &BTreeMap<String, [ComponentErrors; 3]>) -> R
     let mut s = String::from("regime,estimator,component,rmse,rel_err\n");
     for (regime, errs) in ordered(table) {
         for (e, est) in ESTIMATORS.iter().enumerate() {
+            let (rmse, rel) = (
+                errs[e].rmse.to_array(),
+                errs[e].relative_error_pct.to_array(),
+            );
             for (k, comp) in ["N", "E", "D"].iter().enumerate() {
-                writeln!(
-                    s,
-                    "{regime},{est},{comp},{},{}",
-                    errs[e].rmse[k], errs[e].relative_error_pct[k]
-                )?;
+                writeln!(s, "{regime},{est},{comp},{},{}", rmse[k], rel[k])?;
             }
         }
     }
@@ -385,12 +386,12 @@ pub fn summary(report: &EvalReport, weights: &Path, data: &Path, val: &Path) -> 
                 let _ = writeln!(
                     s,
                     "  {regime:9} {est:17} {:.3} {:.3} {:.3} | {:.1} {:.1} {:.1}",
-                    c.rmse[0],
-                    c.rmse[1],
-                    c.rmse[2],
-                    c.relative_error_pct[0],
-                    c.relative_error_pct[1],
-                    c.relative_error_pct[2]
+                    c.rmse.n,
+                    c.rmse.e,
+                    c.rmse.d,
+                    c.relative_error_pct.n,
+                    c.relative_error_pct.e,
+                    c.relative_error_pct.d
                 );
             }
         }

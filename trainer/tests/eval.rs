@@ -126,16 +126,17 @@ fn eval_table_matches_an_independent_replay() {
     for regime in ["low", "moderate", "high"] {
         for a in &acc[regime] {
             let c = a.finish();
+            let (c_rmse, c_rel) = (c.rmse.to_array(), c.relative_error_pct.to_array());
             for k in 0..3 {
                 let rmse: f64 = rows[i][3].parse().unwrap();
                 let rel: f64 = rows[i][4].parse().unwrap();
                 assert!(
-                    (rmse - c.rmse[k]).abs() <= 1e-9 * c.rmse[k].max(1.0),
+                    (rmse - c_rmse[k]).abs() <= 1e-9 * c_rmse[k].max(1.0),
                     "{:?}",
                     rows[i]
                 );
                 assert!(
-                    (rel - c.relative_error_pct[k]).abs() <= 1e-9 * rel.max(1.0),
+                    (rel - c_rel[k]).abs() <= 1e-9 * rel.max(1.0),
                     "{:?}",
                     rows[i]
                 );

@@ -294,12 +294,12 @@ pub fn run_study(
         eprintln!(
             "  {:.0} s; (c) PINN {:.3} / {:.3} / {:.3}, true-wind profile {:.3} / {:.3} / {:.3} m/s",
             r.wall_s,
-            r.pinn.c_mean_truth.rmse[0],
-            r.pinn.c_mean_truth.rmse[1],
-            r.pinn.c_mean_truth.rmse[2],
-            r.profile_of_true_wind.c_mean_truth.rmse[0],
-            r.profile_of_true_wind.c_mean_truth.rmse[1],
-            r.profile_of_true_wind.c_mean_truth.rmse[2],
+            r.pinn.c_mean_truth.rmse.n,
+            r.pinn.c_mean_truth.rmse.e,
+            r.pinn.c_mean_truth.rmse.d,
+            r.profile_of_true_wind.c_mean_truth.rmse.n,
+            r.profile_of_true_wind.c_mean_truth.rmse.e,
+            r.profile_of_true_wind.c_mean_truth.rmse.d,
         );
         ran += 1;
     }

@@ -74,7 +74,7 @@ impl Spread {
     fn of(scores: &[Scores]) -> Self {
         let v: Vec<[f64; 4]> = scores
             .iter()
-            .map(|s| [s.rmse[0], s.rmse[1], s.rmse[2], s.rms_over_components])
+            .map(|s| [s.rmse.n, s.rmse.e, s.rmse.d, s.rms_over_components])
             .collect();
         let n = v.len().max(1) as f64;
         let mean: [f64; 4] = std::array::from_fn(|c| v.iter().map(|x| x[c]).sum::<f64>() / n);
@@ -156,7 +156,7 @@ pub fn summarize(results: &[CaseResult]) -> Vec<SummaryRow> {
             repeat_period_s: group.iter().map(|r| r.repeat_period_s).sum::<f64>() / n,
             paper: paper_reconstruction(first.case.vehicles)
                 .filter(|_| first.regime == "moderate")
-                .map(|p| [p.rmse[0], p.rmse[1], p.rmse[2], p.rmse_overall]),
+                .map(|p| [p.rmse.n, p.rmse.e, p.rmse.d, p.rmse_overall]),
             scores,
         });
     }
@@ -269,11 +269,12 @@ pub fn write_summary(dirs: &[&Path], out: &Path) -> anyhow::Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use sim_host::frame::Ned;
 
     #[test]
     fn spread_is_mean_and_sample_std() {
         let s = |v: f64| Scores {
-            rmse: [v, 2.0 * v, 0.0],
+            rmse: Ned::new(v, 2.0 * v, 0.0),
             rms_over_components: v,
             samples: 1,
         };

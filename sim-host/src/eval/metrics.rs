@@ -1,15 +1,17 @@
 //! The paper's error measures, per wind component: RMSE and relative error.
 
 use crate::atmosphere::WindNed;
+use crate::frame::{Ned, wind_vector};
+use nalgebra::Vector3;
 use serde::Serialize;
 
 /// Errors of an estimate against a reference, per component (N, E, D).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct ComponentErrors {
     /// RMSE_k = sqrt(mean((est - ref)^2)), m/s.
-    pub rmse: [f64; 3],
+    pub rmse: Ned<f64>,
     /// RE_k = mean|est - ref| / mean|ref| x 100, percent (the paper's relative error).
-    pub relative_error_pct: [f64; 3],
+    pub relative_error_pct: Ned<f64>,
     /// RMSE of the whole vector, sqrt(mean(|est - ref|^2)), m/s.
     pub rmse_vector: f64,
     /// Number of samples.
@@ -19,25 +21,23 @@ pub struct ComponentErrors {
 /// Accumulates paired samples of estimate and reference.
 #[derive(Clone, Debug, Default)]
 pub struct ErrorAccumulator {
-    sum_sq: [f64; 3],
-    sum_abs_err: [f64; 3],
-    sum_abs_ref: [f64; 3],
+    sum_sq: Vector3<f64>,
+    sum_abs_err: Vector3<f64>,
+    sum_abs_ref: Vector3<f64>,
     n: usize,
 }
 
 impl ErrorAccumulator {
     /// Adds one pair; pairs with a non-finite value are skipped.
     pub fn add(&mut self, estimate: WindNed<f64>, reference: WindNed<f64>) {
-        let (estimate, reference) = (estimate.to_array(), reference.to_array());
+        let (estimate, reference) = (wind_vector(estimate), wind_vector(reference));
         if !(estimate.iter().chain(&reference).all(|v| v.is_finite())) {
             return;
         }
-        for k in 0..3 {
-            let e = estimate[k] - reference[k];
-            self.sum_sq[k] += e * e;
-            self.sum_abs_err[k] += e.abs();
-            self.sum_abs_ref[k] += reference[k].abs();
-        }
+        let e = estimate - reference;
+        self.sum_sq += e.component_mul(&e);
+        self.sum_abs_err += e.abs();
+        self.sum_abs_ref += reference.abs();
         self.n += 1;
     }
 
@@ -47,15 +47,19 @@ impl ErrorAccumulator {
             return ComponentErrors::default();
         }
         let n = self.n as f64;
-        ComponentErrors {
-            rmse: self.sum_sq.map(|s| (s / n).sqrt()),
-            relative_error_pct: std::array::from_fn(|k| {
-                if self.sum_abs_ref[k] > 0.0 {
-                    100.0 * self.sum_abs_err[k] / self.sum_abs_ref[k]
+        let triple = |v: Vector3<f64>| Ned::new(v.x, v.y, v.z);
+        let relative = self
+            .sum_abs_err
+            .zip_map(&self.sum_abs_ref, |err, reference| {
+                if reference > 0.0 {
+                    100.0 * err / reference
                 } else {
                     f64::NAN
                 }
-            }),
+            });
+        ComponentErrors {
+            rmse: triple(self.sum_sq.map(|s| (s / n).sqrt())),
+            relative_error_pct: triple(relative),
             rmse_vector: (self.sum_sq.iter().sum::<f64>() / n).sqrt(),
             samples: self.n,
         }
@@ -75,10 +79,10 @@ mod tests {
         acc.add(w(f64::NAN, 0.0, 0.0), w(0.0, 0.0, 0.0)); // skipped
         let e = acc.finish();
         assert_eq!(e.samples, 2);
-        assert!((e.rmse[0] - 1.0).abs() < 1e-12);
-        assert!((e.rmse[1] - 2.0f64.sqrt()).abs() < 1e-12);
-        assert!((e.relative_error_pct[0] - 100.0 * 1.0 / 1.0).abs() < 1e-12);
-        assert!((e.relative_error_pct[1] - 100.0 * 1.0 / 3.0).abs() < 1e-12);
+        assert!((e.rmse.n - 1.0).abs() < 1e-12);
+        assert!((e.rmse.e - 2.0f64.sqrt()).abs() < 1e-12);
+        assert!((e.relative_error_pct.n - 100.0 * 1.0 / 1.0).abs() < 1e-12);
+        assert!((e.relative_error_pct.e - 100.0 * 1.0 / 3.0).abs() < 1e-12);
         assert!(
             (e.rmse_vector - ((1.0 + 1.0 + 0.0 + 4.0 + 1.0 + 1.0) / 2.0f64).sqrt()).abs() < 1e-12
         );

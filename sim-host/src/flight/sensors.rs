@@ -56,10 +56,13 @@ impl FromStr for NoiseMode {
 #[serde(deny_unknown_fields)]
 pub struct AxisErrors {
     /// White noise per logged sample, per axis.
+    #[serde(with = "crate::frame::axes")]
     pub white: Vector3<f64>,
     /// Constant bias drawn once per vehicle per flight, per axis.
+    #[serde(with = "crate::frame::axes")]
     pub bias: Vector3<f64>,
     /// Stationary standard deviation of the Gauss-Markov error, per axis.
+    #[serde(with = "crate::frame::axes")]
     pub markov: Vector3<f64>,
     /// Correlation time of the Gauss-Markov error, s.
     pub markov_tau_s: f64,

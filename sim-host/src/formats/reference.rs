@@ -2,6 +2,7 @@
 //! regime (its Figures 6-8 captions) and reconstruction by swarm size (its Table 1).
 
 use crate::atmosphere::Regime;
+use crate::frame::Ned;
 use serde::Serialize;
 
 /// The paper's Bi-LSTM local-estimation scores for one regime, against its filtered labels.
@@ -10,27 +11,27 @@ pub struct LocalEstimationReference {
     /// The wind regime.
     pub regime: Regime,
     /// RMSE per component (N, E, D), m/s.
-    pub rmse: [f64; 3],
+    pub rmse: Ned<f64>,
     /// Relative error per component (N, E, D), percent.
-    pub relative_error_pct: [f64; 3],
+    pub relative_error_pct: Ned<f64>,
 }
 
 /// The paper's local-estimation results, low, moderate, high.
 pub const PAPER_LOCAL_ESTIMATION: [LocalEstimationReference; 3] = [
     LocalEstimationReference {
         regime: Regime::Low,
-        rmse: [0.064, 0.062, 0.029],
-        relative_error_pct: [1.6, 1.2, 6.1],
+        rmse: Ned::new(0.064, 0.062, 0.029),
+        relative_error_pct: Ned::new(1.6, 1.2, 6.1),
     },
     LocalEstimationReference {
         regime: Regime::Moderate,
-        rmse: [0.122, 0.129, 0.061],
-        relative_error_pct: [9.5, 1.4, 8.2],
+        rmse: Ned::new(0.122, 0.129, 0.061),
+        relative_error_pct: Ned::new(9.5, 1.4, 8.2),
     },
     LocalEstimationReference {
         regime: Regime::High,
-        rmse: [0.273, 0.271, 0.091],
-        relative_error_pct: [11.1, 2.0, 15.3],
+        rmse: Ned::new(0.273, 0.271, 0.091),
+        relative_error_pct: Ned::new(11.1, 2.0, 15.3),
     },
 ];
 
@@ -49,24 +50,24 @@ pub struct ReconstructionReference {
     /// Vehicles in the formation.
     pub vehicles: usize,
     /// RMSE per component (N, E, D), m/s.
-    pub rmse: [f64; 3],
+    pub rmse: Ned<f64>,
     /// Overall RMSE, m/s, as printed.
     pub rmse_overall: f64,
 }
 
 /// The paper's Table 1 (moderate wind), by swarm size.
 pub const PAPER_RECONSTRUCTION: [ReconstructionReference; 6] = [
-    reconstruction(4, [0.111, 0.117, 0.078], 0.125),
-    reconstruction(5, [0.114, 0.092, 0.064], 0.118),
-    reconstruction(6, [0.149, 0.095, 0.098], 0.144),
-    reconstruction(7, [0.099, 0.109, 0.070], 0.128),
-    reconstruction(9, [0.105, 0.100, 0.076], 0.151),
-    reconstruction(12, [0.149, 0.151, 0.095], 0.154),
+    reconstruction(4, Ned::new(0.111, 0.117, 0.078), 0.125),
+    reconstruction(5, Ned::new(0.114, 0.092, 0.064), 0.118),
+    reconstruction(6, Ned::new(0.149, 0.095, 0.098), 0.144),
+    reconstruction(7, Ned::new(0.099, 0.109, 0.070), 0.128),
+    reconstruction(9, Ned::new(0.105, 0.100, 0.076), 0.151),
+    reconstruction(12, Ned::new(0.149, 0.151, 0.095), 0.154),
 ];
 
 const fn reconstruction(
     vehicles: usize,
-    rmse: [f64; 3],
+    rmse: Ned<f64>,
     rmse_overall: f64,
 ) -> ReconstructionReference {
     ReconstructionReference {
@@ -91,7 +92,7 @@ mod tests {
     fn tables_are_the_papers() {
         assert_eq!(
             paper_local_estimation(Regime::High).rmse,
-            [0.273, 0.271, 0.091]
+            Ned::new(0.273, 0.271, 0.091)
         );
         for r in PAPER_LOCAL_ESTIMATION {
             assert_eq!(paper_local_estimation(r.regime), r);
