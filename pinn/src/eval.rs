@@ -6,7 +6,6 @@
 use serde::{Deserialize, Serialize};
 use sim_host::atmosphere::{Atmosphere, SamplePoint, WindNed};
 use sim_host::eval::metrics::ErrorAccumulator;
-use sim_host::frame::Ned;
 
 use crate::baseline::HeightProfile;
 use crate::data::{Observation, Scaling, Window};
@@ -17,7 +16,8 @@ use crate::training::device;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Scores {
     /// RMSE of U_N, U_E, U_D.
-    pub rmse: Ned<f64>,
+    #[serde(with = "sim_host::frame::ned_array")]
+    pub rmse: WindNed<f64>,
     /// sqrt((RMSE_N^2 + RMSE_E^2 + RMSE_D^2) / 3).
     pub rms_over_components: f64,
     /// Points scored.
@@ -181,7 +181,7 @@ mod tests {
             &[[1.0, 2.0, 3.0], [1.0, 2.0, 3.0]],
             &[[0.0, 2.0, 1.0], [2.0, 2.0, 5.0]],
         );
-        assert_eq!(s.rmse, Ned::new(1.0, 0.0, 2.0));
+        assert_eq!(s.rmse, WindNed::new(1.0, 0.0, 2.0));
         assert!((s.rms_over_components - (5.0f64 / 3.0).sqrt()).abs() < 1e-12);
         assert_eq!(s.samples, 2);
     }

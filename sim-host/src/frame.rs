@@ -110,15 +110,12 @@ impl EulerTrig {
     /// The body z axis (thrust axis, `-z_b` is up) in NED: the third column of R_zyx.
     #[inline]
     pub fn body_z_ned(&self) -> Vector3<f64> {
-        let Self {
-            sf,
-            cf,
-            st,
-            ct,
-            sp,
-            cp,
-        } = *self;
-        Vector3::new(cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf)
+        let t = self;
+        Vector3::new(
+            t.cp * t.st * t.cf + t.sp * t.sf,
+            t.sp * t.st * t.cf - t.cp * t.sf,
+            t.ct * t.cf,
+        )
     }
 
     /// R_zyx(phi, theta, psi), body to NED, as the paper prints it.
@@ -146,53 +143,6 @@ pub fn components_mut(v: &mut Vector3<f64>) -> [&mut f64; 3] {
     [x, y, z]
 }
 
-/// A north/east/down triple of something other than a vector (a per-component score, a
-/// per-axis statistic): three named values, not an algebraic quantity. Files hold it as an
-/// `[n, e, d]` array.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Ned<T> {
-    /// North component.
-    pub n: T,
-    /// East component.
-    pub e: T,
-    /// Down component.
-    pub d: T,
-}
-
-impl<T: Copy> Ned<T> {
-    /// Builds a triple from its north, east and down values.
-    pub const fn new(n: T, e: T, d: T) -> Self {
-        Self { n, e, d }
-    }
-
-    /// The values in N, E, D order.
-    pub const fn to_array(self) -> [T; 3] {
-        [self.n, self.e, self.d]
-    }
-
-    /// Builds from an `[n, e, d]` array.
-    pub const fn from_array(a: [T; 3]) -> Self {
-        Self::new(a[0], a[1], a[2])
-    }
-
-    /// Applies `f` to each value.
-    pub fn map<U: Copy>(self, mut f: impl FnMut(T) -> U) -> Ned<U> {
-        Ned::new(f(self.n), f(self.e), f(self.d))
-    }
-}
-
-impl<T: Copy + serde::Serialize> serde::Serialize for Ned<T> {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        self.to_array().serialize(s)
-    }
-}
-
-impl<'de, T: Copy + serde::Deserialize<'de>> serde::Deserialize<'de> for Ned<T> {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        <[T; 3]>::deserialize(d).map(Self::from_array)
-    }
-}
-
 /// Height above ground (positive up) of a NED down coordinate, m.
 #[inline]
 pub const fn height_of_down(down: f64) -> f64 {
@@ -215,6 +165,24 @@ pub fn wind_vector(w: WindNed<f64>) -> Vector3<f64> {
 #[inline]
 pub fn wind_of(v: Vector3<f64>) -> WindNed<f64> {
     WindNed::new(v.x, v.y, v.z)
+}
+
+/// Serde for a per-component score held as a [`WindNed<f64>`] (an RMSE, a relative error per
+/// wind component) as a plain `[n, e, d]` array, the shape report files have always had; used
+/// as `#[serde(with = "sim_host::frame::ned_array")]`.
+pub mod ned_array {
+    use super::WindNed;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    /// Writes `[n, e, d]`.
+    pub fn serialize<S: Serializer>(w: &WindNed<f64>, s: S) -> Result<S::Ok, S::Error> {
+        w.to_array().serialize(s)
+    }
+
+    /// Reads `[n, e, d]`.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<WindNed<f64>, D::Error> {
+        <[f64; 3]>::deserialize(d).map(WindNed::from_array)
+    }
 }
 
 /// Serde for a per-axis vector of a config table as a plain array (`kp_att = [1.3, 1.3, 1.2]`),
@@ -250,6 +218,52 @@ pub mod axes {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn euler_321_is_one_convention_for_matrix_and_quaternion() {
+        let e = Euler321::new(0.3, -0.2, 1.1);
+        let r = e.rotation_ned_from_body();
+        // Orthonormal, and its third column is the thrust axis the dynamics use.
+        assert!((r.matrix() * r.matrix().transpose() - Matrix3::identity()).norm() < 1e-12);
+        assert_eq!(r.matrix().column(2).into_owned(), e.trig().body_z_ned());
+        // Pure yaw of 90 deg turns body forward to east.
+        let yaw = Euler321::new(0.0, 0.0, core::f64::consts::FRAC_PI_2).rotation_ned_from_body();
+        assert!((yaw * Vector3::x() - Vector3::y()).norm() < 1e-12);
+        // The quaternion of the same rotation reads back as the same angles.
+        let q = nalgebra::UnitQuaternion::from_rotation_matrix(&r);
+        let back = Euler321::from_quaternion([q.w, q.i, q.j, q.k]);
+        assert!(
+            (back.to_vector() - e.to_vector()).norm() < 1e-12,
+            "{back:?}"
+        );
+    }
+
+    #[derive(serde::Serialize, serde::Deserialize, Debug, PartialEq)]
+    struct Gains {
+        #[serde(with = "axes")]
+        k: Vector3<f64>,
+        #[serde(with = "ned_array")]
+        rmse: WindNed<f64>,
+    }
+
+    #[test]
+    fn vectors_and_scores_are_plain_arrays_in_files() {
+        let g = Gains {
+            k: Vector3::new(1.3, 1.3, 1.2),
+            rmse: WindNed::new(0.1, 0.2, 0.3),
+        };
+        let text = serde_json::to_string(&g).unwrap();
+        assert_eq!(text, r#"{"k":[1.3,1.3,1.2],"rmse":[0.1,0.2,0.3]}"#);
+        assert_eq!(serde_json::from_str::<Gains>(&text).unwrap(), g);
+        let short = r#"{"k":[1.3,1.3],"rmse":[0.1,0.2,0.3]}"#;
+        let e = serde_json::from_str::<Gains>(short)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("invalid length 2") && e.contains("3 numbers"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn flight_is_negative_down() {

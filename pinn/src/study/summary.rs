@@ -269,12 +269,12 @@ pub fn write_summary(dirs: &[&Path], out: &Path) -> anyhow::Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use sim_host::frame::Ned;
+    use sim_host::atmosphere::WindNed;
 
     #[test]
     fn spread_is_mean_and_sample_std() {
         let s = |v: f64| Scores {
-            rmse: Ned::new(v, 2.0 * v, 0.0),
+            rmse: WindNed::new(v, 2.0 * v, 0.0),
             rms_over_components: v,
             samples: 1,
         };

@@ -1,17 +1,19 @@
 //! The paper's error measures, per wind component: RMSE and relative error.
 
 use crate::atmosphere::WindNed;
-use crate::frame::{Ned, wind_vector};
+use crate::frame::{wind_of, wind_vector};
 use nalgebra::Vector3;
 use serde::Serialize;
 
-/// Errors of an estimate against a reference, per component (N, E, D).
+/// Errors of an estimate against a reference, per wind component (N, E, D).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct ComponentErrors {
     /// RMSE_k = sqrt(mean((est - ref)^2)), m/s.
-    pub rmse: Ned<f64>,
+    #[serde(with = "crate::frame::ned_array")]
+    pub rmse: WindNed<f64>,
     /// RE_k = mean|est - ref| / mean|ref| x 100, percent (the paper's relative error).
-    pub relative_error_pct: Ned<f64>,
+    #[serde(with = "crate::frame::ned_array")]
+    pub relative_error_pct: WindNed<f64>,
     /// RMSE of the whole vector, sqrt(mean(|est - ref|^2)), m/s.
     pub rmse_vector: f64,
     /// Number of samples.
@@ -47,7 +49,6 @@ impl ErrorAccumulator {
             return ComponentErrors::default();
         }
         let n = self.n as f64;
-        let triple = |v: Vector3<f64>| Ned::new(v.x, v.y, v.z);
         let relative = self
             .sum_abs_err
             .zip_map(&self.sum_abs_ref, |err, reference| {
@@ -58,8 +59,8 @@ impl ErrorAccumulator {
                 }
             });
         ComponentErrors {
-            rmse: triple(self.sum_sq.map(|s| (s / n).sqrt())),
-            relative_error_pct: triple(relative),
+            rmse: wind_of(self.sum_sq.map(|s| (s / n).sqrt())),
+            relative_error_pct: wind_of(relative),
             rmse_vector: (self.sum_sq.iter().sum::<f64>() / n).sqrt(),
             samples: self.n,
         }

@@ -2,7 +2,7 @@
 //! regime (its Figures 6-8 captions) and reconstruction by swarm size (its Table 1).
 
 use crate::atmosphere::Regime;
-use crate::frame::Ned;
+use crate::atmosphere::WindNed;
 use serde::Serialize;
 
 /// The paper's Bi-LSTM local-estimation scores for one regime, against its filtered labels.
@@ -11,27 +11,29 @@ pub struct LocalEstimationReference {
     /// The wind regime.
     pub regime: Regime,
     /// RMSE per component (N, E, D), m/s.
-    pub rmse: Ned<f64>,
+    #[serde(with = "crate::frame::ned_array")]
+    pub rmse: WindNed<f64>,
     /// Relative error per component (N, E, D), percent.
-    pub relative_error_pct: Ned<f64>,
+    #[serde(with = "crate::frame::ned_array")]
+    pub relative_error_pct: WindNed<f64>,
 }
 
 /// The paper's local-estimation results, low, moderate, high.
 pub const PAPER_LOCAL_ESTIMATION: [LocalEstimationReference; 3] = [
     LocalEstimationReference {
         regime: Regime::Low,
-        rmse: Ned::new(0.064, 0.062, 0.029),
-        relative_error_pct: Ned::new(1.6, 1.2, 6.1),
+        rmse: WindNed::new(0.064, 0.062, 0.029),
+        relative_error_pct: WindNed::new(1.6, 1.2, 6.1),
     },
     LocalEstimationReference {
         regime: Regime::Moderate,
-        rmse: Ned::new(0.122, 0.129, 0.061),
-        relative_error_pct: Ned::new(9.5, 1.4, 8.2),
+        rmse: WindNed::new(0.122, 0.129, 0.061),
+        relative_error_pct: WindNed::new(9.5, 1.4, 8.2),
     },
     LocalEstimationReference {
         regime: Regime::High,
-        rmse: Ned::new(0.273, 0.271, 0.091),
-        relative_error_pct: Ned::new(11.1, 2.0, 15.3),
+        rmse: WindNed::new(0.273, 0.271, 0.091),
+        relative_error_pct: WindNed::new(11.1, 2.0, 15.3),
     },
 ];
 
@@ -50,24 +52,25 @@ pub struct ReconstructionReference {
     /// Vehicles in the formation.
     pub vehicles: usize,
     /// RMSE per component (N, E, D), m/s.
-    pub rmse: Ned<f64>,
+    #[serde(with = "crate::frame::ned_array")]
+    pub rmse: WindNed<f64>,
     /// Overall RMSE, m/s, as printed.
     pub rmse_overall: f64,
 }
 
 /// The paper's Table 1 (moderate wind), by swarm size.
 pub const PAPER_RECONSTRUCTION: [ReconstructionReference; 6] = [
-    reconstruction(4, Ned::new(0.111, 0.117, 0.078), 0.125),
-    reconstruction(5, Ned::new(0.114, 0.092, 0.064), 0.118),
-    reconstruction(6, Ned::new(0.149, 0.095, 0.098), 0.144),
-    reconstruction(7, Ned::new(0.099, 0.109, 0.070), 0.128),
-    reconstruction(9, Ned::new(0.105, 0.100, 0.076), 0.151),
-    reconstruction(12, Ned::new(0.149, 0.151, 0.095), 0.154),
+    reconstruction(4, WindNed::new(0.111, 0.117, 0.078), 0.125),
+    reconstruction(5, WindNed::new(0.114, 0.092, 0.064), 0.118),
+    reconstruction(6, WindNed::new(0.149, 0.095, 0.098), 0.144),
+    reconstruction(7, WindNed::new(0.099, 0.109, 0.070), 0.128),
+    reconstruction(9, WindNed::new(0.105, 0.100, 0.076), 0.151),
+    reconstruction(12, WindNed::new(0.149, 0.151, 0.095), 0.154),
 ];
 
 const fn reconstruction(
     vehicles: usize,
-    rmse: Ned<f64>,
+    rmse: WindNed<f64>,
     rmse_overall: f64,
 ) -> ReconstructionReference {
     ReconstructionReference {
@@ -92,7 +95,7 @@ mod tests {
     fn tables_are_the_papers() {
         assert_eq!(
             paper_local_estimation(Regime::High).rmse,
-            Ned::new(0.273, 0.271, 0.091)
+            WindNed::new(0.273, 0.271, 0.091)
         );
         for r in PAPER_LOCAL_ESTIMATION {
             assert_eq!(paper_local_estimation(r.regime), r);

@@ -1,13 +1,13 @@
 use super::*;
-use crate::frame::{Euler321, PositionNed};
+use crate::frame::{AccelNed, Euler321, PositionNed, VelocityNed};
 
 fn row(t: f64, uas: u32) -> FlightLogRow {
     FlightLogRow {
         t,
         uas,
         pos: PositionNed::new(1.5, -2.25, -100.0 / 3.0),
-        vel: PositionNed::new(0.1, 0.2, -2.94),
-        acc: PositionNed::new(1e-7, -0.0, 3.0e-17),
+        vel: VelocityNed::new(0.1, 0.2, -2.94),
+        acc: AccelNed::new(1e-7, -0.0, 3.0e-17),
         thrust_cmd: 25.4079,
         euler: Euler321::new(0.01, -0.02, 1e-300),
         pos_ref: PositionNed::new(0.0, -70.0, -33.0),
