@@ -6,12 +6,12 @@ use std::path::Path;
 
 use pinn::eval::predict;
 use pinn::reconstruct::Reconstruction;
-use sim_host::atmosphere::Atmosphere;
+use sim_host::atmosphere::{Atmosphere, WindNed};
 use sim_host::eval::replay::ReplayedSample;
 use sim_host::figure::{
     FieldImage, FieldPanel, LineChart, Series, write_field_panels, write_line_chart,
 };
-use sim_host::frame::height_of_down;
+use sim_host::frame::{direction_from_deg, height_of_down, horizontal_speed, mean_wind};
 
 /// Height of the horizontal slice when the mission reaches it (the paper's), m.
 pub const SLICE_HEIGHT_M: f64 = 700.0;
@@ -40,7 +40,7 @@ pub fn draw_all(
 }
 
 /// The true wind at `points` (north, east, height, t): pinn's one sampler of the truth.
-fn truth_at(atmo: &Atmosphere, points: &[[f64; 4]]) -> Vec<[f64; 3]> {
+fn truth_at(atmo: &Atmosphere, points: &[[f64; 4]]) -> Vec<WindNed<f64>> {
     pinn::eval::truth_at(atmo, points).full
 }
 
@@ -49,15 +49,6 @@ fn centres([lo, hi]: [f64; 2], n: usize) -> Vec<f64> {
     (0..n)
         .map(|i| lo + (hi - lo) * (i as f64 + 0.5) / n as f64)
         .collect()
-}
-
-fn horizontal_speed(w: &[f64; 3]) -> f64 {
-    w[0].hypot(w[1])
-}
-
-/// Meteorological direction the horizontal wind blows from, degrees clockwise from north.
-fn direction_from_deg(w: &[f64; 3]) -> f64 {
-    (-w[1]).atan2(-w[0]).to_degrees().rem_euclid(360.0)
 }
 
 /// One slice plane: its axes and how an image cell maps to a point.
@@ -126,11 +117,11 @@ fn slices(
             .map(|(a, b)| (p.point)(a, b))
             .collect();
         let truth: Vec<f64> = truth_at(atmo, &points)
-            .iter()
+            .into_iter()
             .map(horizontal_speed)
             .collect();
         let rec: Vec<f64> = predict(&recon.model, &recon.scaling, &points)
-            .iter()
+            .into_iter()
             .map(horizontal_speed)
             .collect();
         write_field_panels(
@@ -189,29 +180,24 @@ fn profiles(
             }
         }
     }
-    let level_means = |winds: &[[f64; 3]]| -> Vec<[f64; 3]> {
-        winds
-            .chunks(per_level)
-            .map(|c| std::array::from_fn(|k| c.iter().map(|v| v[k]).sum::<f64>() / c.len() as f64))
-            .collect()
+    let level_means = |winds: &[WindNed<f64>]| -> Vec<WindNed<f64>> {
+        winds.chunks(per_level).map(mean_wind).collect()
     };
     let truth = level_means(&truth_at(atmo, &points));
     let rec = level_means(&predict(&recon.model, &recon.scaling, &points));
-    let mean: Vec<[f64; 3]> = heights
+    let mean: Vec<WindNed<f64>> = heights
         .iter()
         .map(|&h| {
-            let s = times
-                .iter()
-                .map(|&t| atmo.mean_wind().at(h, t).to_array())
-                .fold([0.0; 3], |a, v| std::array::from_fn(|k| a[k] + v[k]));
-            s.map(|v| v / times.len() as f64)
+            let at_times: Vec<WindNed<f64>> =
+                times.iter().map(|&t| atmo.mean_wind().at(h, t)).collect();
+            mean_wind(&at_times)
         })
         .collect();
-    let p_est: Vec<[f64; 3]> = heights
+    let p_est: Vec<WindNed<f64>> = heights
         .iter()
         .map(|&h| recon.profile_of_estimates.at(h))
         .collect();
-    let p_true: Vec<[f64; 3]> = heights
+    let p_true: Vec<WindNed<f64>> = heights
         .iter()
         .map(|&h| recon.profile_of_true_wind.at(h))
         .collect();
@@ -228,7 +214,7 @@ fn profiles(
             "profile_speed.png",
             "mean horizontal wind speed",
             "speed [m/s]",
-            horizontal_speed as fn(&[f64; 3]) -> f64,
+            horizontal_speed as fn(WindNed<f64>) -> f64,
         ),
         (
             "profile_direction.png",
@@ -243,7 +229,7 @@ fn profiles(
                 let pts = winds
                     .iter()
                     .zip(&heights)
-                    .map(|(v, &h)| (f(v), h))
+                    .map(|(&v, &h)| (f(v), h))
                     .collect();
                 (*name, pts)
             })

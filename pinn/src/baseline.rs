@@ -6,6 +6,8 @@
 //! one time only: a bin per height is also the profile "per height and time".
 
 use crate::data::Observation;
+use sim_host::atmosphere::WindNed;
+use sim_host::frame::horizontal_speed;
 
 /// The swarm-average wind profile U(z), linear between bin centres, constant beyond the ends.
 #[derive(Clone, Debug, PartialEq)]
@@ -13,7 +15,7 @@ pub struct HeightProfile {
     /// Bin-centre heights (of bins with data), m, increasing.
     pub heights: Vec<f64>,
     /// Mean wind (U_N, U_E, U_D) per bin, m/s.
-    pub winds: Vec<[f64; 3]>,
+    pub winds: Vec<WindNed<f64>>,
 }
 
 /// Which wind of an observation a profile averages.
@@ -39,7 +41,8 @@ impl HeightProfile {
             let w = match of {
                 ProfileOf::Observed => o.wind,
                 ProfileOf::Truth => o.truth,
-            };
+            }
+            .to_array();
             let s = &mut sums[k];
             (0..3).for_each(|c| s.0[c] += w[c]);
             s.1 += o.height;
@@ -49,22 +52,23 @@ impl HeightProfile {
         for (w, h, n) in sums.into_iter().filter(|s| s.2 > 0) {
             let n = n as f64;
             heights.push(h / n);
-            winds.push(w.map(|v| v / n));
+            winds.push(WindNed::from_array(w.map(|v| v / n)));
         }
         Self { heights, winds }
     }
 
     /// The profile's wind at `height`, m/s (zero when the profile is empty).
-    pub fn at(&self, height: f64) -> [f64; 3] {
+    pub fn at(&self, height: f64) -> WindNed<f64> {
         let (h, w) = (&self.heights, &self.winds);
         match h.len() {
-            0 => [0.0; 3],
+            0 => WindNed::default(),
             _ if height <= h[0] => w[0],
             n if height >= h[n - 1] => w[n - 1],
             _ => {
                 let i = h.partition_point(|&z| z <= height);
                 let f = (height - h[i - 1]) / (h[i] - h[i - 1]);
-                std::array::from_fn(|c| w[i - 1][c] + f * (w[i][c] - w[i - 1][c]))
+                let (a, b) = (w[i - 1].to_array(), w[i].to_array());
+                WindNed::from_array(std::array::from_fn(|c| a[c] + f * (b[c] - a[c])))
             }
         }
     }
@@ -74,7 +78,7 @@ impl HeightProfile {
         if self.winds.is_empty() {
             return 0.0;
         }
-        self.winds.iter().map(|w| w[0].hypot(w[1])).sum::<f64>() / self.winds.len() as f64
+        self.winds.iter().map(|&w| horizontal_speed(w)).sum::<f64>() / self.winds.len() as f64
     }
 }
 
@@ -88,9 +92,9 @@ mod tests {
             east: 0.0,
             height,
             t: height / 2.5,
-            wind,
+            wind: WindNed::from_array(wind),
             sigma: None,
-            truth,
+            truth: WindNed::from_array(truth),
         }
     }
 
@@ -108,15 +112,16 @@ mod tests {
         assert_eq!(p.heights.len(), 50);
         for z in [15.0, 333.0, 700.0, 960.0] {
             let w = p.at(z);
-            assert!((w[0] - (2.0 + 0.01 * z)).abs() < 1e-9, "z {z}: {w:?}");
-            assert!((w[1] + 1.0).abs() < 1e-12 && w[2].abs() < 1e-12);
+            assert!((w.n - (2.0 + 0.01 * z)).abs() < 1e-9, "z {z}: {w:?}");
+            assert!((w.e + 1.0).abs() < 1e-12 && w.d.abs() < 1e-12);
         }
         // Constant beyond the ends.
         assert_eq!(p.at(-10.0), p.at(p.heights[0]));
         assert_eq!(p.at(5000.0), p.winds[49]);
         let t = HeightProfile::new(&v, ProfileOf::Truth, 0.0, 20.0);
         for (a, b) in t.winds.iter().zip(&p.winds) {
-            assert!((0..3).all(|c| (a[c] - b[c]).abs() < 1e-9), "{a:?} vs {b:?}");
+            let (x, y) = (a.to_array(), b.to_array());
+            assert!((0..3).all(|c| (x[c] - y[c]).abs() < 1e-9), "{a:?} vs {b:?}");
         }
     }
 
@@ -127,8 +132,8 @@ mod tests {
             .collect();
         let est = HeightProfile::new(&v, ProfileOf::Observed, 0.0, 50.0);
         let tru = HeightProfile::new(&v, ProfileOf::Truth, 0.0, 50.0);
-        assert!((est.at(300.0)[0] - 1.5).abs() < 1e-12);
-        assert!((tru.at(300.0)[0] - 1.0).abs() < 1e-12);
+        assert!((est.at(300.0).n - 1.5).abs() < 1e-12);
+        assert!((tru.at(300.0).n - 1.0).abs() < 1e-12);
         assert!((tru.mean_speed() - 1.0).abs() < 1e-12);
     }
 }

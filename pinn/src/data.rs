@@ -10,7 +10,7 @@ use estimator_core::{EstimatorParams, HostEstimator, LeF32, WindEstimator};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
-use sim_host::atmosphere::Domain;
+use sim_host::atmosphere::{Domain, WindNed};
 use sim_host::eval::replay::{ReplayedSample, replay};
 use sim_host::formats::flight_log::FlightLog;
 use sim_host::frame::height_of_down;
@@ -27,12 +27,12 @@ pub struct Observation {
     /// Time since mission start, s.
     pub t: f64,
     /// Observed wind (U_N, U_E, U_D), m/s; U_D positive down.
-    pub wind: [f64; 3],
+    pub wind: WindNed<f64>,
     /// Per-component 1-sigma of the observation, m/s, where the source gives one.
-    pub sigma: Option<[f64; 3]>,
+    pub sigma: Option<WindNed<f64>>,
     /// The true wind at the same place and time (from the flight log), for metric (a) and the
     /// true-wind baseline.
-    pub truth: [f64; 3],
+    pub truth: WindNed<f64>,
 }
 
 /// Where the observed winds come from.
@@ -80,17 +80,14 @@ pub fn read_observations(
         ObservationSource::Truth => log
             .rows
             .iter()
-            .map(|r| {
-                let w = r.wind.to_array();
-                Observation {
-                    north: r.pos[0],
-                    east: r.pos[1],
-                    height: height_of_down(r.pos[2]),
-                    t: r.t,
-                    wind: w,
-                    sigma: None,
-                    truth: w,
-                }
+            .map(|r| Observation {
+                north: r.pos.x,
+                east: r.pos.y,
+                height: height_of_down(r.pos.z),
+                t: r.t,
+                wind: r.wind,
+                sigma: None,
+                truth: r.wind,
             })
             .collect(),
         ObservationSource::Core => {
@@ -126,24 +123,24 @@ pub fn observations_of(samples: &[ReplayedSample]) -> Vec<Observation> {
         .iter()
         .filter(|s| s.is_scored())
         .map(|s| Observation {
-            north: s.pos[0],
-            east: s.pos[1],
-            height: height_of_down(s.pos[2]),
+            north: s.pos.x,
+            east: s.pos.y,
+            height: height_of_down(s.pos.z),
             t: s.t,
-            wind: s.estimate.wind.to_array().map(f64::from),
+            wind: WindNed::from_array(s.estimate.wind.to_array().map(f64::from)),
             // The drag inversion's own 1-sigma (from its linearised inversion) weights
             // its estimates; a network estimate carries none.
             sigma: physics_sigma(&s.estimate),
-            truth: s.truth.to_array(),
+            truth: s.truth,
         })
         .collect()
 }
 
 /// The 1-sigma of an estimate the physics estimator answered, where finite and positive.
-fn physics_sigma(e: &estimator_core::Estimate) -> Option<[f64; 3]> {
+fn physics_sigma(e: &estimator_core::Estimate) -> Option<WindNed<f64>> {
     let sigma = e.physics_sigma.to_array().map(f64::from);
     (e.source == estimator_core::Source::Physics && sigma.iter().all(|s| s.is_finite() && *s > 0.0))
-        .then_some(sigma)
+        .then_some(WindNed::from_array(sigma))
 }
 
 /// The log interval: the smallest positive step between a vehicle's consecutive rows.

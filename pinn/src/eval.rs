@@ -25,11 +25,11 @@ pub struct Scores {
 }
 
 /// Scores of `pred` against `reference`.
-pub fn score(pred: &[[f64; 3]], reference: &[[f64; 3]]) -> Scores {
+pub fn score(pred: &[WindNed<f64>], reference: &[WindNed<f64>]) -> Scores {
     let mut acc = ErrorAccumulator::default();
     pred.iter()
         .zip(reference)
-        .for_each(|(p, r)| acc.add(WindNed::from_array(*p), WindNed::from_array(*r)));
+        .for_each(|(p, r)| acc.add(*p, *r));
     let e = acc.finish();
     Scores {
         rmse: e.rmse,
@@ -54,9 +54,9 @@ pub struct TruthGrid {
     /// Points (north, east, height, t).
     pub points: Vec<[f64; 4]>,
     /// Full truth at the points, m/s.
-    pub full: Vec<[f64; 3]>,
+    pub full: Vec<WindNed<f64>>,
     /// Mean (turbulence-free) truth at the points, m/s.
-    pub mean: Vec<[f64; 3]>,
+    pub mean: Vec<WindNed<f64>>,
 }
 
 /// How the held-out grid is laid out.
@@ -123,17 +123,17 @@ pub fn truth_at(atmo: &Atmosphere, points: &[[f64; 4]]) -> TruthGrid {
     atmo.sample_batch(&sp, &mut full);
     let mean = points
         .iter()
-        .map(|p| atmo.mean_wind().at(p[2], p[3]).to_array())
+        .map(|p| atmo.mean_wind().at(p[2], p[3]))
         .collect();
     TruthGrid {
         points: points.to_vec(),
-        full: full.iter().map(|w| w.to_array()).collect(),
+        full,
         mean,
     }
 }
 
 /// The network's wind at `points`, in chunks.
-pub fn predict(model: &WindPinn, scaling: &Scaling, points: &[[f64; 4]]) -> Vec<[f64; 3]> {
+pub fn predict(model: &WindPinn, scaling: &Scaling, points: &[[f64; 4]]) -> Vec<WindNed<f64>> {
     let dev = device();
     let mut out = Vec::with_capacity(points.len());
     for chunk in points.chunks(8192) {
@@ -141,20 +141,20 @@ pub fn predict(model: &WindPinn, scaling: &Scaling, points: &[[f64; 4]]) -> Vec<
         let v: Vec<f32> = y.into_data().try_into_vec::<f32>().unwrap_or_default();
         out.extend(
             v.chunks_exact(3)
-                .map(|c| [c[0] as f64, c[1] as f64, c[2] as f64]),
+                .map(|c| WindNed::new(c[0] as f64, c[1] as f64, c[2] as f64)),
         );
     }
     out
 }
 
 /// A profile's wind at `points`.
-pub fn profile_at(p: &HeightProfile, points: &[[f64; 4]]) -> Vec<[f64; 3]> {
+pub fn profile_at(p: &HeightProfile, points: &[[f64; 4]]) -> Vec<WindNed<f64>> {
     points.iter().map(|q| p.at(q[2])).collect()
 }
 
 /// The three scores of a field given as a function of a batch of points.
 pub fn metrics(
-    field: impl Fn(&[[f64; 4]]) -> Vec<[f64; 3]>,
+    field: impl Fn(&[[f64; 4]]) -> Vec<WindNed<f64>>,
     obs: &[Observation],
     grid: &TruthGrid,
 ) -> Metrics {
@@ -162,7 +162,7 @@ pub fn metrics(
         .iter()
         .map(|o| [o.north, o.east, o.height, o.t])
         .collect();
-    let truth_obs: Vec<[f64; 3]> = obs.iter().map(|o| o.truth).collect();
+    let truth_obs: Vec<WindNed<f64>> = obs.iter().map(|o| o.truth).collect();
     let on_grid = field(&grid.points);
     Metrics {
         a_at_samples: score(&field(&at_obs), &truth_obs),
@@ -177,9 +177,10 @@ mod tests {
 
     #[test]
     fn scores_are_per_component_and_rms_over_components() {
+        let w = WindNed::new;
         let s = score(
-            &[[1.0, 2.0, 3.0], [1.0, 2.0, 3.0]],
-            &[[0.0, 2.0, 1.0], [2.0, 2.0, 5.0]],
+            &[w(1.0, 2.0, 3.0), w(1.0, 2.0, 3.0)],
+            &[w(0.0, 2.0, 1.0), w(2.0, 2.0, 5.0)],
         );
         assert_eq!(s.rmse, WindNed::new(1.0, 0.0, 2.0));
         assert!((s.rms_over_components - (5.0f64 / 3.0).sqrt()).abs() < 1e-12);

@@ -5,10 +5,11 @@
 
 use std::path::Path;
 
-use sim_host::atmosphere::Atmosphere;
+use sim_host::atmosphere::{Atmosphere, WindNed};
 use sim_host::figure::{
     FieldImage, FieldPanel, LineChart, Series, write_field_panels, write_line_chart,
 };
+use sim_host::frame::{direction_from_deg, horizontal_speed, mean_wind};
 
 use crate::eval::{predict, profile_at, truth_at};
 use crate::reconstruct::Reconstruction;
@@ -30,9 +31,9 @@ struct Slice {
 }
 
 /// A wind field as a function of a batch of points.
-type FieldFn<'a> = &'a dyn Fn(&[[f64; 4]]) -> Vec<[f64; 3]>;
+type FieldFn<'a> = &'a dyn Fn(&[[f64; 4]]) -> Vec<WindNed<f64>>;
 /// (height, horizontally and time-averaged wind) per level.
-type Profile = Vec<(f64, [f64; 3])>;
+type Profile = Vec<(f64, WindNed<f64>)>;
 
 /// Writes fig11_*.png, fig12_*.png and fig13_*.png into `dir`.
 pub fn write_figures(dir: &Path, atmo: &Atmosphere, r: &Reconstruction) -> anyhow::Result<()> {
@@ -98,8 +99,8 @@ pub fn write_figures(dir: &Path, atmo: &Atmosphere, r: &Reconstruction) -> anyho
         let truth = truth_at(atmo, pts).full;
         let recon = predict(&r.model, &r.scaling, pts);
         for (c, name) in COMPONENTS.iter().enumerate() {
-            let tv: Vec<f64> = truth.iter().map(|v| v[c]).collect();
-            let rv: Vec<f64> = recon.iter().map(|v| v[c]).collect();
+            let tv: Vec<f64> = truth.iter().map(|v| v.to_array()[c]).collect();
+            let rv: Vec<f64> = recon.iter().map(|v| v.to_array()[c]).collect();
             let colour = format!("{name} [m/s]");
             write_field_panels(
                 &dir.join(format!("fig11_{tag}_{name}.png")),
@@ -145,7 +146,12 @@ pub fn write_figures(dir: &Path, atmo: &Atmosphere, r: &Reconstruction) -> anyho
     for (c, name) in COMPONENTS.iter().enumerate() {
         let mut owned: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
         for (h, truth, recon) in &columns {
-            let line = |v: &[[f64; 3]]| ts.iter().zip(v).map(|(&t, w)| (t, w[c])).collect();
+            let line = |v: &[WindNed<f64>]| {
+                ts.iter()
+                    .zip(v)
+                    .map(|(&t, w)| (t, w.to_array()[c]))
+                    .collect()
+            };
             owned.push((format!("truth, z = {h:.0} m"), line(truth)));
             owned.push((format!("PINN, z = {h:.0} m"), line(recon)));
         }
@@ -181,12 +187,7 @@ pub fn write_figures(dir: &Path, atmo: &Atmosphere, r: &Reconstruction) -> anyho
             .iter()
             .map(|&h| {
                 let pts: Vec<[f64; 4]> = xyt.iter().map(|&[x, y, t]| [x, y, h, t]).collect();
-                let v = f(&pts);
-                let n = v.len().max(1) as f64;
-                (
-                    h,
-                    std::array::from_fn(|c| v.iter().map(|w| w[c]).sum::<f64>() / n),
-                )
+                (h, mean_wind(&f(&pts)))
             })
             .collect()
     };
@@ -203,26 +204,23 @@ pub fn write_figures(dir: &Path, atmo: &Atmosphere, r: &Reconstruction) -> anyho
             avg(&|p| profile_at(&r.profile_of_true_wind, p)),
         ),
     ];
-    let speed = |v: &[f64; 3]| v[0].hypot(v[1]);
-    // Meteorological direction: where the wind blows from, clockwise from north.
-    let from_deg = |v: &[f64; 3]| (-v[1]).atan2(-v[0]).to_degrees().rem_euclid(360.0);
     for (tag, title, x_label, f) in [
         (
             "speed",
             "mean horizontal speed",
             "speed [m/s]",
-            &speed as &dyn Fn(&[f64; 3]) -> f64,
+            horizontal_speed as fn(WindNed<f64>) -> f64,
         ),
         (
             "direction",
             "mean wind direction",
             "direction the wind blows from [deg]",
-            &from_deg,
+            direction_from_deg,
         ),
     ] {
         let lines: Vec<(&str, Vec<(f64, f64)>)> = profiles
             .iter()
-            .map(|(n, p)| (*n, p.iter().map(|(h, v)| (f(v), *h)).collect()))
+            .map(|(n, p)| (*n, p.iter().map(|&(h, v)| (f(v), h)).collect()))
             .collect();
         write_line_chart(
             &dir.join(format!("fig13_profile_{tag}.png")),

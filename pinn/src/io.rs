@@ -9,7 +9,8 @@ use std::path::Path;
 use anyhow::Context;
 use netcdf3::FileReader;
 use sim_host::atmosphere::{
-    Atmosphere, Domain, Regime, WindConfig, WindCoordinates, WindFileInfo, write_wind_netcdf,
+    Atmosphere, Domain, Regime, WindConfig, WindCoordinates, WindFileInfo, WindNed,
+    write_wind_netcdf,
 };
 
 /// The truth atmosphere: rebuilt from the `windswarm_config` a truth file carries, else drawn
@@ -110,7 +111,7 @@ pub fn write_recon_netcdf(
     path: &Path,
     atmo: &Atmosphere,
     grid: &ReconGrid,
-    winds: &[[f64; 3]],
+    winds: &[WindNed<f64>],
     note: &str,
 ) -> anyhow::Result<()> {
     let coords = WindCoordinates {
@@ -135,7 +136,7 @@ pub fn write_recon_netcdf(
             .ok_or_else(|| format!("record {rec}: fewer reconstructed values than grid points"))?;
         for (c, column) in out.wind.iter_mut().enumerate() {
             column.clear();
-            column.extend(chunk.iter().map(|w| w[c] as f32));
+            column.extend(chunk.iter().map(|w| w.to_array()[c] as f32));
         }
         Ok(())
     })?;

@@ -135,11 +135,12 @@ pub fn train(
 /// U = mean + scale * net: the observations' mean and standard deviation per component.
 fn output_scaling(obs: &[Observation]) -> ([f64; 3], [f64; 3]) {
     let n = obs.len() as f64;
-    let mean: [f64; 3] = std::array::from_fn(|c| obs.iter().map(|o| o.wind[c]).sum::<f64>() / n);
+    let mean: [f64; 3] =
+        std::array::from_fn(|c| obs.iter().map(|o| o.wind.to_array()[c]).sum::<f64>() / n);
     let scale = std::array::from_fn(|c| {
         let var = obs
             .iter()
-            .map(|o| (o.wind[c] - mean[c]).powi(2))
+            .map(|o| (o.wind.to_array()[c] - mean[c]).powi(2))
             .sum::<f64>()
             / n;
         var.sqrt().max(0.1)
@@ -169,7 +170,7 @@ fn make_batch(
         .collect();
     let y: Vec<f32> = picked
         .iter()
-        .flat_map(|o| o.wind.map(|v| v as f32))
+        .flat_map(|o| o.wind.to_array().map(|v| v as f32))
         .collect();
     let w = sigma_weights(&picked);
     let n = picked.len();
@@ -184,7 +185,7 @@ fn make_batch(
         .flat_map(|p| {
             let h = cfg.taylor_advection_height_m;
             let w = profile.at(if h > 0.0 { h } else { p[2] });
-            [w[0] as f32, w[1] as f32]
+            [w.n as f32, w.e as f32]
         })
         .collect();
     let m = cp.len();
@@ -205,7 +206,7 @@ fn sigma_weights(picked: &[&Observation]) -> Vec<f32> {
     let raw: Vec<[f64; 3]> = picked
         .iter()
         .map(|o| match o.sigma {
-            Some(s) => s.map(|v| 1.0 / (v * v).max(1e-6)),
+            Some(s) => s.to_array().map(|v| 1.0 / (v * v).max(1e-6)),
             None => [1.0; 3],
         })
         .collect();

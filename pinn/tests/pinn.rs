@@ -10,6 +10,7 @@ use pinn::eval::{GridSpec, grid_points, predict, score};
 use pinn::loss::{Batch, LossConfig, divergence, loss};
 use pinn::model::{Activation, PinnConfig, input_tensor};
 use pinn::training::{TrainConfig, device, train};
+use sim_host::atmosphere::WindNed;
 
 fn window() -> Window {
     Window {
@@ -148,7 +149,7 @@ fn profiles(wind: impl Fn(f64) -> [f64; 3]) -> Vec<Observation> {
         for i in 0..=500 {
             let t = i as f64 * 0.2;
             let z = 5.0 * t;
-            let w = wind(z);
+            let w = WindNed::from_array(wind(z));
             v.push(Observation {
                 north: s[0],
                 east: s[1],
@@ -200,7 +201,10 @@ fn recover(wind: impl Fn(f64) -> [f64; 3] + Copy, use_time: bool, tol: f64) {
         t_step: 25.0,
     };
     let pts = grid_points(&s.window, &spec);
-    let truth: Vec<[f64; 3]> = pts.iter().map(|p| wind(p[2])).collect();
+    let truth: Vec<WindNed<f64>> = pts
+        .iter()
+        .map(|p| WindNed::from_array(wind(p[2])))
+        .collect();
     let sc = score(&predict(&trained.model, &s, &pts), &truth);
     eprintln!(
         "recovered in {:.1} s: RMSE {:?}",

@@ -121,16 +121,13 @@ impl EulerTrig {
     /// R_zyx(phi, theta, psi), body to NED, as the paper prints it.
     #[inline]
     pub fn rotation_ned_from_body(&self) -> Rotation3<f64> {
-        let Self {
-            sf,
-            cf,
-            st,
-            ct,
-            sp,
-            cp,
-        } = *self;
-        let x = Vector3::new(ct * cp, sp * ct, -st);
-        let y = Vector3::new(cp * st * sf - sp * cf, sp * st * sf + cp * cf, ct * sf);
+        let t = self;
+        let x = Vector3::new(t.ct * t.cp, t.sp * t.ct, -t.st);
+        let y = Vector3::new(
+            t.cp * t.st * t.sf - t.sp * t.cf,
+            t.sp * t.st * t.sf + t.cp * t.cf,
+            t.ct * t.sf,
+        );
         Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, self.body_z_ned()]))
     }
 }
@@ -165,6 +162,26 @@ pub fn wind_vector(w: WindNed<f64>) -> Vector3<f64> {
 #[inline]
 pub fn wind_of(v: Vector3<f64>) -> WindNed<f64> {
     WindNed::new(v.x, v.y, v.z)
+}
+
+/// Horizontal wind speed sqrt(U_N^2 + U_E^2), m/s.
+#[inline]
+pub fn horizontal_speed(w: WindNed<f64>) -> f64 {
+    w.n.hypot(w.e)
+}
+
+/// Meteorological direction the horizontal wind blows from, degrees clockwise from north in
+/// [0, 360).
+#[inline]
+pub fn direction_from_deg(w: WindNed<f64>) -> f64 {
+    (-w.e).atan2(-w.n).to_degrees().rem_euclid(360.0)
+}
+
+/// Component-wise mean of `winds` (zero when empty).
+pub fn mean_wind(winds: &[WindNed<f64>]) -> WindNed<f64> {
+    let n = winds.len().max(1) as f64;
+    let sum = |c: fn(&WindNed<f64>) -> f64| winds.iter().map(c).sum::<f64>() / n;
+    WindNed::new(sum(|w| w.n), sum(|w| w.e), sum(|w| w.d))
 }
 
 /// Serde for a per-component score held as a [`WindNed<f64>`] (an RMSE, a relative error per

@@ -16,6 +16,7 @@ use estimator_core::{
 use rayon::prelude::*;
 use sim_host::eval::metrics::{ComponentErrors, ErrorAccumulator};
 use sim_host::eval::replay::{ReplayedSample, replay};
+use sim_host::frame::mean_wind;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -36,16 +37,16 @@ pub struct Aligned {
     /// Time of each scored sample since mission start, s.
     pub t: Vec<f64>,
     /// Network estimate (from the frame before).
-    pub bilstm: Vec<[f64; 3]>,
+    pub bilstm: Vec<WindNed<f64>>,
     /// Raw drag inversion at the sample.
-    pub physics: Vec<[f64; 3]>,
+    pub physics: Vec<WindNed<f64>>,
     /// The drag inversion of the `MAX_SMOOTHER` samples up to this one, newest last (for the
     /// causal moving averages).
-    pub physics_history: Vec<Vec<[f64; 3]>>,
+    pub physics_history: Vec<Vec<WindNed<f64>>>,
     /// Label (median-21 truth).
-    pub label: Vec<[f64; 3]>,
+    pub label: Vec<WindNed<f64>>,
     /// Raw truth.
-    pub raw: Vec<[f64; 3]>,
+    pub raw: Vec<WindNed<f64>>,
     /// Scored samples whose network answer was the physics fallback.
     pub fallbacks: usize,
 }
@@ -107,23 +108,21 @@ fn align(network: &[ReplayedSample], physics: &[ReplayedSample], window: usize) 
             let lo = (k + 2).saturating_sub(MAX_SMOOTHER).max(start);
             a.physics_history
                 .push(physics[lo..=k + 1].iter().map(wind).collect());
-            a.label.push(next.truth_filtered.to_array());
-            a.raw.push(next.truth.to_array());
+            a.label.push(next.truth_filtered);
+            a.raw.push(next.truth);
         }
         start = end;
     }
     out.into_values().collect()
 }
 
-fn wind(s: &ReplayedSample) -> [f64; 3] {
-    s.estimate.wind.to_array().map(f64::from)
+fn wind(s: &ReplayedSample) -> WindNed<f64> {
+    WindNed::from_array(s.estimate.wind.to_array().map(f64::from))
 }
 
 /// The causal moving average of the last `width` entries of `history` (newest last).
-pub fn moving_average(history: &[[f64; 3]], width: usize) -> [f64; 3] {
-    let tail = &history[history.len().saturating_sub(width)..];
-    let n = tail.len().max(1) as f64;
-    std::array::from_fn(|k| tail.iter().map(|w| w[k]).sum::<f64>() / n)
+pub fn moving_average(history: &[WindNed<f64>], width: usize) -> WindNed<f64> {
+    mean_wind(&history[history.len().saturating_sub(width)..])
 }
 
 /// The causal moving-average width (1..=[`MAX_SMOOTHER`] samples) of the drag inversion with
@@ -134,7 +133,7 @@ pub fn best_smoother(vehicles: &[Aligned]) -> usize {
         let mut sse = 0.0;
         for v in vehicles {
             for (h, y) in v.physics_history.iter().zip(&v.label) {
-                let m = moving_average(h, width);
+                let (m, y) = (moving_average(h, width).to_array(), y.to_array());
                 sse += (0..3).map(|k| (m[k] - y[k]).powi(2)).sum::<f64>();
             }
         }
@@ -184,9 +183,9 @@ impl Scores {
                 v.physics[i],
                 moving_average(&v.physics_history[i], smoother),
             ];
-            for (e, w) in est.iter().enumerate() {
-                self.labels[e].add(WindNed::from_array(*w), WindNed::from_array(v.label[i]));
-                self.raw[e].add(WindNed::from_array(*w), WindNed::from_array(v.raw[i]));
+            for (e, &w) in est.iter().enumerate() {
+                self.labels[e].add(w, v.label[i]);
+                self.raw[e].add(w, v.raw[i]);
             }
         }
     }

@@ -3,6 +3,7 @@
 
 use crate::eval::{Aligned, moving_average};
 use anyhow::Result;
+use sim_host::atmosphere::WindNed;
 use sim_host::figure::{LineChart, ScatterPanel, Series, write_line_panels, write_scatter_panels};
 use std::path::Path;
 
@@ -18,7 +19,7 @@ pub fn write_eval_figures(
     flights: &[(&str, &[Aligned])],
     smoother: usize,
 ) -> Result<()> {
-    let smoothed = |v: &Aligned| -> Vec<[f64; 3]> {
+    let smoothed = |v: &Aligned| -> Vec<WindNed<f64>> {
         v.physics_history
             .iter()
             .map(|h| moving_average(h, smoother))
@@ -35,8 +36,11 @@ pub fn write_eval_figures(
         }
         seen.push(regime);
         let phys = smoothed(v);
-        let pts = |src: &[[f64; 3]], k: usize| -> Vec<(f64, f64)> {
-            v.t.iter().zip(src).map(|(t, w)| (*t, w[k])).collect()
+        let pts = |src: &[WindNed<f64>], k: usize| -> Vec<(f64, f64)> {
+            v.t.iter()
+                .zip(src)
+                .map(|(t, w)| (*t, w.to_array()[k]))
+                .collect()
         };
         let series: Vec<[Vec<(f64, f64)>; 3]> = (0..3)
             .map(|k| [pts(&v.label, k), pts(&v.bilstm, k), pts(&phys, k)])
@@ -77,9 +81,14 @@ pub fn write_eval_figures(
         }
         let sm = smoothed(v);
         for i in (0..v.label.len()).step_by(SCATTER_STRIDE) {
+            let (label, bilstm, smooth) = (
+                v.label[i].to_array(),
+                v.bilstm[i].to_array(),
+                sm[i].to_array(),
+            );
             for k in 0..3 {
-                net[k].push((v.label[i][k], v.bilstm[i][k]));
-                phys[k].push((v.label[i][k], sm[i][k]));
+                net[k].push((label[k], bilstm[k]));
+                phys[k].push((label[k], smooth[k]));
             }
         }
     }
