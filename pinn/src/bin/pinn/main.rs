@@ -182,16 +182,10 @@ fn main() -> anyhow::Result<()> {
             let opts = ReconstructOptions {
                 flight_log: a.mission,
                 out: a.out,
-                weights,
                 truth: a.truth,
                 regime: a.regime,
                 seed: a.seed,
-                observations: a.train.observations,
-                train: a.train.config()?,
-                grid: GridSpec::default(),
-                stride: a.train.stride,
-                t_step: a.train.t_step,
-                progress: !a.quiet,
+                ..a.train.options(weights, a.quiet)?
             };
             let report = reconstruct(&opts)?;
             print_report(&report);
@@ -223,19 +217,10 @@ fn study(a: StudyArgs) -> anyhow::Result<()> {
     let run = RunSpec {
         regime: a.regime,
         noise: a.noise,
+        // The study fills in each case's paths and seed.
         reconstruct: ReconstructOptions {
-            flight_log: PathBuf::new(),
-            out: PathBuf::new(),
-            weights,
-            truth: None,
             regime: a.regime,
-            seed: 0,
-            observations: a.train.observations,
-            train: a.train.config()?,
-            grid: GridSpec::default(),
-            stride: a.train.stride,
-            t_step: a.train.t_step,
-            progress: !a.quiet,
+            ..a.train.options(weights, a.quiet)?
         },
         coarse_grid: a.coarse_grid.as_deref().map(|g| (g[0], g[1])),
         duration_s: a.duration,
@@ -254,6 +239,25 @@ fn study(a: StudyArgs) -> anyhow::Result<()> {
 }
 
 impl TrainArgs {
+    /// Reconstruction options from these training options, with `weights` for `core`
+    /// observations; paths, truth, regime and seed are the caller's to fill in.
+    fn options(&self, weights: Option<PathBuf>, quiet: bool) -> anyhow::Result<ReconstructOptions> {
+        Ok(ReconstructOptions {
+            flight_log: PathBuf::new(),
+            out: PathBuf::new(),
+            weights,
+            truth: None,
+            regime: Regime::Moderate,
+            seed: 0,
+            observations: self.observations,
+            train: self.config()?,
+            grid: GridSpec::default(),
+            stride: self.stride,
+            t_step: self.t_step,
+            progress: !quiet,
+        })
+    }
+
     fn config(&self) -> anyhow::Result<TrainConfig> {
         let activation = match self.activation.as_str() {
             "tanh" => Activation::Tanh,
