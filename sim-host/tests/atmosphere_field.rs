@@ -4,6 +4,7 @@ use sim_host::atmosphere::{
     Advection, Atmosphere, AtmosphereError, MeanWindConfig, Regime, SamplePoint, WindConfig,
     WindField, WindNed,
 };
+use sim_host::frame::PositionNed;
 
 fn mean_cfg() -> MeanWindConfig {
     MeanWindConfig {
@@ -167,7 +168,10 @@ fn batch_sampling_equals_point_sampling_and_ned_maps_height() {
     atmo.sample_batch(&points, &mut out);
     for (p, o) in points.iter().zip(&out) {
         assert_eq!(*o, atmo.sample(*p));
-        assert_eq!(*o, atmo.wind_at_ned([p.north, p.east, -p.height], p.t));
+        assert_eq!(
+            *o,
+            atmo.wind_at_ned(&PositionNed::new(p.north, p.east, -p.height), p.t)
+        );
     }
 }
 

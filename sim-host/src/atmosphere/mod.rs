@@ -34,9 +34,9 @@ pub trait WindField: Sync {
 
     /// The same, at a vehicle position given in NED (`down` is negative in flight).
     /// Every vehicle-side sample goes through here, converting with [`crate::frame`].
-    fn wind_at_ned(&self, pos_ned: [f64; 3], t: f64) -> WindNed<f64> {
-        let height = crate::frame::height_of_down(pos_ned[2]);
-        self.wind_at(pos_ned[0], pos_ned[1], height, t)
+    fn wind_at_ned(&self, pos_ned: &crate::frame::PositionNed, t: f64) -> WindNed<f64> {
+        let height = crate::frame::height_of_down(pos_ned.z);
+        self.wind_at(pos_ned.x, pos_ned.y, height, t)
     }
 }
 

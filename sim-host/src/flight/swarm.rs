@@ -314,7 +314,7 @@ impl Swarm {
         for i in 0..self.states.len() {
             let r = self.reference(i, t);
             let state = self.states[i];
-            self.winds[i] = wind.wind_at_ned(state.pos.into(), t);
+            self.winds[i] = wind.wind_at_ned(&state.pos, t);
             self.commands[i] =
                 self.controller
                     .update(&self.model, &mut self.memory[i], &state, &r, self.step_s);
@@ -334,7 +334,7 @@ impl Swarm {
             let step_wind = StepWind {
                 at_start: self.winds[i],
                 sampling: self.sampling,
-                field: |p: &PositionNed, ts: f64| wind.wind_at_ned((*p).into(), ts),
+                field: |p: &PositionNed, ts: f64| wind.wind_at_ned(p, ts),
             };
             let s = &self.states[i];
             self.states[i] = rk4_step(
