@@ -25,9 +25,11 @@ pub struct LossConfig {
     #[config(default = 100.0)]
     pub smooth_below_m: f64,
     /// Weight of the Taylor frozen-advection residual of the turbulent part (0: off). On by
-    /// default: on cross5, moderate, seed 7 (true wind observed) it cut metric (c) of the 4-D
-    /// network from 0.661 / 0.357 / 0.021 to 0.351 / 0.251 / 0.016 m/s (one seed).
-    #[config(default = 1.0)]
+    /// default: on cross5, moderate, seed 7 (true wind observed) weight 1 cut metric (c) of the
+    /// 4-D network from 0.661 / 0.357 / 0.021 to 0.351 / 0.251 / 0.016 m/s. Weight 10 beat 1 on
+    /// the mean over four cross5 profile cases (seeds 1, 2, 3 with physics estimates, seed 7
+    /// with `weights/default.bin`) in every component of (c) (pinn/README.md, "Taylor weight").
+    #[config(default = 10.0)]
     pub lambda_taylor: f64,
     /// Length that turns derivatives (per m) into m/s, so every term is in (m/s)^2: the
     /// divergence and dU_D/dz are multiplied by it, the Taylor residual (m/s^2) by it over the

@@ -118,8 +118,14 @@ pub fn write_field_panels(path: &Path, f: &FieldImage<'_>) -> Result<(), FigureE
                     } else {
                         RGBColor(160, 160, 160)
                     };
-                    let (x0, y0) = (f.x_range.0 + ix as f64 * dx, f.y_range.0 + iy as f64 * dy);
-                    Rectangle::new([(x0, y0), (x0 + dx, y0 + dy)], colour.filled())
+                    // Neighbouring cells share their edge's exact value, so no rounding leaves
+                    // a one-pixel gap between rows or columns.
+                    let edge_x = |i: usize| f.x_range.0 + i as f64 * dx;
+                    let edge_y = |i: usize| f.y_range.0 + i as f64 * dy;
+                    Rectangle::new(
+                        [(edge_x(ix), edge_y(iy)), (edge_x(ix + 1), edge_y(iy + 1))],
+                        colour.filled(),
+                    )
                 })
             }))
             .map_err(|e| e.to_string())?;
@@ -161,6 +167,64 @@ mod tests {
         assert_eq!(viridis(0.0), RGBColor(68, 1, 84));
         assert_eq!(viridis(1.0), RGBColor(253, 231, 37));
         assert_eq!(viridis(-3.0), viridis(0.0));
+    }
+
+    /// RGB pixels of a PNG written by [`render`] (8-bit RGB).
+    fn pixels(path: &Path) -> (usize, Vec<u8>) {
+        let bytes = std::fs::read(path).expect("figure written");
+        let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+        let mut reader = decoder.read_info().expect("valid PNG");
+        let mut buf = vec![0u8; reader.output_buffer_size().expect("size")];
+        let info = reader.next_frame(&mut buf).expect("frame");
+        buf.truncate(info.buffer_size());
+        (info.width as usize, buf)
+    }
+
+    #[test]
+    fn cells_tile_without_gaps() {
+        // Row counts whose cell edges fall between pixels, where rounding once left a white
+        // one-pixel line across the image (the truth's 64 levels over 1010 m among them).
+        let dir = tempfile::tempdir().expect("tempdir");
+        for (nx, ny) in [(32, 64), (32, 61), (13, 127), (64, 128), (32, 96)] {
+            let p = dir.path().join(format!("rows{ny}.png"));
+            let values: Vec<f64> = (0..nx * ny).map(|i| (i / nx) as f64).collect();
+            let fig = FieldImage {
+                title: "rows",
+                x_label: "x [m]",
+                y_label: "z [m]",
+                x_range: (-105.0, 105.0),
+                y_range: (0.0, 1010.0),
+                colour_label: "v",
+                panels: vec![FieldPanel {
+                    title: "rows",
+                    values: &values,
+                    nx,
+                    ny,
+                }],
+            };
+            write_field_panels(&p, &fig).expect("draw");
+            let (width, rgb) = pixels(&p);
+            let height = rgb.len() / (3 * width);
+            let px = |x: usize, y: usize| &rgb[3 * (y * width + x)..3 * (y * width + x) + 3];
+            let coloured = |x: usize, y: usize| {
+                let q = px(x, y);
+                q.iter().max().unwrap_or(&0) - q.iter().min().unwrap_or(&0) > 40
+            };
+            let mut coloured_px = 0;
+            for x in (100..420).step_by(3) {
+                for y in 1..height - 1 {
+                    coloured_px += usize::from(coloured(x, y));
+                    assert!(
+                        !(px(x, y) == [255; 3] && coloured(x, y - 1) && coloured(x, y + 1)),
+                        "{nx} x {ny}: a white gap at pixel ({x}, {y}) between two coloured cells"
+                    );
+                }
+            }
+            assert!(
+                coloured_px > 100 * 300,
+                "{nx} x {ny}: {coloured_px} coloured pixels"
+            );
+        }
     }
 
     #[test]

@@ -122,7 +122,7 @@ struct TrainArgs {
     #[arg(long, default_value_t = 0.1)]
     lambda_smooth: f64,
     /// Weight of the Taylor frozen-advection residual (0: off).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 10.0)]
     lambda_taylor: f64,
     /// Taylor residual: advect the turbulence everywhere with the profile wind at this height, m (0: each height's own).
     #[arg(long, default_value_t = 0.0)]
