@@ -30,16 +30,6 @@ impl FromStr for WeightsChoice {
     }
 }
 
-impl std::fmt::Display for WeightsChoice {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::ForNoiseMode => f.write_str("the shipped blob for the noise mode"),
-            Self::Physics => f.write_str("physics"),
-            Self::File(p) => write!(f, "{}", p.display()),
-        }
-    }
-}
-
 /// Why no blob could be chosen.
 #[derive(Debug, thiserror::Error, PartialEq, Eq)]
 pub enum WeightsError {

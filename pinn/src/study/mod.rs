@@ -181,12 +181,12 @@ pub struct CaseResult {
 
 impl CaseResult {
     /// Whether this result was measured with `spec`'s settings (the ones a case name does not
-    /// carry), so a rerun may keep it.
-    pub fn matches(&self, spec: &RunSpec) -> anyhow::Result<bool> {
-        Ok(self.regime == spec.regime.to_string()
+    /// carry) and its `estimator` ([`estimator_label`]), so a rerun may keep it.
+    pub fn matches(&self, spec: &RunSpec, estimator: &str) -> bool {
+        self.regime == spec.regime.to_string()
             && self.noise == spec.noise
             && self.observations == spec.reconstruct.observations.to_string()
-            && self.estimator == estimator_label(spec)?)
+            && self.estimator == estimator
     }
 
     /// Whether two results measured the same thing with the same outcome (wall times aside).
@@ -320,6 +320,8 @@ pub fn run_study(
     spec: &RunSpec,
 ) -> anyhow::Result<(usize, usize)> {
     let (mut ran, mut skipped) = (0, 0);
+    // The blob is read once per run, not once per case looked at.
+    let estimator = estimator_label(spec)?;
     let mine: Vec<&Case> = cases.iter().filter(|c| shard.takes(c.index)).collect();
     for (k, c) in mine.iter().enumerate() {
         let path = result_path(dir, c);
@@ -329,7 +331,7 @@ pub fn run_study(
             let done: CaseResult = serde_json::from_str(&text)
                 .with_context(|| format!("{}: not a case result", path.display()))?;
             anyhow::ensure!(
-                done.matches(spec)?,
+                done.matches(spec, &estimator),
                 "{}: measured with other settings (regime {}, noise {}, observations {}, \
                  estimator {}) than this run ({}, {}, {}, {}); use another --out",
                 path.display(),
@@ -340,7 +342,7 @@ pub fn run_study(
                 spec.regime,
                 spec.noise,
                 spec.reconstruct.observations,
-                estimator_label(spec)?
+                estimator
             );
             skipped += 1;
             eprintln!(
