@@ -46,6 +46,15 @@ pub struct PinnStageOptions {
     /// PINN: weight of the Taylor frozen-advection residual, 0 for off (default: pinn's).
     #[arg(long = "pinn-lambda-taylor")]
     pub lambda_taylor: Option<f64>,
+    /// PINN: width of the height-only mean branch M(z) of U = M(z) + u', 0 for none (default: pinn's).
+    #[arg(long = "pinn-mean-width")]
+    pub mean_width: Option<usize>,
+    /// PINN: weight of the turbulent part's mean square, 0 for off (default: pinn's).
+    #[arg(long = "pinn-lambda-turbulence")]
+    pub lambda_turbulence: Option<f64>,
+    /// PINN: iterations of an L-BFGS finish after Adam, 0 for none (default: pinn's).
+    #[arg(long = "pinn-lbfgs-iters")]
+    pub lbfgs_iters: Option<usize>,
     /// PINN: observations and collocation points per step (default: pinn's).
     #[arg(long = "pinn-batch")]
     pub batch: Option<usize>,
@@ -88,6 +97,9 @@ impl PinnStageOptions {
         if let Some(v) = self.t_modes {
             model = model.with_t_modes(v);
         }
+        if let Some(v) = self.mean_width {
+            model = model.with_mean_width(v);
+        }
         let mut loss = LossConfig::new();
         if let Some(v) = self.lambda_div {
             loss = loss.with_lambda_div(v);
@@ -97,6 +109,9 @@ impl PinnStageOptions {
         }
         if let Some(v) = self.lambda_taylor {
             loss = loss.with_lambda_taylor(v);
+        }
+        if let Some(v) = self.lambda_turbulence {
+            loss = loss.with_lambda_turbulence(v);
         }
         let mut train = TrainConfig::new(model, loss);
         if let Some(v) = self.steps {
@@ -110,6 +125,9 @@ impl PinnStageOptions {
         }
         if let Some(v) = self.seed {
             train = train.with_seed(v);
+        }
+        if let Some(v) = self.lbfgs_iters {
+            train = train.with_lbfgs_iters(v);
         }
         train
     }

@@ -76,6 +76,7 @@ pub fn print_summary(r: &PipelineReport) {
         ("PINN", &c.pinn),
         ("profile of estimates", &c.profile_of_estimates),
         ("profile of true wind", &c.profile_of_true_wind),
+        ("plane mean of truth (reference)", &c.plane_mean_of_truth),
     ] {
         recon_row(&format!("{field}, (a) at UAS samples"), &m.a_at_samples);
         recon_row(&format!("{field}, (b) vs full truth"), &m.b_full_truth);

@@ -371,7 +371,12 @@ fn main_job_cli_writes_every_output_and_each_opens() {
         );
     }
     let finite = |v: &serde_json::Value| v.as_f64().is_some_and(f64::is_finite);
-    for field in ["pinn", "profile_of_estimates", "profile_of_true_wind"] {
+    for field in [
+        "pinn",
+        "profile_of_estimates",
+        "profile_of_true_wind",
+        "plane_mean_of_truth",
+    ] {
         for m in ["a_at_samples", "b_full_truth", "c_mean_truth"] {
             let s = &metrics["reconstruction"][field][m];
             assert!(

@@ -82,11 +82,6 @@ impl Default for GridSpec {
 
 /// The grid points of `spec` over `w`.
 pub fn grid_points(w: &Window, spec: &GridSpec) -> Vec<[f64; 4]> {
-    let centres = |[lo, hi]: [f64; 2], n: usize| -> Vec<f64> {
-        (0..n)
-            .map(|i| lo + (hi - lo) * (i as f64 + 0.5) / n as f64)
-            .collect()
-    };
     let (xs, ys, zs) = (
         centres(w.north, spec.horizontal),
         centres(w.east, spec.horizontal),
@@ -105,6 +100,62 @@ pub fn grid_points(w: &Window, spec: &GridSpec) -> Vec<[f64; 4]> {
         }
     }
     out
+}
+
+/// Centres of `n` equal cells over `[lo, hi]`.
+fn centres([lo, hi]: [f64; 2], n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| lo + (hi - lo) * (i as f64 + 0.5) / n as f64)
+        .collect()
+}
+
+/// The truth's own plane mean at each point's height and time: the full wind averaged over
+/// the grid's `horizontal` x `horizontal` cell centres of the window. A reference no swarm
+/// has: on (b) the best a horizontally uniform field can do at each height and time; its (c)
+/// is the rms of the turbulence's plane mean, which uniform advection through a periodic box
+/// never changes, so no mission in that box can tell it from the mean wind (a vertically
+/// smoother field can still score lower on (c)).
+pub fn plane_mean_of_truth(
+    atmo: &Atmosphere,
+    w: &Window,
+    spec: &GridSpec,
+    points: &[[f64; 4]],
+) -> Vec<WindNed<f64>> {
+    let (xs, ys) = (
+        centres(w.north, spec.horizontal),
+        centres(w.east, spec.horizontal),
+    );
+    let mut plane = vec![WindNed::new(0.0, 0.0, 0.0); xs.len() * ys.len()];
+    let mut last: Option<([f64; 2], WindNed<f64>)> = None;
+    points
+        .iter()
+        .map(|p| {
+            // Grid points come in blocks of one height and time: sample each plane once.
+            if let Some((zt, m)) = last
+                && zt == [p[2], p[3]]
+            {
+                return m;
+            }
+            let sp: Vec<SamplePoint> = xs
+                .iter()
+                .flat_map(|&north| {
+                    ys.iter().map(move |&east| SamplePoint {
+                        north,
+                        east,
+                        height: p[2],
+                        t: p[3],
+                    })
+                })
+                .collect();
+            atmo.sample_batch(&sp, &mut plane);
+            let n = plane.len().max(1) as f64;
+            let m = WindNed::from_array(std::array::from_fn(|c| {
+                plane.iter().map(|v| v.to_array()[c]).sum::<f64>() / n
+            }));
+            last = Some(([p[2], p[3]], m));
+            m
+        })
+        .collect()
 }
 
 /// The truth at `points`: full and mean wind (the one touch point with the truth field; the

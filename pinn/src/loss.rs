@@ -1,5 +1,6 @@
 //! The composite PINN loss: data misfit + lambda_div * divergence + lambda_smooth * near-ground
-//! dU_D/dz + lambda_taylor * frozen-advection residual, each term returned for the log.
+//! dU_D/dz + lambda_taylor * frozen-advection residual + lambda_turbulence * the turbulent
+//! part's mean square (with a mean branch), each term returned for the log.
 //!
 //! Frame, written out: x points north, y east, z UP (height), while the wind is (U_N, U_E, U_D)
 //! with U_D positive DOWN. The vertical velocity along +z is w = -U_D, so
@@ -8,6 +9,7 @@
 
 use burn::config::Config;
 use burn::tensor::Tensor;
+use serde::Serialize;
 
 use crate::data::INPUT_COLUMNS;
 use crate::model::WindPinn;
@@ -36,6 +38,13 @@ pub struct LossConfig {
     /// mean wind speed scale.
     #[config(default = 100.0)]
     pub length_m: f64,
+    /// Weight of the mean squared turbulent part u' = U - M(z) at the collocation points, a
+    /// finite-variance prior that returns the field to its mean profile away from the tracks
+    /// (needs the model's mean branch; 0: off). Weight 10 cut the mean (c) over four cross5
+    /// cases from 0.370 / 0.384 / 0.082 (no branch, no prior) to 0.273 / 0.294 / 0.020 m/s
+    /// (pinn/README.md, "Turbulence prior").
+    #[config(default = 10.0)]
+    pub lambda_turbulence: f64,
 }
 
 /// The tensors of one training step.
@@ -60,7 +69,7 @@ pub struct Batch {
 }
 
 /// The loss terms of one step (unweighted) and their weighted total.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct LossTerms {
     /// Weighted mean squared data misfit, (m/s)^2 summed over components.
     pub data: f64,
@@ -70,7 +79,10 @@ pub struct LossTerms {
     pub smooth: f64,
     /// Mean squared Taylor residual, scaled to (m/s)^2, summed over components.
     pub taylor: f64,
-    /// data + lambda_div div + lambda_smooth smooth + lambda_taylor taylor.
+    /// Mean squared turbulent part, (m/s)^2 summed over components (0 without a mean branch).
+    pub turbulence: f64,
+    /// data + lambda_div div + lambda_smooth smooth + lambda_taylor taylor
+    /// + lambda_turbulence turbulence.
     pub total: f64,
 }
 
@@ -113,11 +125,18 @@ pub fn loss(
         taylor_v = scalar(&taylor);
         total = total + taylor * cfg.lambda_taylor;
     }
+    let mut turbulence_v = 0.0;
+    if let (true, Some(u)) = (cfg.lambda_turbulence > 0.0, &jet.turbulent) {
+        let turbulence = u.clone().square().sum_dim(1).mean();
+        turbulence_v = scalar(&turbulence);
+        total = total + turbulence * cfg.lambda_turbulence;
+    }
     let terms = LossTerms {
         data: scalar(&data),
         div: scalar(&div),
         smooth: scalar(&smooth),
         taylor: taylor_v,
+        turbulence: turbulence_v,
         total: scalar(&total),
     };
     (total, terms)

@@ -5,6 +5,11 @@
 //! d(U)/d(x, y, z, t) inside that graph, so each layer carries the value and one tangent per
 //! input coordinate as ordinary tensors in one batched forward: for h' = act(W h + b) the
 //! tangent is act'(W h + b) * (W dh). The loss then differentiates through those tensors.
+//!
+//! Optionally the field is split U = M(z) + u'(x, y, z, t): a small height-only branch M for
+//! the mean profile beside the full network for the turbulence u', so the loss can hold u' to
+//! a finite variance (the prior that brings the field back to the profile where no vehicle
+//! flew; an MLP alone extrapolates without one).
 
 use burn::config::Config;
 use burn::module::Module;
@@ -44,6 +49,13 @@ pub struct PinnConfig {
     /// Whether the network sees time at all (false: a steady 3-D field).
     #[config(default = true)]
     pub use_time: bool,
+    /// Width of the height-only mean branch M(z) (0: no branch, U is one network). On by
+    /// default with the loss's turbulence prior (pinn/README.md, "Turbulence prior").
+    #[config(default = 32)]
+    pub mean_width: usize,
+    /// Hidden layers of the mean branch.
+    #[config(default = 2)]
+    pub mean_depth: usize,
 }
 
 impl PinnConfig {
@@ -56,15 +68,25 @@ impl PinnConfig {
     /// A fresh network on `device` (weights drawn from the device's seeded generator).
     /// `wind_mean` and `wind_scale` set the output scaling: U = mean + scale * net.
     pub fn init(&self, wind_mean: [f64; 3], wind_scale: [f64; 3], device: &Device) -> WindPinn {
-        let mut layers = Vec::with_capacity(self.depth + 1);
-        let mut d_in = self.features();
-        for _ in 0..self.depth {
-            layers.push(LinearConfig::new(d_in, self.width).init(device));
-            d_in = self.width;
-        }
-        layers.push(LinearConfig::new(d_in, 3).init(device));
+        let stack = |d_in: usize, width: usize, depth: usize| {
+            let mut layers = Vec::with_capacity(depth + 1);
+            let mut d_in = d_in;
+            for _ in 0..depth {
+                layers.push(LinearConfig::new(d_in, width).init(device));
+                d_in = width;
+            }
+            layers.push(LinearConfig::new(d_in, 3).init(device));
+            layers
+        };
+        let layers = stack(self.features(), self.width, self.depth);
+        // The mean branch reads z and its Fourier features only.
+        let mean_layers = match self.mean_width {
+            0 => Vec::new(),
+            w => stack(1 + 2 * self.z_modes, w, self.mean_depth),
+        };
         WindPinn {
             layers,
+            mean_layers,
             activation: self.activation,
             z_modes: self.z_modes,
             t_modes: self.t_modes,
@@ -79,6 +101,8 @@ impl PinnConfig {
 #[derive(Module, Debug)]
 pub struct WindPinn {
     layers: Vec<Linear>,
+    /// The height-only mean branch M(z) (empty: none).
+    mean_layers: Vec<Linear>,
     #[module(skip)]
     activation: Activation,
     z_modes: usize,
@@ -97,6 +121,9 @@ pub struct Jet {
     /// d(U_N, U_E, U_D)/d(coordinate k) per point, [N, 3], for the coordinates asked for
     /// (0 north, 1 east, 2 height up, 3 t), per m or per s.
     pub d: Vec<Tensor<2>>,
+    /// The turbulent part u' = U - M(z) per point, [N, 3], m/s, where the network has a mean
+    /// branch.
+    pub turbulent: Option<Tensor<2>>,
 }
 
 /// Network input rows of `points` (north, east, height, t) as a [N, 6] tensor.
@@ -125,9 +152,38 @@ impl WindPinn {
         let [n, _] = x.dims();
         let device = x.device();
         let k = wrt.len();
-        let mut h = self.features(x, tangents, wrt, &device);
-        let last = self.layers.len() - 1;
-        for (i, layer) in self.layers.iter().enumerate() {
+        let features = self.features(x, tangents, wrt, &device);
+        let mut h = self.mlp(&self.layers, features.clone(), k, n);
+        let mean = Tensor::<1>::from_floats(self.wind_mean, &device).reshape([1, 3]);
+        let scale = Tensor::<1>::from_floats(self.wind_scale, &device).reshape([1, 3]);
+        let mut turbulent = None;
+        if !self.mean_layers.is_empty() {
+            turbulent = Some(h.clone().narrow(0, 0, 1).reshape([n, 3]) * scale.clone());
+            // Feature columns: x, y, z, (t), sin(z) x m, cos(z) x m, ...
+            let n_lin = 3 + usize::from(self.use_time);
+            let mut z_features = vec![features.clone().narrow(2, 2, 1)];
+            if self.z_modes > 0 {
+                z_features.push(features.narrow(2, n_lin, 2 * self.z_modes));
+            }
+            let z_features = Tensor::cat(z_features, 2);
+            h = h + self.mlp(&self.mean_layers, z_features, k, n);
+        }
+        let value = h.clone().narrow(0, 0, 1).reshape([n, 3]) * scale.clone() + mean;
+        let d = (0..k)
+            .map(|j| h.clone().narrow(0, 1 + j, 1).reshape([n, 3]) * scale.clone())
+            .collect();
+        Jet {
+            value,
+            d,
+            turbulent,
+        }
+    }
+
+    /// One stack of layers over stacked values and tangents [1 + k, n, F]: the linear output
+    /// layer's [1 + k, n, 3].
+    fn mlp(&self, layers: &[Linear], mut h: Tensor<3>, k: usize, n: usize) -> Tensor<3> {
+        let last = layers.len() - 1;
+        for (i, layer) in layers.iter().enumerate() {
             let [_, _, d_in] = h.dims();
             let w = layer.weight.val();
             let d_out = w.dims()[1];
@@ -140,12 +196,11 @@ impl WindPinn {
                 value = value + b.val().reshape([1, 1, d_out]);
             }
             if i == last {
-                h = if k > 0 {
+                return if k > 0 {
                     Tensor::cat(vec![value, a.narrow(0, 1, k)], 0)
                 } else {
                     value
                 };
-                break;
             }
             let (v, slope) = self.activate(value);
             h = if k > 0 {
@@ -154,13 +209,7 @@ impl WindPinn {
                 v
             };
         }
-        let mean = Tensor::<1>::from_floats(self.wind_mean, &device).reshape([1, 3]);
-        let scale = Tensor::<1>::from_floats(self.wind_scale, &device).reshape([1, 3]);
-        let value = h.clone().narrow(0, 0, 1).reshape([n, 3]) * scale.clone() + mean;
-        let d = (0..k)
-            .map(|j| h.clone().narrow(0, 1 + j, 1).reshape([n, 3]) * scale.clone())
-            .collect();
-        Jet { value, d }
+        h
     }
 
     /// act(a) and act'(a).

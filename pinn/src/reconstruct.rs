@@ -11,7 +11,9 @@ use sim_host::output::write_atomic;
 
 use crate::baseline::{HeightProfile, ProfileOf};
 use crate::data::{Observation, ObservationSource, Scaling, Window, read_observations};
-use crate::eval::{GridSpec, Metrics, grid_points, metrics, predict, profile_at, truth_at};
+use crate::eval::{
+    GridSpec, Metrics, grid_points, metrics, plane_mean_of_truth, predict, profile_at, truth_at,
+};
 use crate::io::{ReconGrid, truth_atmosphere, write_recon_netcdf};
 use crate::loss::LossTerms;
 use crate::model::WindPinn;
@@ -66,13 +68,15 @@ pub struct ReconstructReport {
     /// Whole-run wall time, s.
     pub wall_s: f64,
     /// Loss terms at the last step.
-    pub final_loss: [f64; 5],
+    pub final_loss: LossTerms,
     /// PINN scores.
     pub pinn: Metrics,
     /// Baseline 1: the swarm's average estimate per height, spread horizontally.
     pub profile_of_estimates: Metrics,
     /// Baseline 2: the same profile from the true wind at the vehicles.
     pub profile_of_true_wind: Metrics,
+    /// Reference: the truth's own plane mean per height and time (no swarm has it).
+    pub plane_mean_of_truth: Metrics,
 }
 
 /// A finished reconstruction: its report, the trained network and what it was scored with,
@@ -149,6 +153,11 @@ pub fn reconstruct_on(
     let pinn = metrics(|p| predict(&trained.model, &scaling, p), obs, &grid);
     let profile_of_estimates = metrics(|p| profile_at(&p_est, p), obs, &grid);
     let profile_of_true_wind = metrics(|p| profile_at(&p_true, p), obs, &grid);
+    let plane_mean = metrics(
+        |p| plane_mean_of_truth(atmo, &window, &o.grid, p),
+        obs,
+        &grid,
+    );
 
     let rg = ReconGrid::of_truth(atmo, area, o.stride, o.t_step, t1);
     let winds = predict(&trained.model, &scaling, &rg.points());
@@ -182,10 +191,11 @@ pub fn reconstruct_on(
         config: serde_json::from_str(&o.train.to_string()).unwrap_or_default(),
         train_s,
         wall_s: started.elapsed().as_secs_f64(),
-        final_loss: [last.total, last.data, last.div, last.smooth, last.taylor],
+        final_loss: last,
         pinn,
         profile_of_estimates,
         profile_of_true_wind,
+        plane_mean_of_truth: plane_mean,
     };
     let json_path = PathBuf::from(format!("{}.json", stem.display()));
     let json = serde_json::to_string_pretty(&report)?;
@@ -212,20 +222,22 @@ pub fn print_report(r: &ReconstructReport) {
         r.n_observations, r.observations, r.truth
     );
     println!(
-        "training {:.1} s, whole run {:.1} s; final loss total {:.4} data {:.4} div {:.4} smooth {:.4} taylor {:.4}",
+        "training {:.1} s, whole run {:.1} s; final loss total {:.4} data {:.4} div {:.4} smooth {:.4} taylor {:.4} turbulence {:.4}",
         r.train_s,
         r.wall_s,
-        r.final_loss[0],
-        r.final_loss[1],
-        r.final_loss[2],
-        r.final_loss[3],
-        r.final_loss[4]
+        r.final_loss.total,
+        r.final_loss.data,
+        r.final_loss.div,
+        r.final_loss.smooth,
+        r.final_loss.taylor,
+        r.final_loss.turbulence
     );
     println!("RMSE m/s                          N       E       D     RMS(comp)");
     for (name, m) in [
         ("PINN", &r.pinn),
         ("profile of estimates", &r.profile_of_estimates),
         ("profile of true wind", &r.profile_of_true_wind),
+        ("plane mean of truth", &r.plane_mean_of_truth),
     ] {
         for (label, s) in [
             ("(a) at samples", &m.a_at_samples),

@@ -1,5 +1,6 @@
 //! The training loop: seeded Adam with an exponential learning-rate decay over fresh data and
-//! collocation batches each step, a progress bar and a loss-curve CSV.
+//! collocation batches each step, an optional L-BFGS finish on one fixed larger batch, a
+//! progress bar and a loss-curve CSV.
 //!
 //! The loss-curve PNG comes from sim-host's figure module once it is merged (one call on the
 //! CSV written here).
@@ -11,7 +12,7 @@ use std::path::Path;
 use anyhow::Context;
 use burn::config::Config;
 use burn::module::Module;
-use burn::optim::{AdamConfig, GradientsParams};
+use burn::optim::{AdamConfig, GradientsParams, LBFGSConfig, LineSearchFn};
 use burn::tensor::{Device, Tensor, TensorData};
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
@@ -53,10 +54,18 @@ pub struct TrainConfig {
     /// wind (the default).
     #[config(default = 0.0)]
     pub taylor_advection_height_m: f64,
+    /// Iterations of an L-BFGS finish (strong-Wolfe line search) after Adam, on one fixed
+    /// batch of `LBFGS_BATCH_FACTOR` x the Adam batches (0: none).
+    #[config(default = 0)]
+    pub lbfgs_iters: usize,
     /// Seed of the weights, the batches and the collocation points.
     #[config(default = 1)]
     pub seed: u64,
 }
+
+/// The L-BFGS finish trains on one batch this many times the Adam batches: its objective must
+/// stay fixed across its line searches, so the batch is drawn once and made larger instead.
+pub const LBFGS_BATCH_FACTOR: usize = 4;
 
 /// The backend switch: the pure-Rust CPU `flex` device (a GPU build changes this one line).
 pub fn device() -> Device {
@@ -81,6 +90,12 @@ pub fn train(
     progress: bool,
 ) -> anyhow::Result<Trained> {
     anyhow::ensure!(!obs.is_empty(), "no observations to train on");
+    anyhow::ensure!(
+        cfg.loss.lambda_turbulence == 0.0 || cfg.model.mean_width > 0,
+        "lambda_turbulence {} needs the model's mean branch (mean_width > 0, `--mean-width`): \
+         without one the prior would pull the whole field to zero",
+        cfg.loss.lambda_turbulence
+    );
     let device = device().autodiff();
     device.seed(cfg.seed);
     let (mean, scale) = output_scaling(obs);
@@ -109,18 +124,56 @@ pub fn train(
     let decay = (cfg.lr_end / cfg.lr).ln() / (cfg.steps.max(2) - 1) as f64;
     for step in 0..cfg.steps {
         let lr = cfg.lr * (decay * step as f64).exp();
-        let batch = make_batch(obs, scaling, cfg, &profile, &mut rng, &mut colloc, &device);
+        let sizes = (cfg.data_batch, cfg.colloc_batch);
+        let batch = make_batch(
+            obs,
+            scaling,
+            cfg,
+            sizes,
+            &profile,
+            &mut rng,
+            &mut colloc,
+            &device,
+        );
         let (total, terms) = loss(&model, &batch, &tangents, &cfg.loss);
         let grads = GradientsParams::from_grads(total.backward(), &model);
         model = optim.step(lr, model, grads);
         if step % 10 == 0 {
             bar.set_message(format!(
-                "loss {:.4} (data {:.4}, div {:.4}, smooth {:.4}, taylor {:.4})",
-                terms.total, terms.data, terms.div, terms.smooth, terms.taylor
+                "loss {:.4} (data {:.4}, div {:.4}, smooth {:.4}, taylor {:.4}, turbulence {:.4})",
+                terms.total, terms.data, terms.div, terms.smooth, terms.taylor, terms.turbulence
             ));
         }
         bar.inc(1);
         history.push(terms);
+    }
+    if cfg.lbfgs_iters > 0 {
+        let f = LBFGS_BATCH_FACTOR;
+        let sizes = (cfg.data_batch * f, cfg.colloc_batch * f);
+        let batch = make_batch(
+            obs,
+            scaling,
+            cfg,
+            sizes,
+            &profile,
+            &mut rng,
+            &mut colloc,
+            &device,
+        );
+        let mut lbfgs = LBFGSConfig::new()
+            .with_max_iter(cfg.lbfgs_iters)
+            .with_line_search_fn(LineSearchFn::StrongWolfe)
+            .init();
+        bar.set_message("L-BFGS finish");
+        let (finished, _) = lbfgs.step(1.0, model, |m: WindPinn| {
+            let (total, terms) = loss(&m, &batch, &tangents, &cfg.loss);
+            history.push(terms);
+            (
+                terms.total,
+                GradientsParams::from_grads(total.backward(), &m),
+            )
+        });
+        model = finished;
     }
     bar.finish();
     if let Some(path) = loss_csv {
@@ -148,19 +201,22 @@ fn output_scaling(obs: &[Observation]) -> ([f64; 3], [f64; 3]) {
     (mean, scale)
 }
 
+/// A batch of `sizes` = (observations, collocation points).
+#[allow(clippy::too_many_arguments)]
 fn make_batch(
     obs: &[Observation],
     scaling: &Scaling,
     cfg: &TrainConfig,
+    (n_data, n_colloc): (usize, usize),
     profile: &HeightProfile,
     rng: &mut Xoshiro256PlusPlus,
     colloc: &mut CollocationSampler,
     device: &Device,
 ) -> Batch {
-    let picked: Vec<&Observation> = if obs.len() <= cfg.data_batch {
+    let picked: Vec<&Observation> = if obs.len() <= n_data {
         obs.iter().collect()
     } else {
-        (0..cfg.data_batch)
+        (0..n_data)
             .map(|_| &obs[((unit(rng) * obs.len() as f64) as usize).min(obs.len() - 1)])
             .collect()
     };
@@ -174,7 +230,7 @@ fn make_batch(
         .collect();
     let w = sigma_weights(&picked);
     let n = picked.len();
-    let cp = colloc.draw(cfg.colloc_batch);
+    let cp = colloc.draw(n_colloc);
     let low: Vec<f32> = cp
         .iter()
         .map(|p| f32::from(u8::from(p[2] < cfg.loss.smooth_below_m)))
@@ -220,14 +276,19 @@ fn sigma_weights(picked: &[&Observation]) -> Vec<f32> {
 fn write_loss_csv(path: &Path, cfg: &TrainConfig, history: &[LossTerms]) -> anyhow::Result<()> {
     let io = || format!("cannot write {}", path.display());
     let mut f = AtomicFile::create(path).with_context(io)?;
-    writeln!(f, "step,lr,total,data,div,smooth,taylor").with_context(io)?;
+    // One row per Adam step, then one per L-BFGS function evaluation (no learning rate).
+    writeln!(f, "step,phase,lr,total,data,div,smooth,taylor,turbulence").with_context(io)?;
     let decay = (cfg.lr_end / cfg.lr).ln() / (cfg.steps.max(2) - 1) as f64;
     for (i, t) in history.iter().enumerate() {
-        let lr = cfg.lr * (decay * i as f64).exp();
+        let (phase, lr) = if i < cfg.steps {
+            ("adam", format!("{:.6e}", cfg.lr * (decay * i as f64).exp()))
+        } else {
+            ("lbfgs", String::new())
+        };
         writeln!(
             f,
-            "{i},{lr:.6e},{},{},{},{},{}",
-            t.total, t.data, t.div, t.smooth, t.taylor
+            "{i},{phase},{lr},{},{},{},{},{},{}",
+            t.total, t.data, t.div, t.smooth, t.taylor, t.turbulence
         )
         .with_context(io)?;
     }
@@ -247,6 +308,7 @@ fn write_loss_csv(path: &Path, cfg: &TrainConfig, history: &[LossTerms]) -> anyh
         ("divergence", curve(|t| t.div)),
         ("smoothness", curve(|t| t.smooth)),
         ("Taylor", curve(|t| t.taylor)),
+        ("turbulence", curve(|t| t.turbulence)),
     ];
     let series = terms
         .iter()
@@ -257,7 +319,7 @@ fn write_loss_csv(path: &Path, cfg: &TrainConfig, history: &[LossTerms]) -> anyh
         &path.with_extension("png"),
         &LineChart {
             title: "PINN training loss",
-            x_label: "Adam step",
+            x_label: "Adam step, then L-BFGS evaluation",
             y_label: "loss term",
             log_y: true,
             series,

@@ -80,4 +80,44 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
     assert!(o.status.success(), "{}", text(&o));
     assert_eq!(report()["observations"], "truth");
     assert!(report()["weights"].is_null());
+    // Every field the report scores, the plane-mean reference among them, has its three metrics.
+    for field in [
+        "pinn",
+        "profile_of_estimates",
+        "profile_of_true_wind",
+        "plane_mean_of_truth",
+    ] {
+        for m in ["a_at_samples", "b_full_truth", "c_mean_truth"] {
+            let v = &report()[field][m]["rms_over_components"];
+            assert!(v.as_f64().is_some_and(f64::is_finite), "{field}.{m}: {v}");
+        }
+    }
+
+    // The turbulence prior (on by default) needs the mean branch it holds the field to.
+    assert_eq!(report()["config"]["model"]["mean_width"], 32);
+    assert_eq!(report()["config"]["loss"]["lambda_turbulence"], 10.0);
+    std::fs::remove_file(&out).unwrap();
+    let o = reconstruct(&log, &out, &["--weights", "physics", "--mean-width", "0"]);
+    assert!(!o.status.success());
+    let t = text(&o);
+    assert!(t.contains("--mean-width"), "{t}");
+    assert!(
+        !out.exists(),
+        "nothing is written for a refused configuration"
+    );
+    let o = reconstruct(
+        &log,
+        &out,
+        &[
+            "--weights",
+            "physics",
+            "--lambda-turbulence",
+            "1",
+            "--mean-width",
+            "8",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(report()["config"]["model"]["mean_width"], 8);
+    assert!(report()["final_loss"]["turbulence"].as_f64().unwrap() > 0.0);
 }

@@ -29,12 +29,18 @@ fn values(t: Tensor<2>) -> Vec<f32> {
 fn forward_tangents_match_finite_differences() {
     let s = Scaling::new(window());
     let dev = device();
-    for act in [Activation::Tanh, Activation::Silu] {
+    // The two activations, and one network split U = M(z) + u'.
+    for (act, mean_width) in [
+        (Activation::Tanh, 0),
+        (Activation::Silu, 0),
+        (Activation::Tanh, 8),
+    ] {
         dev.seed(11);
         let cfg = PinnConfig::new()
             .with_activation(act)
             .with_width(32)
-            .with_depth(3);
+            .with_depth(3)
+            .with_mean_width(mean_width);
         let model = cfg.init([0.0; 3], [1.0; 3], &dev);
         let pts = [
             [10.0, -30.0, 120.0, 40.0],
@@ -86,6 +92,47 @@ fn forward_tangents_match_finite_differences() {
             );
         }
     }
+}
+
+#[test]
+fn the_mean_branch_reads_height_only() {
+    let s = Scaling::new(window());
+    let dev = device();
+    dev.seed(3);
+    let model = PinnConfig::new()
+        .with_width(16)
+        .with_depth(2)
+        .with_mean_width(8)
+        .init([1.0, -2.0, 0.0], [2.0, 1.0, 0.5], &dev);
+    // Same height, different place and time: M(z) = U - u' must agree, U must not.
+    let pts = [[10.0, -30.0, 120.0, 40.0], [-70.0, 55.0, 120.0, 90.0]];
+    let jet = model.forward_jet(input_tensor(&s, &pts, &dev), &s.input_tangents(), &[]);
+    let u = values(jet.value);
+    let turbulent = values(
+        jet.turbulent
+            .expect("a mean branch gives the turbulent part"),
+    );
+    let m: Vec<f32> = u.iter().zip(&turbulent).map(|(a, b)| a - b).collect();
+    for c in 0..3 {
+        assert!(
+            (m[c] - m[3 + c]).abs() < 1e-5,
+            "component {c}: M(z) {} at one point, {} at the other",
+            m[c],
+            m[3 + c]
+        );
+        assert!(
+            (u[c] - u[3 + c]).abs() > 1e-4,
+            "component {c}: U does not vary"
+        );
+    }
+    // Without the branch there is no turbulent part to hold.
+    let plain = PinnConfig::new()
+        .with_width(16)
+        .with_depth(2)
+        .with_mean_width(0)
+        .init([0.0; 3], [1.0; 3], &dev);
+    let jet = plain.forward_jet(input_tensor(&s, &pts, &dev), &s.input_tangents(), &[]);
+    assert!(jet.turbulent.is_none());
 }
 
 #[test]
@@ -231,4 +278,107 @@ fn recovers_a_linear_shear() {
     // (measured: RMSE 0.20 m/s on U_N after 300 steps), so the steady model is the one that
     // must recover it.
     recover(|z| [1.0 + 0.004 * z, -2.0 + 0.002 * z, 0.0], false, 0.05);
+}
+
+#[test]
+fn an_lbfgs_finish_lowers_its_fixed_batch_loss_with_the_turbulence_prior() {
+    let wind = |z: f64| [1.0 + 0.004 * z, -2.0 + 0.002 * z, 0.0];
+    let obs = profiles(wind);
+    let s = Scaling::new(window());
+    let cfg = TrainConfig::new(
+        PinnConfig::new()
+            .with_width(16)
+            .with_depth(2)
+            .with_use_time(false)
+            .with_mean_width(16),
+        LossConfig::new().with_lambda_turbulence(1.0),
+    )
+    .with_steps(100)
+    .with_data_batch(256)
+    .with_colloc_batch(256)
+    .with_lr(5e-3)
+    .with_lbfgs_iters(20);
+    let dir = std::env::temp_dir().join(format!("pinn-lbfgs-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("loss.csv");
+    let trained = train(&obs, &s, &cfg, Some(&csv), false).unwrap();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.iter().filter(|r| r[1] == "adam").count(), 100);
+    let lbfgs: Vec<f64> = rows
+        .iter()
+        .filter(|r| r[1] == "lbfgs")
+        .map(|r| r[3].parse().unwrap())
+        .collect();
+    assert!(lbfgs.len() >= 2, "{} L-BFGS evaluations", lbfgs.len());
+    let (first, last) = (lbfgs[0], lbfgs[lbfgs.len() - 1]);
+    assert!(last < first, "L-BFGS total loss {first} -> {last}");
+    // The turbulence term is logged and the prior holds the field near the profile.
+    let turbulence: f64 = rows.last().unwrap()[8].parse().unwrap();
+    assert!(turbulence > 0.0 && turbulence.is_finite(), "{turbulence}");
+    let pts = grid_points(
+        &s.window,
+        &GridSpec {
+            horizontal: 4,
+            levels: 10,
+            t_step: 25.0,
+        },
+    );
+    let truth: Vec<WindNed<f64>> = pts
+        .iter()
+        .map(|p| WindNed::from_array(wind(p[2])))
+        .collect();
+    let sc = score(&predict(&trained.model, &s, &pts), &truth);
+    assert!(sc.rms_over_components < 0.2, "RMSE {:?}", sc.rmse);
+}
+
+/// The turbulence prior's job: where no vehicle flew, the field returns to the mean profile.
+/// Five columns see the profile plus column offsets that average to zero (turbulence each
+/// column sees alone); at the box's corners the reconstruction should be the profile.
+#[test]
+fn the_turbulence_prior_returns_the_field_to_the_profile_away_from_the_columns() {
+    let base = |z: f64| [2.0 + 0.004 * z, -1.0, 0.0];
+    let offsets = [0.0, 1.0, -1.0, 1.0, -1.0];
+    let mut obs = profiles(base);
+    for (i, o) in obs.iter_mut().enumerate() {
+        // profiles() lists the five columns in turn, 501 samples each.
+        o.wind.n += offsets[i / 501];
+        o.truth = o.wind;
+    }
+    let s = Scaling::new(window());
+    let corners: Vec<[f64; 4]> = [[-90.0, -90.0], [-90.0, 90.0], [90.0, -90.0], [90.0, 90.0]]
+        .iter()
+        .flat_map(|c| (1..10).map(move |k| [c[0], c[1], 50.0 * k as f64, 10.0 * k as f64]))
+        .collect();
+    let truth: Vec<WindNed<f64>> = corners
+        .iter()
+        .map(|p| WindNed::from_array(base(p[2])))
+        .collect();
+    let corner_rmse = |mean_width: usize, lambda: f64| {
+        let cfg = TrainConfig::new(
+            PinnConfig::new()
+                .with_width(32)
+                .with_depth(3)
+                .with_mean_width(mean_width),
+            LossConfig::new().with_lambda_turbulence(lambda),
+        )
+        .with_steps(300)
+        .with_data_batch(512)
+        .with_colloc_batch(512)
+        .with_lr(5e-3)
+        .with_lr_end(5e-4);
+        let trained = train(&obs, &s, &cfg, None, false).unwrap();
+        score(&predict(&trained.model, &s, &corners), &truth).rmse.n
+    };
+    let (with_prior, without) = (corner_rmse(32, 10.0), corner_rmse(0, 0.0));
+    eprintln!("U_N RMSE at the corners: prior {with_prior:.3}, none {without:.3} m/s");
+    assert!(
+        with_prior < 0.5 * without && with_prior < 0.3,
+        "U_N RMSE at the corners: with the prior {with_prior} m/s, without {without} m/s"
+    );
 }

@@ -177,6 +177,10 @@ pub struct CaseResult {
     pub profile_of_estimates: Metrics,
     /// Baseline 2: the same profile from the true wind at the vehicles.
     pub profile_of_true_wind: Metrics,
+    /// Reference: the truth's own plane mean per height and time (absent in results from
+    /// before this field).
+    #[serde(default)]
+    pub plane_mean_of_truth: Option<Metrics>,
 }
 
 impl CaseResult {
@@ -302,6 +306,7 @@ pub fn run_case(dir: &Path, case: &Case, spec: &RunSpec) -> anyhow::Result<CaseR
         pinn: r.report.pinn,
         profile_of_estimates: r.report.profile_of_estimates,
         profile_of_true_wind: r.report.profile_of_true_wind,
+        plane_mean_of_truth: Some(r.report.plane_mean_of_truth),
     };
     let path = result_path(dir, case);
     let json = serde_json::to_string_pretty(&result)?;

@@ -109,18 +109,23 @@ pub struct SummaryRow {
     pub repeat_period_s: f64,
     /// Paper Table 1 (N, E, D, overall), m/s, where it has this size; compares to (c).
     pub paper: Option<[f64; 4]>,
-    /// (field, metric, spread): fields `pinn`, `profile_of_estimates`, `profile_of_true_wind`;
-    /// metrics `a_at_samples`, `b_full_truth`, `c_mean_truth`.
+    /// (field, metric, spread): fields `pinn`, `profile_of_estimates`, `profile_of_true_wind`
+    /// and, where every seed has it, `plane_mean_of_truth`; metrics `a_at_samples`, `b_full_truth`, `c_mean_truth`.
     pub scores: Vec<(String, String, Spread)>,
 }
 
-/// The fields and metrics of a result, in print order.
-fn fields(r: &CaseResult) -> [(&'static str, &Metrics); 3] {
-    [
+/// The fields and metrics of a result, in print order; the plane-mean reference where the
+/// result has it.
+fn fields(r: &CaseResult) -> Vec<(&'static str, &Metrics)> {
+    let mut f = vec![
         ("pinn", &r.pinn),
         ("profile_of_estimates", &r.profile_of_estimates),
         ("profile_of_true_wind", &r.profile_of_true_wind),
-    ]
+    ];
+    if let Some(m) = &r.plane_mean_of_truth {
+        f.push(("plane_mean_of_truth", m));
+    }
+    f
 }
 
 /// One of the three scores of a field's metrics.
@@ -139,7 +144,9 @@ pub fn summarize(results: &[CaseResult]) -> Vec<SummaryRow> {
         let Some(first) = group.first() else { continue };
         let n = group.len() as f64;
         let mut scores = Vec::new();
-        for (k, (field, _)) in fields(first).iter().enumerate() {
+        // A field enters a cell only when every seed has it.
+        let shared = group.iter().map(|r| fields(r).len()).min().unwrap_or(0);
+        for (k, (field, _)) in fields(first).iter().take(shared).enumerate() {
             for (metric, get) in METRICS {
                 let s: Vec<Scores> = group.iter().map(|r| get(fields(r)[k].1)).collect();
                 scores.push((field.to_string(), metric.to_string(), Spread::of(&s)));

@@ -127,6 +127,15 @@ struct TrainArgs {
     /// Taylor residual: advect the turbulence everywhere with the profile wind at this height, m (0: each height's own).
     #[arg(long, default_value_t = 0.0)]
     taylor_advection_height: f64,
+    /// Width of the height-only mean branch M(z) of U = M(z) + u' (0: one network).
+    #[arg(long, default_value_t = 32)]
+    mean_width: usize,
+    /// Weight of the turbulent part's mean square, the prior that returns the field to M(z) away from the tracks (0: off; needs --mean-width).
+    #[arg(long, default_value_t = 10.0)]
+    lambda_turbulence: f64,
+    /// Iterations of an L-BFGS finish after Adam (0: none).
+    #[arg(long, default_value_t = 0)]
+    lbfgs_iters: usize,
     /// Observations and collocation points per step.
     #[arg(long, default_value_t = 2048)]
     batch: usize,
@@ -270,17 +279,20 @@ impl TrainArgs {
             .with_activation(activation)
             .with_z_modes(self.z_modes)
             .with_t_modes(self.t_modes)
-            .with_use_time(!self.steady);
+            .with_use_time(!self.steady)
+            .with_mean_width(self.mean_width);
         let loss = LossConfig::new()
             .with_lambda_div(self.lambda_div)
             .with_lambda_smooth(self.lambda_smooth)
-            .with_lambda_taylor(self.lambda_taylor);
+            .with_lambda_taylor(self.lambda_taylor)
+            .with_lambda_turbulence(self.lambda_turbulence);
         Ok(TrainConfig::new(model, loss)
             .with_steps(self.steps)
             .with_lr(self.lr)
             .with_data_batch(self.batch)
             .with_colloc_batch(self.batch)
             .with_seed(self.train_seed)
+            .with_lbfgs_iters(self.lbfgs_iters)
             .with_taylor_advection_height_m(self.taylor_advection_height))
     }
 }
