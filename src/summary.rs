@@ -76,12 +76,15 @@ pub fn print_summary(r: &PipelineReport) {
         ("PINN", &c.pinn),
         ("profile of estimates", &c.profile_of_estimates),
         ("profile of true wind", &c.profile_of_true_wind),
-        ("plane mean of truth (reference)", &c.plane_mean_of_truth),
+        ("plane mean of truth", &c.plane_mean_of_truth),
     ] {
         recon_row(&format!("{field}, (a) at UAS samples"), &m.a_at_samples);
         recon_row(&format!("{field}, (b) vs full truth"), &m.b_full_truth);
         recon_row(&format!("{field}, (c) vs mean truth"), &m.c_mean_truth);
     }
+    println!(
+        "  (plane mean of truth: the full truth's horizontal mean per height and time, a reference no swarm has)"
+    );
     match &r.reconstruction.paper_table1 {
         Some(p) => println!(
             "  {:<40} {:>7.3} {:>7.3} {:>7.3}  {:>8.3} (overall, as printed)",

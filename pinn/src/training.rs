@@ -108,8 +108,15 @@ pub fn train(
         scaling.window.height[0],
         cfg.profile_bin_m,
     );
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(cfg.seed ^ 0x5eed_da7a);
-    let mut colloc = CollocationSampler::new(scaling.window, cfg.seed ^ 0x00c0_110c);
+    let mut batches = BatchSource {
+        obs,
+        scaling,
+        cfg,
+        profile,
+        rng: Xoshiro256PlusPlus::seed_from_u64(cfg.seed ^ 0x5eed_da7a),
+        colloc: CollocationSampler::new(scaling.window, cfg.seed ^ 0x00c0_110c),
+        device: device.clone(),
+    };
 
     let bar = if progress {
         ProgressBar::new(cfg.steps as u64)
@@ -124,17 +131,7 @@ pub fn train(
     let decay = (cfg.lr_end / cfg.lr).ln() / (cfg.steps.max(2) - 1) as f64;
     for step in 0..cfg.steps {
         let lr = cfg.lr * (decay * step as f64).exp();
-        let sizes = (cfg.data_batch, cfg.colloc_batch);
-        let batch = make_batch(
-            obs,
-            scaling,
-            cfg,
-            sizes,
-            &profile,
-            &mut rng,
-            &mut colloc,
-            &device,
-        );
+        let batch = batches.draw(cfg.data_batch, cfg.colloc_batch);
         let (total, terms) = loss(&model, &batch, &tangents, &cfg.loss);
         let grads = GradientsParams::from_grads(total.backward(), &model);
         model = optim.step(lr, model, grads);
@@ -149,17 +146,7 @@ pub fn train(
     }
     if cfg.lbfgs_iters > 0 {
         let f = LBFGS_BATCH_FACTOR;
-        let sizes = (cfg.data_batch * f, cfg.colloc_batch * f);
-        let batch = make_batch(
-            obs,
-            scaling,
-            cfg,
-            sizes,
-            &profile,
-            &mut rng,
-            &mut colloc,
-            &device,
-        );
+        let batch = batches.draw(cfg.data_batch * f, cfg.colloc_batch * f);
         let mut lbfgs = LBFGSConfig::new()
             .with_max_iter(cfg.lbfgs_iters)
             .with_line_search_fn(LineSearchFn::StrongWolfe)
@@ -201,59 +188,67 @@ fn output_scaling(obs: &[Observation]) -> ([f64; 3], [f64; 3]) {
     (mean, scale)
 }
 
-/// A batch of `sizes` = (observations, collocation points).
-#[allow(clippy::too_many_arguments)]
-fn make_batch(
-    obs: &[Observation],
-    scaling: &Scaling,
-    cfg: &TrainConfig,
-    (n_data, n_colloc): (usize, usize),
-    profile: &HeightProfile,
-    rng: &mut Xoshiro256PlusPlus,
-    colloc: &mut CollocationSampler,
-    device: &Device,
-) -> Batch {
-    let picked: Vec<&Observation> = if obs.len() <= n_data {
-        obs.iter().collect()
-    } else {
-        (0..n_data)
-            .map(|_| &obs[((unit(rng) * obs.len() as f64) as usize).min(obs.len() - 1)])
-            .collect()
-    };
-    let pts: Vec<[f64; 4]> = picked
-        .iter()
-        .map(|o| [o.north, o.east, o.height, o.t])
-        .collect();
-    let y: Vec<f32> = picked
-        .iter()
-        .flat_map(|o| o.wind.to_array().map(|v| v as f32))
-        .collect();
-    let w = sigma_weights(&picked);
-    let n = picked.len();
-    let cp = colloc.draw(n_colloc);
-    let low: Vec<f32> = cp
-        .iter()
-        .map(|p| f32::from(u8::from(p[2] < cfg.loss.smooth_below_m)))
-        .collect();
-    let low_fraction = low.iter().map(|&v| v as f64).sum::<f64>() / cp.len().max(1) as f64;
-    let um: Vec<f32> = cp
-        .iter()
-        .flat_map(|p| {
-            let h = cfg.taylor_advection_height_m;
-            let w = profile.at(if h > 0.0 { h } else { p[2] });
-            [w.n as f32, w.e as f32]
-        })
-        .collect();
-    let m = cp.len();
-    Batch {
-        data_x: input_tensor(scaling, &pts, device),
-        data_y: Tensor::from_data(TensorData::new(y, [n, 3]), device),
-        data_w: Tensor::from_data(TensorData::new(w, [n, 3]), device),
-        colloc_x: input_tensor(scaling, &cp, device),
-        colloc_low: Tensor::from_data(TensorData::new(low, [m, 1]), device),
-        low_fraction,
-        colloc_mean: Tensor::from_data(TensorData::new(um, [m, 2]), device),
-        mean_speed: profile.mean_speed(),
+/// Where the training batches come from: the observations, the collocation sampler and the
+/// seeded draws between them.
+struct BatchSource<'a> {
+    obs: &'a [Observation],
+    scaling: &'a Scaling,
+    cfg: &'a TrainConfig,
+    /// The mean profile that advects the turbulence in the Taylor residual.
+    profile: HeightProfile,
+    rng: Xoshiro256PlusPlus,
+    colloc: CollocationSampler,
+    device: Device,
+}
+
+impl BatchSource<'_> {
+    /// The next batch: `n_data` observations (all of them when fewer) and `n_colloc`
+    /// collocation points.
+    fn draw(&mut self, n_data: usize, n_colloc: usize) -> Batch {
+        let (obs, cfg, device) = (self.obs, self.cfg, &self.device);
+        let rng = &mut self.rng;
+        let picked: Vec<&Observation> = if obs.len() <= n_data {
+            obs.iter().collect()
+        } else {
+            (0..n_data)
+                .map(|_| &obs[((unit(rng) * obs.len() as f64) as usize).min(obs.len() - 1)])
+                .collect()
+        };
+        let pts: Vec<[f64; 4]> = picked
+            .iter()
+            .map(|o| [o.north, o.east, o.height, o.t])
+            .collect();
+        let y: Vec<f32> = picked
+            .iter()
+            .flat_map(|o| o.wind.to_array().map(|v| v as f32))
+            .collect();
+        let w = sigma_weights(&picked);
+        let n = picked.len();
+        let cp = self.colloc.draw(n_colloc);
+        let low: Vec<f32> = cp
+            .iter()
+            .map(|p| f32::from(u8::from(p[2] < cfg.loss.smooth_below_m)))
+            .collect();
+        let low_fraction = low.iter().map(|&v| v as f64).sum::<f64>() / cp.len().max(1) as f64;
+        let um: Vec<f32> = cp
+            .iter()
+            .flat_map(|p| {
+                let h = cfg.taylor_advection_height_m;
+                let w = self.profile.at(if h > 0.0 { h } else { p[2] });
+                [w.n as f32, w.e as f32]
+            })
+            .collect();
+        let m = cp.len();
+        Batch {
+            data_x: input_tensor(self.scaling, &pts, device),
+            data_y: Tensor::from_data(TensorData::new(y, [n, 3]), device),
+            data_w: Tensor::from_data(TensorData::new(w, [n, 3]), device),
+            colloc_x: input_tensor(self.scaling, &cp, device),
+            colloc_low: Tensor::from_data(TensorData::new(low, [m, 1]), device),
+            low_fraction,
+            colloc_mean: Tensor::from_data(TensorData::new(um, [m, 2]), device),
+            mean_speed: self.profile.mean_speed(),
+        }
     }
 }
 
