@@ -6,7 +6,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::ticks::data_range;
-use super::{Axes, AxisTicks, FigureError, chart, render};
+use super::{Axes, AxisTicks, FigureError, YLabels, chart, chart_with_y_labels, render};
 
 /// One panel: a `nx x ny` image, `values[iy * nx + ix]` (x to the right, y up), and its title.
 #[derive(Clone, Copy, Debug)]
@@ -143,13 +143,14 @@ pub fn write_field_panels(path: &Path, f: &FieldImage<'_>) -> Result<(), FigureE
             y_label: f.colour_label,
             caption: Some(" "),
         };
-        let mut c = chart(&bar, &axes)?;
+        let mut c = chart_with_y_labels(&bar, &axes, YLabels::Right)?;
         const STEPS: usize = 128;
         let dv = (hi - lo) / STEPS as f64;
+        // Shared exact edges here too: lo + k dv + dv can round apart from lo + (k + 1) dv.
+        let edge = |k: usize| lo + k as f64 * dv;
         c.draw_series((0..STEPS).map(|k| {
-            let v0 = lo + k as f64 * dv;
             Rectangle::new(
-                [(0.0, v0), (1.0, v0 + dv)],
+                [(0.0, edge(k)), (1.0, edge(k + 1))],
                 viridis((k as f64 + 0.5) / STEPS as f64).filled(),
             )
         }))
@@ -225,6 +226,68 @@ mod tests {
                 "{nx} x {ny}: {coloured_px} coloured pixels"
             );
         }
+    }
+
+    #[test]
+    fn the_colour_bar_is_whole_and_labelled_on_its_right() {
+        // The slice's range that once left a white line across the bar and labels under it.
+        let dir = tempfile::tempdir().expect("tempdir");
+        let p = dir.path().join("bar.png");
+        let (nx, ny) = (32, 64);
+        let values: Vec<f64> = (0..nx * ny)
+            .map(|i| 2.6173 + 7.2957 * i as f64 / (nx * ny - 1) as f64)
+            .collect();
+        let fig = FieldImage {
+            title: "bar",
+            x_label: "x [m]",
+            y_label: "z [m]",
+            x_range: (-105.0, 105.0),
+            y_range: (0.0, 1010.0),
+            colour_label: "horizontal speed [m/s]",
+            panels: vec![FieldPanel {
+                title: "one",
+                values: &values,
+                nx,
+                ny,
+            }],
+        };
+        write_field_panels(&p, &fig).expect("draw");
+        let (width, rgb) = pixels(&p);
+        let height = rgb.len() / (3 * width);
+        let px = |x: usize, y: usize| &rgb[3 * (y * width + x)..3 * (y * width + x) + 3];
+        let coloured = |x: usize, y: usize| {
+            let q = px(x, y);
+            q.iter().max().unwrap_or(&0) - q.iter().min().unwrap_or(&0) > 40
+        };
+        // The bar: the columns right of the panel coloured over most of the height.
+        let bar: Vec<usize> = (PANEL.0 as usize..width)
+            .filter(|&x| (0..height).filter(|&y| coloured(x, y)).count() > height / 2)
+            .collect();
+        let (first, last) = (bar[0], bar[bar.len() - 1]);
+        assert!(last - first > 20, "bar columns {first}..{last}");
+        for x in first + 2..last - 1 {
+            for y in 1..height - 1 {
+                assert!(
+                    !(px(x, y) == [255; 3] && coloured(x, y - 1) && coloured(x, y + 1)),
+                    "a white line across the colour bar at pixel ({x}, {y})"
+                );
+            }
+        }
+        // Tick labels: dark text right of the bar, and none in the strip left of it.
+        let dark = |xs: std::ops::Range<usize>| {
+            xs.flat_map(|x| (60..height - 60).map(move |y| (x, y)))
+                .filter(|&(x, y)| px(x, y).iter().all(|&c| c < 100))
+                .count()
+        };
+        assert!(
+            dark(last + 3..last + 40) > 50,
+            "no tick label right of the bar"
+        );
+        assert_eq!(
+            dark(first - 12..first - 2),
+            0,
+            "tick labels left of the bar"
+        );
     }
 
     #[test]

@@ -153,11 +153,30 @@ pub(crate) fn chart<'a, 'b>(
     area: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
     axes: &Axes<'_>,
 ) -> Result<Chart<'a, 'b>, String> {
+    chart_with_y_labels(area, axes, YLabels::Left)
+}
+
+/// Which side of the plot the y tick labels and description go.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum YLabels {
+    /// Left, as in every chart but the colour bar.
+    Left,
+    /// Right: the colour bar's, so its labels run into the margin, never under the bar.
+    Right,
+}
+
+/// [`chart`] with the y labels on the given side.
+pub(crate) fn chart_with_y_labels<'a, 'b>(
+    area: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
+    axes: &Axes<'_>,
+    side: YLabels,
+) -> Result<Chart<'a, 'b>, String> {
     let mut builder = ChartBuilder::on(area);
-    builder
-        .margin(14)
-        .x_label_area_size(52)
-        .y_label_area_size(76);
+    builder.margin(14).x_label_area_size(52);
+    match side {
+        YLabels::Left => builder.y_label_area_size(76),
+        YLabels::Right => builder.right_y_label_area_size(76),
+    };
     if let Some(caption) = axes.caption {
         builder.caption(caption, (FONT_FAMILY, 20));
     }
