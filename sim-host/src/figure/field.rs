@@ -181,24 +181,26 @@ mod tests {
         (info.width as usize, buf)
     }
 
-    #[test]
-    fn cells_tile_without_gaps() {
-        // Row counts whose cell edges fall between pixels, where rounding once left a white
-        // one-pixel line across the image (the truth's 64 levels over 1010 m among them).
-        let dir = tempfile::tempdir().expect("tempdir");
-        for (nx, ny) in [(32, 64), (32, 61), (13, 127), (64, 128), (32, 96)] {
-            let p = dir.path().join(format!("rows{ny}.png"));
-            let values: Vec<f64> = (0..nx * ny).map(|i| (i / nx) as f64).collect();
+    /// One panel of `values` (`nx` x `ny`) drawn to a PNG in `dir` and read back.
+    struct Drawn {
+        width: usize,
+        height: usize,
+        rgb: Vec<u8>,
+    }
+
+    impl Drawn {
+        fn one_panel(dir: &Path, values: &[f64], nx: usize, ny: usize, colour_label: &str) -> Self {
+            let p = dir.join(format!("panel{nx}x{ny}.png"));
             let fig = FieldImage {
-                title: "rows",
+                title: "panel",
                 x_label: "x [m]",
                 y_label: "z [m]",
                 x_range: (-105.0, 105.0),
                 y_range: (0.0, 1010.0),
-                colour_label: "v",
+                colour_label,
                 panels: vec![FieldPanel {
-                    title: "rows",
-                    values: &values,
+                    title: "one",
+                    values,
                     nx,
                     ny,
                 }],
@@ -206,17 +208,38 @@ mod tests {
             write_field_panels(&p, &fig).expect("draw");
             let (width, rgb) = pixels(&p);
             let height = rgb.len() / (3 * width);
-            let px = |x: usize, y: usize| &rgb[3 * (y * width + x)..3 * (y * width + x) + 3];
-            let coloured = |x: usize, y: usize| {
-                let q = px(x, y);
-                q.iter().max().unwrap_or(&0) - q.iter().min().unwrap_or(&0) > 40
-            };
+            Self { width, height, rgb }
+        }
+
+        fn px(&self, x: usize, y: usize) -> &[u8] {
+            &self.rgb[3 * (y * self.width + x)..3 * (y * self.width + x) + 3]
+        }
+
+        fn coloured(&self, x: usize, y: usize) -> bool {
+            let q = self.px(x, y);
+            q.iter().max().unwrap_or(&0) - q.iter().min().unwrap_or(&0) > 40
+        }
+
+        /// A white pixel between two coloured ones: a gap rounding left between cells.
+        fn white_gap_at(&self, x: usize, y: usize) -> bool {
+            self.px(x, y) == [255; 3] && self.coloured(x, y - 1) && self.coloured(x, y + 1)
+        }
+    }
+
+    #[test]
+    fn cells_tile_without_gaps() {
+        // Row counts whose cell edges fall between pixels, where rounding once left a white
+        // one-pixel line across the image (the truth's 64 levels over 1010 m among them).
+        let dir = tempfile::tempdir().expect("tempdir");
+        for (nx, ny) in [(32, 64), (32, 61), (13, 127), (64, 128), (32, 96)] {
+            let values: Vec<f64> = (0..nx * ny).map(|i| (i / nx) as f64).collect();
+            let img = Drawn::one_panel(dir.path(), &values, nx, ny, "v");
             let mut coloured_px = 0;
             for x in (100..420).step_by(3) {
-                for y in 1..height - 1 {
-                    coloured_px += usize::from(coloured(x, y));
+                for y in 1..img.height - 1 {
+                    coloured_px += usize::from(img.coloured(x, y));
                     assert!(
-                        !(px(x, y) == [255; 3] && coloured(x, y - 1) && coloured(x, y + 1)),
+                        !img.white_gap_at(x, y),
                         "{nx} x {ny}: a white gap at pixel ({x}, {y}) between two coloured cells"
                     );
                 }
@@ -232,43 +255,22 @@ mod tests {
     fn the_colour_bar_is_whole_and_labelled_on_its_right() {
         // The slice's range that once left a white line across the bar and labels under it.
         let dir = tempfile::tempdir().expect("tempdir");
-        let p = dir.path().join("bar.png");
         let (nx, ny) = (32, 64);
         let values: Vec<f64> = (0..nx * ny)
             .map(|i| 2.6173 + 7.2957 * i as f64 / (nx * ny - 1) as f64)
             .collect();
-        let fig = FieldImage {
-            title: "bar",
-            x_label: "x [m]",
-            y_label: "z [m]",
-            x_range: (-105.0, 105.0),
-            y_range: (0.0, 1010.0),
-            colour_label: "horizontal speed [m/s]",
-            panels: vec![FieldPanel {
-                title: "one",
-                values: &values,
-                nx,
-                ny,
-            }],
-        };
-        write_field_panels(&p, &fig).expect("draw");
-        let (width, rgb) = pixels(&p);
-        let height = rgb.len() / (3 * width);
-        let px = |x: usize, y: usize| &rgb[3 * (y * width + x)..3 * (y * width + x) + 3];
-        let coloured = |x: usize, y: usize| {
-            let q = px(x, y);
-            q.iter().max().unwrap_or(&0) - q.iter().min().unwrap_or(&0) > 40
-        };
+        let img = Drawn::one_panel(dir.path(), &values, nx, ny, "horizontal speed [m/s]");
+        let (width, height) = (img.width, img.height);
         // The bar: the columns right of the panel coloured over most of the height.
         let bar: Vec<usize> = (PANEL.0 as usize..width)
-            .filter(|&x| (0..height).filter(|&y| coloured(x, y)).count() > height / 2)
+            .filter(|&x| (0..height).filter(|&y| img.coloured(x, y)).count() > height / 2)
             .collect();
         let (first, last) = (bar[0], bar[bar.len() - 1]);
         assert!(last - first > 20, "bar columns {first}..{last}");
         for x in first + 2..last - 1 {
             for y in 1..height - 1 {
                 assert!(
-                    !(px(x, y) == [255; 3] && coloured(x, y - 1) && coloured(x, y + 1)),
+                    !img.white_gap_at(x, y),
                     "a white line across the colour bar at pixel ({x}, {y})"
                 );
             }
@@ -276,7 +278,7 @@ mod tests {
         // Tick labels: dark text right of the bar, and none in the strip left of it.
         let dark = |xs: std::ops::Range<usize>| {
             xs.flat_map(|x| (60..height - 60).map(move |y| (x, y)))
-                .filter(|&(x, y)| px(x, y).iter().all(|&c| c < 100))
+                .filter(|&(x, y)| img.px(x, y).iter().all(|&c| c < 100))
                 .count()
         };
         assert!(
