@@ -49,6 +49,9 @@ pub struct PinnStageOptions {
     /// PINN: width of the height-only mean branch M(z) of U = M(z) + u', 0 for none (default: pinn's).
     #[arg(long = "pinn-mean-width")]
     pub mean_width: Option<usize>,
+    /// PINN: degree of a Legendre-polynomial mean branch in height, replacing the MLP branch; 0 for the MLP (default: pinn's).
+    #[arg(long = "pinn-mean-degree")]
+    pub mean_degree: Option<usize>,
     /// PINN: weight of the turbulent part's mean square, 0 for off (default: pinn's).
     #[arg(long = "pinn-lambda-turbulence")]
     pub lambda_turbulence: Option<f64>,
@@ -99,6 +102,9 @@ impl PinnStageOptions {
         }
         if let Some(v) = self.mean_width {
             model = model.with_mean_width(v);
+        }
+        if let Some(v) = self.mean_degree {
+            model = model.with_mean_degree(v);
         }
         let mut loss = LossConfig::new();
         if let Some(v) = self.lambda_div {

@@ -9,10 +9,14 @@
 //! Optionally the field is split U = M(z) + u'(x, y, z, t): a small height-only branch M for
 //! the mean profile beside the full network for the turbulence u', so the loss can hold u' to
 //! a finite variance (the prior that brings the field back to the profile where no vehicle
-//! flew; an MLP alone extrapolates without one).
+//! flew; an MLP alone extrapolates without one). M is either a small MLP of z and its Fourier
+//! features or a Legendre polynomial of low degree in height: the mean wind of the boundary
+//! layer is smooth over hundreds of metres while the turbulence decorrelates over about one
+//! length scale, so a low-degree M averages the turbulence the swarm sampled at nearby
+//! heights out of the profile (pinn/README.md, "Smooth mean profile").
 
 use burn::config::Config;
-use burn::module::Module;
+use burn::module::{Module, Param};
 use burn::nn::{Linear, LinearConfig};
 use burn::tensor::activation::sigmoid;
 use burn::tensor::{Device, Tensor, TensorData};
@@ -49,13 +53,20 @@ pub struct PinnConfig {
     /// Whether the network sees time at all (false: a steady 3-D field).
     #[config(default = true)]
     pub use_time: bool,
-    /// Width of the height-only mean branch M(z) (0: no branch, U is one network). On by
-    /// default with the loss's turbulence prior (pinn/README.md, "Turbulence prior").
+    /// Width of the height-only MLP mean branch M(z), used when `mean_degree` is 0 (0 there:
+    /// no branch, U is one network). Any branch goes with the loss's turbulence prior
+    /// (pinn/README.md, "Turbulence prior").
     #[config(default = 32)]
     pub mean_width: usize,
     /// Hidden layers of the mean branch.
     #[config(default = 2)]
     pub mean_depth: usize,
+    /// Degree of a Legendre-polynomial mean branch in height (0: the MLP branch of
+    /// `mean_width`; above 0 it replaces that MLP, whatever `mean_width` says). Cubic by
+    /// default: the degree that scored best against the mean truth (pinn/README.md, "Smooth
+    /// mean profile").
+    #[config(default = 3)]
+    pub mean_degree: usize,
 }
 
 impl PinnConfig {
@@ -63,6 +74,11 @@ impl PinnConfig {
     pub fn features(&self) -> usize {
         let t = usize::from(self.use_time);
         3 + t + 2 * self.z_modes + 2 * self.t_modes * t
+    }
+
+    /// Whether U = M(z) + u' (a mean branch of either kind).
+    pub fn has_mean_branch(&self) -> bool {
+        self.mean_width > 0 || self.mean_degree > 0
     }
 
     /// A fresh network on `device` (weights drawn from the device's seeded generator).
@@ -79,14 +95,17 @@ impl PinnConfig {
             layers
         };
         let layers = stack(self.features(), self.width, self.depth);
-        // The mean branch reads z and its Fourier features only.
-        let mean_layers = match self.mean_width {
-            0 => Vec::new(),
-            w => stack(1 + 2 * self.z_modes, w, self.mean_depth),
+        // The mean branch reads z and its Fourier features only, or the Legendre
+        // polynomials P_1..P_d of height (the output layer's bias is the P_0 term).
+        let mean_layers = match (self.mean_degree, self.mean_width) {
+            (0, 0) => Vec::new(),
+            (0, w) => stack(1 + 2 * self.z_modes, w, self.mean_depth),
+            (d, _) => stack(d, 0, 0),
         };
         WindPinn {
             layers,
             mean_layers,
+            mean_degree: self.mean_degree,
             activation: self.activation,
             z_modes: self.z_modes,
             t_modes: self.t_modes,
@@ -103,6 +122,8 @@ pub struct WindPinn {
     layers: Vec<Linear>,
     /// The height-only mean branch M(z) (empty: none).
     mean_layers: Vec<Linear>,
+    /// Above 0: the mean branch is one linear layer over Legendre polynomials of this degree.
+    mean_degree: usize,
     #[module(skip)]
     activation: Activation,
     z_modes: usize,
@@ -159,13 +180,17 @@ impl WindPinn {
         let mut turbulent = None;
         if !self.mean_layers.is_empty() {
             turbulent = Some(h.clone().narrow(0, 0, 1).reshape([n, 3]) * scale.clone());
-            // Feature columns: x, y, z, (t), sin(z) x m, cos(z) x m, ...
-            let n_lin = 3 + usize::from(self.use_time);
-            let mut z_features = vec![features.clone().narrow(2, 2, 1)];
-            if self.z_modes > 0 {
-                z_features.push(features.narrow(2, n_lin, 2 * self.z_modes));
-            }
-            let z_features = Tensor::cat(z_features, 2);
+            let z_features = if self.mean_degree > 0 {
+                legendre(features.narrow(2, 2, 1), self.mean_degree)
+            } else {
+                // Feature columns: x, y, z, (t), sin(z) x m, cos(z) x m, ...
+                let n_lin = 3 + usize::from(self.use_time);
+                let mut z_features = vec![features.clone().narrow(2, 2, 1)];
+                if self.z_modes > 0 {
+                    z_features.push(features.narrow(2, n_lin, 2 * self.z_modes));
+                }
+                Tensor::cat(z_features, 2)
+            };
             h = h + self.mlp(&self.mean_layers, z_features, k, n);
         }
         let value = h.clone().narrow(0, 0, 1).reshape([n, 3]) * scale.clone() + mean;
@@ -177,6 +202,51 @@ impl WindPinn {
             d,
             turbulent,
         }
+    }
+
+    /// A polynomial mean branch set to the weighted least-squares profile of the
+    /// observations: `z_scaled` is each observation's standardised height (the input row's
+    /// column 2), `wind` its wind (m/s), `weight` its per-component weight. Adam then starts
+    /// from the swarm's smooth profile: its decaying steps move a dozen coefficients too
+    /// slowly to reach it in a run's budget, and the turbulent part, which can, is what the
+    /// prior holds down. Unchanged for an MLP branch or none.
+    pub fn start_mean_at_profile(
+        mut self,
+        z_scaled: &[f32],
+        wind: &[[f64; 3]],
+        weight: &[[f64; 3]],
+    ) -> Self {
+        let d = self.mean_degree;
+        let Some(layer) = self.mean_layers.first() else {
+            return self;
+        };
+        if d == 0 {
+            return self;
+        }
+        let device = layer.weight.val().device();
+        let basis: Vec<Vec<f64>> = z_scaled
+            .iter()
+            .map(|z| legendre_values(f64::from(*z) / 3f64.sqrt(), d))
+            .collect();
+        let mut w = vec![0f32; d * 3];
+        let mut b = [0f32; 3];
+        for c in 0..3 {
+            let rows = basis.iter().zip(wind).zip(weight).map(|((p, u), wt)| {
+                let y = (u[c] - f64::from(self.wind_mean[c])) / f64::from(self.wind_scale[c]);
+                (p.as_slice(), y, wt[c])
+            });
+            if let Some(coef) = weighted_least_squares(rows, d + 1) {
+                b[c] = coef[0] as f32;
+                for j in 1..=d {
+                    w[(j - 1) * 3 + c] = coef[j] as f32;
+                }
+            }
+        }
+        self.mean_layers[0] = Linear {
+            weight: Param::from_tensor(Tensor::from_data(TensorData::new(w, [d, 3]), &device)),
+            bias: Some(Param::from_tensor(Tensor::from_floats(b, &device))),
+        };
+        self
     }
 
     /// One stack of layers over stacked values and tangents [1 + k, n, F]: the linear output
@@ -286,4 +356,93 @@ impl WindPinn {
         }
         Tensor::cat(stacked, 0)
     }
+}
+
+/// Legendre polynomials P_1..P_d of the height, [1 + K, N, d] (value, then tangents), from the
+/// standardised height z_s and its tangents [1 + K, N, 1]. The height is standardised over a
+/// uniform domain, z_s in [-sqrt 3, sqrt 3], so zeta = z_s / sqrt 3 spans [-1, 1], where the
+/// polynomials are orthogonal and bounded by 1. Bonnet's recurrence, differentiated:
+/// (n + 1) P_{n+1} = (2n + 1) zeta P_n - n P_{n-1}, and the same for the tangents with the
+/// product rule.
+fn legendre(z_s: Tensor<3>, degree: usize) -> Tensor<3> {
+    let [k1, n, _] = z_s.dims();
+    let zeta = z_s / 3f32.sqrt();
+    let value = zeta.clone().narrow(0, 0, 1);
+    let tangent = (k1 > 1).then(|| zeta.narrow(0, 1, k1 - 1));
+    // (P_{n-1}, P_n) as values and tangents; P_0 = 1 with no tangent.
+    let mut prev = (value.ones_like(), tangent.as_ref().map(|t| t.zeros_like()));
+    let mut cur = (value.clone(), tangent.clone());
+    let mut columns = vec![stack_jet(&cur)];
+    for m in 1..degree {
+        let m = m as f32;
+        let a = (2.0 * m + 1.0) / (m + 1.0);
+        let b = m / (m + 1.0);
+        let next_value = value.clone() * cur.0.clone() * a - prev.0.clone() * b;
+        let next_tangent = match (&tangent, &cur.1, &prev.1) {
+            (Some(dz), Some(dc), Some(dp)) => {
+                Some((dz.clone() * cur.0.clone() + dc.clone() * value.clone()) * a - dp.clone() * b)
+            }
+            _ => None,
+        };
+        prev = cur;
+        cur = (next_value, next_tangent);
+        columns.push(stack_jet(&cur));
+    }
+    let out = Tensor::cat(columns, 2);
+    debug_assert_eq!(out.dims(), [k1, n, degree]);
+    out
+}
+
+/// A value [1, N, 1] and its tangents [K, N, 1] stacked into [1 + K, N, 1].
+fn stack_jet((value, tangent): &(Tensor<3>, Option<Tensor<3>>)) -> Tensor<3> {
+    match tangent {
+        Some(t) => Tensor::cat(vec![value.clone(), t.clone()], 0),
+        None => value.clone(),
+    }
+}
+
+/// P_0..P_d at `zeta` (Bonnet's recurrence, as [`legendre`]).
+fn legendre_values(zeta: f64, degree: usize) -> Vec<f64> {
+    let mut p = vec![1.0, zeta];
+    for m in 1..degree {
+        let m = m as f64;
+        let next = ((2.0 * m + 1.0) * zeta * p[p.len() - 1] - m * p[p.len() - 2]) / (m + 1.0);
+        p.push(next);
+    }
+    p.truncate(degree + 1);
+    p
+}
+
+/// Coefficients a minimising sum w (a . basis - y)^2 over (basis, y, w) rows, by the normal
+/// equations with partial pivoting; None when they are singular (fewer distinct heights than
+/// coefficients, or no weight).
+fn weighted_least_squares<'a>(
+    rows: impl Iterator<Item = (&'a [f64], f64, f64)>,
+    n: usize,
+) -> Option<Vec<f64>> {
+    let mut a = vec![vec![0.0; n + 1]; n];
+    for (p, y, w) in rows {
+        for r in 0..n {
+            for c in 0..n {
+                a[r][c] += w * p[r] * p[c];
+            }
+            a[r][n] += w * p[r] * y;
+        }
+    }
+    for col in 0..n {
+        let piv = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[piv][col].abs() < 1e-12 {
+            return None;
+        }
+        a.swap(col, piv);
+        for r in 0..n {
+            if r != col {
+                let f = a[r][col] / a[col][col];
+                for c in col..=n {
+                    a[r][c] -= f * a[col][c];
+                }
+            }
+        }
+    }
+    Some((0..n).map(|r| a[r][n] / a[r][r]).collect())
 }

@@ -91,8 +91,9 @@ pub fn train(
 ) -> anyhow::Result<Trained> {
     anyhow::ensure!(!obs.is_empty(), "no observations to train on");
     anyhow::ensure!(
-        cfg.loss.lambda_turbulence == 0.0 || cfg.model.mean_width > 0,
-        "lambda_turbulence {} needs the model's mean branch (mean_width > 0, `--mean-width`): \
+        cfg.loss.lambda_turbulence == 0.0 || cfg.model.has_mean_branch(),
+        "lambda_turbulence {} needs the model's mean branch (mean_width > 0, `--mean-width`, \
+         or mean_degree > 0, `--mean-degree`): \
          without one the prior would pull the whole field to zero",
         cfg.loss.lambda_turbulence
     );
@@ -100,6 +101,18 @@ pub fn train(
     device.seed(cfg.seed);
     let (mean, scale) = output_scaling(obs);
     let mut model = cfg.model.init(mean, scale, &device);
+    if cfg.model.mean_degree > 0 {
+        let z: Vec<f32> = obs
+            .iter()
+            .map(|o| scaling.input(o.north, o.east, o.height, o.t)[2])
+            .collect();
+        let wind: Vec<[f64; 3]> = obs.iter().map(|o| o.wind.to_array()).collect();
+        let weight: Vec<[f64; 3]> = sigma_weights(&obs.iter().collect::<Vec<_>>())
+            .chunks_exact(3)
+            .map(|w| [w[0], w[1], w[2]].map(f64::from))
+            .collect();
+        model = model.start_mean_at_profile(&z, &wind, &weight);
+    }
     let mut optim = AdamConfig::new().init();
     let tangents = scaling.input_tangents();
     let profile = HeightProfile::new(

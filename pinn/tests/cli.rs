@@ -93,14 +93,29 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
         }
     }
 
-    // The turbulence prior (on by default) needs the mean branch it holds the field to.
-    assert_eq!(report()["config"]["model"]["mean_width"], 32);
+    // The turbulence prior (on by default) needs the mean branch it holds the field to: a
+    // cubic in height by default, or the MLP branch.
+    assert_eq!(report()["config"]["model"]["mean_degree"], 3);
     assert_eq!(report()["config"]["loss"]["lambda_turbulence"], 10.0);
     std::fs::remove_file(&out).unwrap();
-    let o = reconstruct(&log, &out, &["--weights", "physics", "--mean-width", "0"]);
+    let o = reconstruct(
+        &log,
+        &out,
+        &[
+            "--weights",
+            "physics",
+            "--mean-degree",
+            "0",
+            "--mean-width",
+            "0",
+        ],
+    );
     assert!(!o.status.success());
     let t = text(&o);
-    assert!(t.contains("--mean-width"), "{t}");
+    assert!(
+        t.contains("--mean-width") && t.contains("--mean-degree"),
+        "{t}"
+    );
     assert!(
         !out.exists(),
         "nothing is written for a refused configuration"
@@ -113,11 +128,14 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
             "physics",
             "--lambda-turbulence",
             "1",
+            "--mean-degree",
+            "0",
             "--mean-width",
             "8",
         ],
     );
     assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(report()["config"]["model"]["mean_degree"], 0);
     assert_eq!(report()["config"]["model"]["mean_width"], 8);
     assert!(report()["final_loss"]["turbulence"].as_f64().unwrap() > 0.0);
 }

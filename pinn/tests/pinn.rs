@@ -29,18 +29,20 @@ fn values(t: Tensor<2>) -> Vec<f32> {
 fn forward_tangents_match_finite_differences() {
     let s = Scaling::new(window());
     let dev = device();
-    // The two activations, and one network split U = M(z) + u'.
-    for (act, mean_width) in [
-        (Activation::Tanh, 0),
-        (Activation::Silu, 0),
-        (Activation::Tanh, 8),
+    // The two activations, and the network split U = M(z) + u' with either mean branch.
+    for (act, mean_width, mean_degree) in [
+        (Activation::Tanh, 0, 0),
+        (Activation::Silu, 0, 0),
+        (Activation::Tanh, 8, 0),
+        (Activation::Tanh, 0, 5),
     ] {
         dev.seed(11);
         let cfg = PinnConfig::new()
             .with_activation(act)
             .with_width(32)
             .with_depth(3)
-            .with_mean_width(mean_width);
+            .with_mean_width(mean_width)
+            .with_mean_degree(mean_degree);
         let model = cfg.init([0.0; 3], [1.0; 3], &dev);
         let pts = [
             [10.0, -30.0, 120.0, 40.0],
@@ -103,6 +105,7 @@ fn the_mean_branch_reads_height_only() {
         .with_width(16)
         .with_depth(2)
         .with_mean_width(8)
+        .with_mean_degree(0)
         .init([1.0, -2.0, 0.0], [2.0, 1.0, 0.5], &dev);
     // Same height, different place and time: M(z) = U - u' must agree, U must not.
     let pts = [[10.0, -30.0, 120.0, 40.0], [-70.0, 55.0, 120.0, 90.0]];
@@ -130,9 +133,150 @@ fn the_mean_branch_reads_height_only() {
         .with_width(16)
         .with_depth(2)
         .with_mean_width(0)
+        .with_mean_degree(0)
         .init([0.0; 3], [1.0; 3], &dev);
     let jet = plain.forward_jet(input_tensor(&s, &pts, &dev), &s.input_tangents(), &[]);
     assert!(jet.turbulent.is_none());
+}
+
+/// Least-squares residual rms of `ys` on polynomials of degree `d` in `xs` (f64 normal
+/// equations on xs scaled to [-1, 1]; small systems only).
+fn polynomial_fit_residual(xs: &[f64], ys: &[f64], d: usize) -> f64 {
+    let (lo, hi) = (xs[0], xs[xs.len() - 1]);
+    let u: Vec<f64> = xs
+        .iter()
+        .map(|x| 2.0 * (x - lo) / (hi - lo) - 1.0)
+        .collect();
+    let n = d + 1;
+    let mut a = vec![vec![0.0; n + 1]; n];
+    for (ui, yi) in u.iter().zip(ys) {
+        let p: Vec<f64> = (0..n).map(|j| ui.powi(j as i32)).collect();
+        for r in 0..n {
+            for c in 0..n {
+                a[r][c] += p[r] * p[c];
+            }
+            a[r][n] += p[r] * yi;
+        }
+    }
+    for col in 0..n {
+        let piv = (col..n)
+            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
+            .unwrap();
+        a.swap(col, piv);
+        for r in 0..n {
+            if r != col {
+                let f = a[r][col] / a[col][col];
+                for c in col..=n {
+                    a[r][c] -= f * a[col][c];
+                }
+            }
+        }
+    }
+    let coef: Vec<f64> = (0..n).map(|r| a[r][n] / a[r][r]).collect();
+    let ss: f64 = u
+        .iter()
+        .zip(ys)
+        .map(|(ui, yi)| {
+            let fit: f64 = coef
+                .iter()
+                .enumerate()
+                .map(|(j, c)| c * ui.powi(j as i32))
+                .sum();
+            (fit - yi).powi(2)
+        })
+        .sum();
+    (ss / xs.len() as f64).sqrt()
+}
+
+#[test]
+fn the_polynomial_mean_branch_is_a_polynomial_of_its_degree_in_height() {
+    let s = Scaling::new(window());
+    let dev = device();
+    dev.seed(5);
+    let degree = 3;
+    let model = PinnConfig::new()
+        .with_width(16)
+        .with_depth(2)
+        .with_mean_width(32)
+        .with_mean_degree(degree)
+        .init([1.0, -2.0, 0.0], [2.0, 1.0, 0.5], &dev);
+    // M(z) = U - u' at 21 heights through the window, each at a different place and time.
+    let heights: Vec<f64> = (0..21).map(|i| 10.0 + 24.0 * i as f64).collect();
+    let pts: Vec<[f64; 4]> = heights
+        .iter()
+        .enumerate()
+        .map(|(i, z)| {
+            [
+                -60.0 + 6.0 * i as f64,
+                40.0 - 4.0 * i as f64,
+                *z,
+                5.0 * i as f64,
+            ]
+        })
+        .collect();
+    let jet = model.forward_jet(input_tensor(&s, &pts, &dev), &s.input_tangents(), &[]);
+    let u = values(jet.value);
+    let turbulent = values(
+        jet.turbulent
+            .expect("a mean branch gives the turbulent part"),
+    );
+    for c in 0..3 {
+        let m: Vec<f64> = (0..pts.len())
+            .map(|i| (u[3 * i + c] - turbulent[3 * i + c]) as f64)
+            .collect();
+        let exact = polynomial_fit_residual(&heights, &m, degree);
+        let lower = polynomial_fit_residual(&heights, &m, degree - 1);
+        // Its own degree fits it to f32 rounding; one degree less cannot (random weights).
+        assert!(
+            exact < 2e-5,
+            "component {c}: degree {degree} leaves {exact:e}"
+        );
+        assert!(
+            lower > 1e-3,
+            "component {c}: degree {} already fits ({lower:e})",
+            degree - 1
+        );
+    }
+
+    // Started at the least-squares profile of observations that follow a cubic, M(z) is that
+    // cubic at every height, observed or not (and the MLP branch is left as it is).
+    let cubic = |z: f64| {
+        let u = z / 100.0;
+        [
+            1.0 + 0.8 * u - 0.05 * u * u,
+            -3.0 + 0.02 * u * u * u,
+            0.1 - 0.02 * u,
+        ]
+    };
+    let obs_z: Vec<f64> = (0..40).map(|i| 5.0 + 12.0 * i as f64).collect();
+    let z_scaled: Vec<f32> = obs_z
+        .iter()
+        .map(|z| s.input(0.0, 0.0, *z, 50.0)[2])
+        .collect();
+    let wind: Vec<[f64; 3]> = obs_z.iter().map(|z| cubic(*z)).collect();
+    let model = model.start_mean_at_profile(&z_scaled, &wind, &vec![[1.0; 3]; wind.len()]);
+    let probe: Vec<[f64; 4]> = [0.0, 77.0, 251.0, 498.0]
+        .iter()
+        .map(|z| [30.0, -20.0, *z, 70.0])
+        .collect();
+    let jet = model.forward_jet(input_tensor(&s, &probe, &dev), &s.input_tangents(), &[]);
+    let u = values(jet.value);
+    let turbulent = values(
+        jet.turbulent
+            .expect("a mean branch gives the turbulent part"),
+    );
+    for (i, p) in probe.iter().enumerate() {
+        let want = cubic(p[2]);
+        for c in 0..3 {
+            let m = (u[3 * i + c] - turbulent[3 * i + c]) as f64;
+            assert!(
+                (m - want[c]).abs() < 1e-4,
+                "height {} component {c}: M {m}, the observed cubic {}",
+                p[2],
+                want[c]
+            );
+        }
+    }
 }
 
 #[test]
@@ -359,12 +503,14 @@ fn the_turbulence_prior_returns_the_field_to_the_profile_away_from_the_columns()
         .iter()
         .map(|p| WindNed::from_array(base(p[2])))
         .collect();
-    let corner_rmse = |mean_width: usize, lambda: f64| {
+    // (MLP branch width, polynomial branch degree, prior weight).
+    let corner_rmse = |mean_width: usize, mean_degree: usize, lambda: f64| {
         let cfg = TrainConfig::new(
             PinnConfig::new()
                 .with_width(32)
                 .with_depth(3)
-                .with_mean_width(mean_width),
+                .with_mean_width(mean_width)
+                .with_mean_degree(mean_degree),
             LossConfig::new().with_lambda_turbulence(lambda),
         )
         .with_steps(300)
@@ -375,10 +521,15 @@ fn the_turbulence_prior_returns_the_field_to_the_profile_away_from_the_columns()
         let trained = train(&obs, &s, &cfg, None, false).unwrap();
         score(&predict(&trained.model, &s, &corners), &truth).rmse.n
     };
-    let (with_prior, without) = (corner_rmse(32, 10.0), corner_rmse(0, 0.0));
-    eprintln!("U_N RMSE at the corners: prior {with_prior:.3}, none {without:.3} m/s");
-    assert!(
-        with_prior < 0.5 * without && with_prior < 0.3,
-        "U_N RMSE at the corners: with the prior {with_prior} m/s, without {without} m/s"
-    );
+    let without = corner_rmse(0, 0, 0.0);
+    for (branch, width, degree) in [("MLP", 32, 0), ("cubic", 0, 3)] {
+        let with_prior = corner_rmse(width, degree, 10.0);
+        eprintln!(
+            "U_N RMSE at the corners: {branch} branch and prior {with_prior:.3}, none {without:.3} m/s"
+        );
+        assert!(
+            with_prior < 0.5 * without && with_prior < 0.3,
+            "U_N RMSE at the corners: with the {branch} branch and the prior {with_prior} m/s, without {without} m/s"
+        );
+    }
 }

@@ -127,10 +127,13 @@ struct TrainArgs {
     /// Taylor residual: advect the turbulence everywhere with the profile wind at this height, m (0: each height's own).
     #[arg(long, default_value_t = 0.0)]
     taylor_advection_height: f64,
-    /// Width of the height-only mean branch M(z) of U = M(z) + u' (0: one network).
+    /// Width of the height-only MLP mean branch M(z) of U = M(z) + u', used with --mean-degree 0 (0 there: one network).
     #[arg(long, default_value_t = 32)]
     mean_width: usize,
-    /// Weight of the turbulent part's mean square, the prior that returns the field to M(z) away from the tracks (0: off; needs --mean-width).
+    /// Degree of a Legendre-polynomial mean branch M(z) in height, replacing the MLP branch (0: the MLP of --mean-width).
+    #[arg(long, default_value_t = 3)]
+    mean_degree: usize,
+    /// Weight of the turbulent part's mean square, the prior that returns the field to M(z) away from the tracks (0: off; needs a mean branch).
     #[arg(long, default_value_t = 10.0)]
     lambda_turbulence: f64,
     /// Iterations of an L-BFGS finish after Adam (0: none).
@@ -280,7 +283,8 @@ impl TrainArgs {
             .with_z_modes(self.z_modes)
             .with_t_modes(self.t_modes)
             .with_use_time(!self.steady)
-            .with_mean_width(self.mean_width);
+            .with_mean_width(self.mean_width)
+            .with_mean_degree(self.mean_degree);
         let loss = LossConfig::new()
             .with_lambda_div(self.lambda_div)
             .with_lambda_smooth(self.lambda_smooth)
