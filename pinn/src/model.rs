@@ -413,10 +413,11 @@ fn legendre_values(zeta: f64, degree: usize) -> Vec<f64> {
     p
 }
 
-/// Coefficients a minimising sum w (a . basis - y)^2 over (basis, y, w) rows, by the normal
-/// equations with partial pivoting; None when they are singular (fewer distinct heights than
-/// coefficients, or no weight).
-fn weighted_least_squares<'a>(
+/// Coefficients a minimising sum w (a . basis - y)^2 over (basis, y, w) rows of `n` basis
+/// values each, by the normal equations with partial pivoting; None when they are singular
+/// (fewer distinct heights than coefficients, or no weight). For the few coefficients of a
+/// profile fit; not for large or ill-conditioned systems.
+pub fn weighted_least_squares<'a>(
     rows: impl Iterator<Item = (&'a [f64], f64, f64)>,
     n: usize,
 ) -> Option<Vec<f64>> {
@@ -435,14 +436,20 @@ fn weighted_least_squares<'a>(
             return None;
         }
         a.swap(col, piv);
-        for r in 0..n {
+        let pivot = a[col].clone();
+        for (r, row) in a.iter_mut().enumerate() {
             if r != col {
-                let f = a[r][col] / a[col][col];
-                for c in col..=n {
-                    a[r][c] -= f * a[col][c];
+                let f = row[col] / pivot[col];
+                for (x, p) in row.iter_mut().zip(&pivot).skip(col) {
+                    *x -= f * p;
                 }
             }
         }
     }
-    Some((0..n).map(|r| a[r][n] / a[r][r]).collect())
+    Some(
+        a.iter()
+            .enumerate()
+            .map(|(r, row)| row[n] / row[r])
+            .collect(),
+    )
 }

@@ -8,7 +8,7 @@ use burn::tensor::{Tensor, TensorData};
 use pinn::data::{Observation, Scaling, Window};
 use pinn::eval::{GridSpec, grid_points, predict, score};
 use pinn::loss::{Batch, LossConfig, divergence, loss};
-use pinn::model::{Activation, PinnConfig, input_tensor};
+use pinn::model::{Activation, PinnConfig, input_tensor, weighted_least_squares};
 use pinn::training::{TrainConfig, device, train};
 use sim_host::atmosphere::WindNed;
 
@@ -139,51 +139,23 @@ fn the_mean_branch_reads_height_only() {
     assert!(jet.turbulent.is_none());
 }
 
-/// Least-squares residual rms of `ys` on polynomials of degree `d` in `xs` (f64 normal
-/// equations on xs scaled to [-1, 1]; small systems only).
+/// Least-squares residual rms of `ys` on polynomials of degree `d` in `xs` (monomials of xs
+/// scaled to [-1, 1], through the solver the mean branch's start uses).
 fn polynomial_fit_residual(xs: &[f64], ys: &[f64], d: usize) -> f64 {
     let (lo, hi) = (xs[0], xs[xs.len() - 1]);
-    let u: Vec<f64> = xs
+    let basis: Vec<Vec<f64>> = xs
         .iter()
-        .map(|x| 2.0 * (x - lo) / (hi - lo) - 1.0)
+        .map(|x| {
+            let u = 2.0 * (x - lo) / (hi - lo) - 1.0;
+            (0..=d).map(|j| u.powi(j as i32)).collect()
+        })
         .collect();
-    let n = d + 1;
-    let mut a = vec![vec![0.0; n + 1]; n];
-    for (ui, yi) in u.iter().zip(ys) {
-        let p: Vec<f64> = (0..n).map(|j| ui.powi(j as i32)).collect();
-        for r in 0..n {
-            for c in 0..n {
-                a[r][c] += p[r] * p[c];
-            }
-            a[r][n] += p[r] * yi;
-        }
-    }
-    for col in 0..n {
-        let piv = (col..n)
-            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
-            .unwrap();
-        a.swap(col, piv);
-        for r in 0..n {
-            if r != col {
-                let f = a[r][col] / a[col][col];
-                for c in col..=n {
-                    a[r][c] -= f * a[col][c];
-                }
-            }
-        }
-    }
-    let coef: Vec<f64> = (0..n).map(|r| a[r][n] / a[r][r]).collect();
-    let ss: f64 = u
+    let rows = basis.iter().zip(ys).map(|(p, y)| (p.as_slice(), *y, 1.0));
+    let coef = weighted_least_squares(rows, d + 1).expect("distinct heights");
+    let ss: f64 = basis
         .iter()
         .zip(ys)
-        .map(|(ui, yi)| {
-            let fit: f64 = coef
-                .iter()
-                .enumerate()
-                .map(|(j, c)| c * ui.powi(j as i32))
-                .sum();
-            (fit - yi).powi(2)
-        })
+        .map(|(p, y)| (p.iter().zip(&coef).map(|(a, c)| a * c).sum::<f64>() - y).powi(2))
         .sum();
     (ss / xs.len() as f64).sqrt()
 }
