@@ -52,6 +52,9 @@ pub struct PinnStageOptions {
     /// PINN: degree of a Legendre-polynomial mean branch in height, replacing the MLP branch; 0 for the MLP (default: pinn's).
     #[arg(long = "pinn-mean-degree")]
     pub mean_degree: Option<usize>,
+    /// PINN: the paper's mean-wind model (power law with linear veer) as M(z), replacing the degree's branch.
+    #[arg(long = "pinn-power-law-mean")]
+    pub power_law_mean: bool,
     /// PINN: weight of the turbulent part's mean square, 0 for off (default: pinn's).
     #[arg(long = "pinn-lambda-turbulence")]
     pub lambda_turbulence: Option<f64>,
@@ -105,6 +108,9 @@ impl PinnStageOptions {
         }
         if let Some(v) = self.mean_degree {
             model = model.with_mean_degree(v);
+        }
+        if self.power_law_mean {
+            model = model.with_power_law_mean(true);
         }
         let mut loss = LossConfig::new();
         if let Some(v) = self.lambda_div {

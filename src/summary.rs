@@ -72,18 +72,16 @@ pub fn print_summary(r: &PipelineReport) {
         "  {:<40} {:>7} {:>7} {:>7}  {:>8}",
         "RMSE [m/s]", "N", "E", "D", "RMS(NED)"
     );
-    for (field, m) in [
-        ("PINN", &c.pinn),
-        ("profile of estimates", &c.profile_of_estimates),
-        ("profile of true wind", &c.profile_of_true_wind),
-        ("plane mean of truth", &c.plane_mean_of_truth),
-    ] {
+    for (field, m) in c.fields() {
         recon_row(&format!("{field}, (a) at UAS samples"), &m.a_at_samples);
         recon_row(&format!("{field}, (b) vs full truth"), &m.b_full_truth);
         recon_row(&format!("{field}, (c) vs mean truth"), &m.c_mean_truth);
     }
     println!(
-        "  (plane mean of truth: the full truth's horizontal mean per height and time, a reference no swarm has)"
+        "  (plane mean of truth: the full truth's horizontal mean per height and time, a reference no swarm has;"
+    );
+    println!(
+        "   mean-branch fit: the PINN's mean branch alone at its least-squares fit through the estimates, where training starts)"
     );
     match &r.reconstruction.paper_table1 {
         Some(p) => println!(

@@ -376,6 +376,7 @@ fn main_job_cli_writes_every_output_and_each_opens() {
         "profile_of_estimates",
         "profile_of_true_wind",
         "plane_mean_of_truth",
+        "mean_fit_of_estimates",
     ] {
         for m in ["a_at_samples", "b_full_truth", "c_mean_truth"] {
             let s = &metrics["reconstruction"][field][m];

@@ -2,10 +2,16 @@
 //! horizontally and over the window. Built from the estimates it is what the swarm knows without
 //! a model; built from the TRUE wind at the vehicles it is what a perfect estimator would give.
 //!
+//! A third field, [`MeanFit`], is the PINN's mean branch alone fitted to the estimates: not a
+//! baseline from the issue, a reference for what the network adds beyond its own start.
+//!
 //! On the paper's profiling mission the swarm climbs together, so each height bin is seen at
 //! one time only: a bin per height is also the profile "per height and time".
 
-use crate::data::Observation;
+use crate::data::{Observation, Scaling};
+use crate::model::{PinnConfig, legendre_values, weighted_least_squares};
+use crate::power_law::PowerLawProfile;
+use crate::training::sigma_weights;
 use sim_host::atmosphere::WindNed;
 use sim_host::frame::horizontal_speed;
 
@@ -82,6 +88,84 @@ impl HeightProfile {
     }
 }
 
+/// The PINN's mean branch alone, fitted to the estimates by the least squares that training
+/// starts from: a reference that says what the network adds beyond its own start (the
+/// polynomial or power-law profile through the swarm's estimates; none for an MLP branch).
+#[derive(Clone, Debug, PartialEq)]
+pub enum MeanFit {
+    /// The power law with linear veer (`crate::power_law`).
+    PowerLaw(PowerLawProfile),
+    /// Legendre coefficients P_0..P_d per component in zeta = standardised height / sqrt 3.
+    Legendre {
+        /// Coefficients per component (N, E, D).
+        coef: [Vec<f64>; 3],
+        /// Height scaling (mean, std), m.
+        height_scaling: [f64; 2],
+    },
+}
+
+impl MeanFit {
+    /// The fit of `model`'s mean branch through `obs` (weighted as the data misfit is), or None
+    /// for an MLP branch, no branch, or too few heights.
+    pub fn of(obs: &[Observation], model: &PinnConfig, scaling: &Scaling) -> Option<Self> {
+        let picked: Vec<&Observation> = obs.iter().collect();
+        let w = sigma_weights(&picked);
+        let weight: Vec<[f64; 3]> = w
+            .chunks_exact(3)
+            .map(|w| [w[0], w[1], w[2]].map(f64::from))
+            .collect();
+        let wind: Vec<[f64; 3]> = obs.iter().map(|o| o.wind.to_array()).collect();
+        let height: Vec<f64> = obs.iter().map(|o| o.height).collect();
+        if model.power_law_mean {
+            return PowerLawProfile::fit(&height, &wind, &weight).map(Self::PowerLaw);
+        }
+        let d = model.mean_degree;
+        if d == 0 {
+            return None;
+        }
+        let height_scaling = [scaling.mean[2], scaling.std[2]];
+        let basis: Vec<Vec<f64>> = height
+            .iter()
+            .map(|h| legendre_values(zeta(*h, height_scaling), d))
+            .collect();
+        let mut coef: [Vec<f64>; 3] = Default::default();
+        for (c, out) in coef.iter_mut().enumerate() {
+            let rows = basis
+                .iter()
+                .zip(&wind)
+                .zip(&weight)
+                .map(|((p, u), w)| (p.as_slice(), u[c], w[c]));
+            *out = weighted_least_squares(rows, d + 1)?;
+        }
+        Some(Self::Legendre {
+            coef,
+            height_scaling,
+        })
+    }
+
+    /// The fitted wind at `height`, m/s.
+    pub fn at(&self, height: f64) -> WindNed<f64> {
+        match self {
+            Self::PowerLaw(p) => WindNed::from_array(p.at(height)),
+            Self::Legendre {
+                coef,
+                height_scaling,
+            } => {
+                let p = legendre_values(zeta(height, *height_scaling), coef[0].len() - 1);
+                WindNed::from_array(
+                    coef.each_ref()
+                        .map(|a| a.iter().zip(&p).map(|(a, p)| a * p).sum()),
+                )
+            }
+        }
+    }
+}
+
+/// zeta in [-1, 1] of a height over a uniform domain (the polynomial branch's variable).
+fn zeta(height: f64, [mean, std]: [f64; 2]) -> f64 {
+    (height - mean) / std / 3f64.sqrt()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -123,6 +207,54 @@ mod tests {
             let (x, y) = (a.to_array(), b.to_array());
             assert!((0..3).all(|c| (x[c] - y[c]).abs() < 1e-9), "{a:?} vs {b:?}");
         }
+    }
+
+    #[test]
+    fn the_mean_fit_is_the_branch_of_the_config_through_the_estimates() {
+        let window = crate::data::Window {
+            north: [-100.0, 100.0],
+            east: [-100.0, 100.0],
+            height: [0.0, 1000.0],
+            t: [0.0, 400.0],
+        };
+        let scaling = Scaling::new(window);
+        let cubic = |z: f64| [1.0 + 2e-3 * z - 3e-9 * z * z * z, -2.0 + 1e-6 * z * z, 0.05];
+        let v: Vec<_> = (0..200)
+            .map(|i| {
+                let z = 5.0 * i as f64;
+                obs(z, cubic(z), [0.0; 3])
+            })
+            .collect();
+        let cfg = PinnConfig::new().with_mean_degree(3);
+        let fit = MeanFit::of(&v, &cfg, &scaling).expect("a cubic fit");
+        for z in [0.0, 123.0, 640.0, 995.0] {
+            let (a, b) = (fit.at(z).to_array(), cubic(z));
+            assert!(
+                (0..3).all(|c| (a[c] - b[c]).abs() < 1e-9),
+                "{z}: {a:?} vs {b:?}"
+            );
+        }
+        // A quadratic cannot hold the cubic term.
+        let quad = MeanFit::of(&v, &cfg.clone().with_mean_degree(2), &scaling).unwrap();
+        assert!((quad.at(995.0).n - cubic(995.0)[0]).abs() > 1e-3);
+        // The MLP branch has no fit; the power-law branch fits its own family.
+        assert_eq!(
+            MeanFit::of(&v, &cfg.clone().with_mean_degree(0), &scaling),
+            None
+        );
+        let law = PowerLawProfile {
+            u_ref: 3.0,
+            alpha: 0.2,
+            gamma0: 0.5,
+            veer_per_km: 0.4,
+            u_d: 0.0,
+        };
+        let v: Vec<_> = (0..200)
+            .map(|i| obs(5.0 * i as f64, law.at(5.0 * i as f64), [0.0; 3]))
+            .collect();
+        let fit = MeanFit::of(&v, &cfg.with_power_law_mean(true), &scaling).unwrap();
+        assert!(matches!(fit, MeanFit::PowerLaw(_)));
+        assert!((fit.at(700.0).e - law.at(700.0)[1]).abs() < 1e-6);
     }
 
     #[test]

@@ -9,6 +9,7 @@ pub mod figures;
 pub mod io;
 pub mod loss;
 pub mod model;
+pub mod power_law;
 pub mod reconstruct;
 pub mod study;
 pub mod training;

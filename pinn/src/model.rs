@@ -22,6 +22,7 @@ use burn::tensor::activation::sigmoid;
 use burn::tensor::{Device, Tensor, TensorData};
 
 use crate::data::{INPUT_COLUMNS, Scaling};
+use crate::power_law::{PowerLawProfile, power_law_jet};
 
 /// A smooth activation (the physics terms differentiate it).
 #[derive(Config, Debug, Copy, PartialEq, Eq)]
@@ -67,6 +68,11 @@ pub struct PinnConfig {
     /// mean profile").
     #[config(default = 3)]
     pub mean_degree: usize,
+    /// The paper's mean-wind model as the mean branch, a power law with linear veer
+    /// (`crate::power_law`), in place of the polynomial or MLP branch. Off by default: it is
+    /// the synthetic truth's own family (pinn/README.md, "Power-law mean profile").
+    #[config(default = false)]
+    pub power_law_mean: bool,
 }
 
 impl PinnConfig {
@@ -78,7 +84,7 @@ impl PinnConfig {
 
     /// Whether U = M(z) + u' (a mean branch of either kind).
     pub fn has_mean_branch(&self) -> bool {
-        self.mean_width > 0 || self.mean_degree > 0
+        self.mean_width > 0 || self.mean_degree > 0 || self.power_law_mean
     }
 
     /// A fresh network on `device` (weights drawn from the device's seeded generator).
@@ -97,15 +103,25 @@ impl PinnConfig {
         let layers = stack(self.features(), self.width, self.depth);
         // The mean branch reads z and its Fourier features only, or the Legendre
         // polynomials P_1..P_d of height (the output layer's bias is the P_0 term).
-        let mean_layers = match (self.mean_degree, self.mean_width) {
-            (0, 0) => Vec::new(),
-            (0, w) => stack(1 + 2 * self.z_modes, w, self.mean_depth),
-            (d, _) => stack(d, 0, 0),
+        let mean_layers = match (self.power_law_mean, self.mean_degree, self.mean_width) {
+            (true, _, _) | (false, 0, 0) => Vec::new(),
+            (false, 0, w) => stack(1 + 2 * self.z_modes, w, self.mean_depth),
+            (false, d, _) => stack(d, 0, 0),
         };
+        // A calm placeholder until `start_mean_at_power_law` sets the fitted profile.
+        let power_law = self
+            .power_law_mean
+            .then(|| Param::from_tensor(Tensor::from_floats([0.0f32, 0.2, 0.0, 0.0, 0.0], device)));
         WindPinn {
             layers,
             mean_layers,
-            mean_degree: self.mean_degree,
+            mean_degree: if self.power_law_mean {
+                0
+            } else {
+                self.mean_degree
+            },
+            power_law,
+            height_scaling: [0.0, 1.0],
             activation: self.activation,
             z_modes: self.z_modes,
             t_modes: self.t_modes,
@@ -124,6 +140,11 @@ pub struct WindPinn {
     mean_layers: Vec<Linear>,
     /// Above 0: the mean branch is one linear layer over Legendre polynomials of this degree.
     mean_degree: usize,
+    /// The power-law mean branch's parameters (`crate::power_law`), when it is the branch.
+    power_law: Option<Param<Tensor<1>>>,
+    /// Height scaling (mean, std) of the standardised height, m: the power law needs metres.
+    #[module(skip)]
+    height_scaling: [f32; 2],
     #[module(skip)]
     activation: Activation,
     z_modes: usize,
@@ -178,7 +199,16 @@ impl WindPinn {
         let mean = Tensor::<1>::from_floats(self.wind_mean, &device).reshape([1, 3]);
         let scale = Tensor::<1>::from_floats(self.wind_scale, &device).reshape([1, 3]);
         let mut turbulent = None;
-        if !self.mean_layers.is_empty() {
+        if let Some(p) = &self.power_law {
+            turbulent = Some(h.clone().narrow(0, 0, 1).reshape([n, 3]) * scale.clone());
+            h = h + power_law_jet(
+                p.val(),
+                features.narrow(2, 2, 1),
+                self.height_scaling,
+                mean.clone(),
+                scale.clone(),
+            );
+        } else if !self.mean_layers.is_empty() {
             turbulent = Some(h.clone().narrow(0, 0, 1).reshape([n, 3]) * scale.clone());
             let z_features = if self.mean_degree > 0 {
                 legendre(features.narrow(2, 2, 1), self.mean_degree)
@@ -247,6 +277,49 @@ impl WindPinn {
             bias: Some(Param::from_tensor(Tensor::from_floats(b, &device))),
         };
         self
+    }
+
+    /// A power-law mean branch set to the weighted least-squares power law through the
+    /// observations (`PowerLawProfile::fit`), at `height` (m) with `wind` (m/s) and
+    /// per-component `weight`; `height_scaling` is the input's (mean, std) of height, m.
+    /// Unchanged for any other branch, or when the fit has too little to go on (then the
+    /// calm placeholder stays and Adam starts there).
+    pub fn start_mean_at_power_law(
+        mut self,
+        height_scaling: [f64; 2],
+        height: &[f64],
+        wind: &[[f64; 3]],
+        weight: &[[f64; 3]],
+    ) -> Self {
+        self.height_scaling = height_scaling.map(|v| v as f32);
+        let Some(old) = &self.power_law else {
+            return self;
+        };
+        let device = old.val().device();
+        if let Some(fit) = PowerLawProfile::fit(height, wind, weight) {
+            let values = fit.to_array();
+            self.power_law = Some(Param::from_tensor(Tensor::from_floats(values, &device)));
+        }
+        self
+    }
+
+    /// The power-law branch's parameters, where it is the branch.
+    pub fn power_law_profile(&self) -> Option<PowerLawProfile> {
+        let p = self
+            .power_law
+            .as_ref()?
+            .val()
+            .into_data()
+            .try_to_vec::<f32>()
+            .ok()?;
+        let v = |i: usize| f64::from(p[i]);
+        Some(PowerLawProfile {
+            u_ref: v(0),
+            alpha: v(1),
+            gamma0: v(2),
+            veer_per_km: v(3),
+            u_d: v(4),
+        })
     }
 
     /// One stack of layers over stacked values and tangents [1 + k, n, F]: the linear output
@@ -402,7 +475,7 @@ fn stack_jet((value, tangent): &(Tensor<3>, Option<Tensor<3>>)) -> Tensor<3> {
 }
 
 /// P_0..P_d at `zeta` (Bonnet's recurrence, as [`legendre`]).
-fn legendre_values(zeta: f64, degree: usize) -> Vec<f64> {
+pub fn legendre_values(zeta: f64, degree: usize) -> Vec<f64> {
     let mut p = vec![1.0, zeta];
     for m in 1..degree {
         let m = m as f64;

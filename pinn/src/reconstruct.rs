@@ -9,7 +9,7 @@ use serde::Serialize;
 use sim_host::atmosphere::{Atmosphere, Domain, Regime};
 use sim_host::output::write_atomic;
 
-use crate::baseline::{HeightProfile, ProfileOf};
+use crate::baseline::{HeightProfile, MeanFit, ProfileOf};
 use crate::data::{Observation, ObservationSource, Scaling, Window, read_observations};
 use crate::eval::{
     GridSpec, Metrics, grid_points, metrics, plane_mean_of_truth, predict, profile_at, truth_at,
@@ -77,6 +77,11 @@ pub struct ReconstructReport {
     pub profile_of_true_wind: Metrics,
     /// Reference: the truth's own plane mean per height and time (no swarm has it).
     pub plane_mean_of_truth: Metrics,
+    /// Reference: the PINN's mean branch alone, fitted to the estimates by least squares
+    /// (`baseline::MeanFit`): what the network adds beyond its start. Absent for an MLP
+    /// branch, and in reports from before this field.
+    #[serde(default)]
+    pub mean_fit_of_estimates: Option<Metrics>,
 }
 
 /// A finished reconstruction: its report, the trained network and what it was scored with,
@@ -153,6 +158,10 @@ pub fn reconstruct_on(
     let pinn = metrics(|p| predict(&trained.model, &scaling, p), obs, &grid);
     let profile_of_estimates = metrics(|p| profile_at(&p_est, p), obs, &grid);
     let profile_of_true_wind = metrics(|p| profile_at(&p_true, p), obs, &grid);
+    let mean_fit = MeanFit::of(obs, &o.train.model, &scaling).map(|fit| {
+        let at = |pts: &[[f64; 4]]| pts.iter().map(|p| fit.at(p[2])).collect::<Vec<_>>();
+        metrics(at, obs, &grid)
+    });
     let plane_mean = metrics(
         |p| plane_mean_of_truth(atmo, &window, &o.grid, p),
         obs,
@@ -196,6 +205,7 @@ pub fn reconstruct_on(
         profile_of_estimates,
         profile_of_true_wind,
         plane_mean_of_truth: plane_mean,
+        mean_fit_of_estimates: mean_fit,
     };
     let json_path = PathBuf::from(format!("{}.json", stem.display()));
     let json = serde_json::to_string_pretty(&report)?;
@@ -215,6 +225,23 @@ pub fn reconstruct_on(
 /// of (a), (b), (c) it is: (c) is the comparable one (a smooth field against the smooth truth).
 pub const PAPER_5UAS: [f64; 4] = [0.114, 0.092, 0.064, 0.118];
 
+impl ReconstructReport {
+    /// The scored fields with their printed labels, in print order (the mean-branch fit where
+    /// the report has one).
+    pub fn fields(&self) -> Vec<(&'static str, &Metrics)> {
+        let mut f = vec![
+            ("PINN", &self.pinn),
+            ("profile of estimates", &self.profile_of_estimates),
+            ("profile of true wind", &self.profile_of_true_wind),
+            ("plane mean of truth", &self.plane_mean_of_truth),
+        ];
+        if let Some(m) = &self.mean_fit_of_estimates {
+            f.push(("mean-branch fit", m));
+        }
+        f
+    }
+}
+
 /// Prints the three labelled scores of every field.
 pub fn print_report(r: &ReconstructReport) {
     println!(
@@ -233,12 +260,7 @@ pub fn print_report(r: &ReconstructReport) {
         r.final_loss.turbulence
     );
     println!("RMSE m/s                          N       E       D     RMS(comp)");
-    for (name, m) in [
-        ("PINN", &r.pinn),
-        ("profile of estimates", &r.profile_of_estimates),
-        ("profile of true wind", &r.profile_of_true_wind),
-        ("plane mean of truth", &r.plane_mean_of_truth),
-    ] {
+    for (name, m) in r.fields() {
         for (label, s) in [
             ("(a) at samples", &m.a_at_samples),
             ("(b) full truth", &m.b_full_truth),

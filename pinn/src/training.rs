@@ -93,7 +93,7 @@ pub fn train(
     anyhow::ensure!(
         cfg.loss.lambda_turbulence == 0.0 || cfg.model.has_mean_branch(),
         "lambda_turbulence {} needs the model's mean branch (mean_width > 0, `--mean-width`, \
-         or mean_degree > 0, `--mean-degree`): \
+         mean_degree > 0, `--mean-degree`, or power_law_mean, `--power-law-mean`): \
          without one the prior would pull the whole field to zero",
         cfg.loss.lambda_turbulence
     );
@@ -101,17 +101,23 @@ pub fn train(
     device.seed(cfg.seed);
     let (mean, scale) = output_scaling(obs);
     let mut model = cfg.model.init(mean, scale, &device);
-    if cfg.model.mean_degree > 0 {
+    let mean_fit_weights = || -> Vec<[f64; 3]> {
+        sigma_weights(&obs.iter().collect::<Vec<_>>())
+            .chunks_exact(3)
+            .map(|w| [w[0], w[1], w[2]].map(f64::from))
+            .collect()
+    };
+    let wind: Vec<[f64; 3]> = obs.iter().map(|o| o.wind.to_array()).collect();
+    if cfg.model.power_law_mean {
+        let height: Vec<f64> = obs.iter().map(|o| o.height).collect();
+        let scaling_z = [scaling.mean[2], scaling.std[2]];
+        model = model.start_mean_at_power_law(scaling_z, &height, &wind, &mean_fit_weights());
+    } else if cfg.model.mean_degree > 0 {
         let z: Vec<f32> = obs
             .iter()
             .map(|o| scaling.input(o.north, o.east, o.height, o.t)[2])
             .collect();
-        let wind: Vec<[f64; 3]> = obs.iter().map(|o| o.wind.to_array()).collect();
-        let weight: Vec<[f64; 3]> = sigma_weights(&obs.iter().collect::<Vec<_>>())
-            .chunks_exact(3)
-            .map(|w| [w[0], w[1], w[2]].map(f64::from))
-            .collect();
-        model = model.start_mean_at_profile(&z, &wind, &weight);
+        model = model.start_mean_at_profile(&z, &wind, &mean_fit_weights());
     }
     let mut optim = AdamConfig::new().init();
     let tangents = scaling.input_tangents();
@@ -266,7 +272,7 @@ impl BatchSource<'_> {
 }
 
 /// 1/sigma^2 per component, normalised to mean 1 over the batch; ones where no sigma exists.
-fn sigma_weights(picked: &[&Observation]) -> Vec<f32> {
+pub fn sigma_weights(picked: &[&Observation]) -> Vec<f32> {
     let raw: Vec<[f64; 3]> = picked
         .iter()
         .map(|o| match o.sigma {

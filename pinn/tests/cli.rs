@@ -80,12 +80,14 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
     assert!(o.status.success(), "{}", text(&o));
     assert_eq!(report()["observations"], "truth");
     assert!(report()["weights"].is_null());
-    // Every field the report scores, the plane-mean reference among them, has its three metrics.
+    // Every field the report scores, the plane-mean reference and the fit of the (default
+    // cubic) mean branch alone among them, has its three metrics.
     for field in [
         "pinn",
         "profile_of_estimates",
         "profile_of_true_wind",
         "plane_mean_of_truth",
+        "mean_fit_of_estimates",
     ] {
         for m in ["a_at_samples", "b_full_truth", "c_mean_truth"] {
             let v = &report()[field][m]["rms_over_components"];
@@ -138,4 +140,13 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
     assert_eq!(report()["config"]["model"]["mean_degree"], 0);
     assert_eq!(report()["config"]["model"]["mean_width"], 8);
     assert!(report()["final_loss"]["turbulence"].as_f64().unwrap() > 0.0);
+    // An MLP branch has no least-squares fit to report.
+    assert!(report()["mean_fit_of_estimates"].is_null());
+
+    // The power-law branch: recorded in the config, its fit alone reported beside the PINN.
+    let o = reconstruct(&log, &out, &["--weights", "physics", "--power-law-mean"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(report()["config"]["model"]["power_law_mean"], true);
+    let c = &report()["mean_fit_of_estimates"]["c_mean_truth"]["rms_over_components"];
+    assert!(c.as_f64().is_some_and(f64::is_finite), "{c}");
 }

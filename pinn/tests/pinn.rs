@@ -9,6 +9,7 @@ use pinn::data::{Observation, Scaling, Window};
 use pinn::eval::{GridSpec, grid_points, predict, score};
 use pinn::loss::{Batch, LossConfig, divergence, loss};
 use pinn::model::{Activation, PinnConfig, input_tensor, weighted_least_squares};
+use pinn::power_law::PowerLawProfile;
 use pinn::training::{TrainConfig, device, train};
 use sim_host::atmosphere::WindNed;
 
@@ -29,12 +30,13 @@ fn values(t: Tensor<2>) -> Vec<f32> {
 fn forward_tangents_match_finite_differences() {
     let s = Scaling::new(window());
     let dev = device();
-    // The two activations, and the network split U = M(z) + u' with either mean branch.
-    for (act, mean_width, mean_degree) in [
-        (Activation::Tanh, 0, 0),
-        (Activation::Silu, 0, 0),
-        (Activation::Tanh, 8, 0),
-        (Activation::Tanh, 0, 5),
+    // The two activations, and the network split U = M(z) + u' with each mean branch.
+    for (act, mean_width, mean_degree, power_law) in [
+        (Activation::Tanh, 0, 0, false),
+        (Activation::Silu, 0, 0, false),
+        (Activation::Tanh, 8, 0, false),
+        (Activation::Tanh, 0, 5, false),
+        (Activation::Tanh, 0, 0, true),
     ] {
         dev.seed(11);
         let cfg = PinnConfig::new()
@@ -42,8 +44,23 @@ fn forward_tangents_match_finite_differences() {
             .with_width(32)
             .with_depth(3)
             .with_mean_width(mean_width)
-            .with_mean_degree(mean_degree);
-        let model = cfg.init([0.0; 3], [1.0; 3], &dev);
+            .with_mean_degree(mean_degree)
+            .with_power_law_mean(power_law);
+        let mut model = cfg.init([0.5, -1.0, 0.0], [2.0, 1.5, 0.5], &dev);
+        if power_law {
+            // A sheared, veering profile with a vertical wind, so every derivative is live.
+            let truth = PowerLawProfile {
+                u_ref: 3.0,
+                alpha: 0.25,
+                gamma0: 1.0,
+                veer_per_km: 0.6,
+                u_d: 0.2,
+            };
+            let height: Vec<f64> = (0..50).map(|i| 10.0 * i as f64).collect();
+            let wind: Vec<[f64; 3]> = height.iter().map(|h| truth.at(*h)).collect();
+            let weight = vec![[1.0; 3]; height.len()];
+            model = model.start_mean_at_power_law([s.mean[2], s.std[2]], &height, &wind, &weight);
+        }
         let pts = [
             [10.0, -30.0, 120.0, 40.0],
             [-70.0, 55.0, 420.0, 90.0],

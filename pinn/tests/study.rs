@@ -153,9 +153,14 @@ fn shards_skip_and_merge_agree_with_the_whole_study() {
     assert!(t_whole.contains("seeds [3, 4]"), "{t_whole}");
     assert!(t_whole.contains("paper Table 1"), "{t_whole}");
     let csv = std::fs::read_to_string(whole.join("summary.csv")).unwrap();
-    // Per cell: four fields (the PINN, two baselines, the plane-mean reference) x three metrics.
-    assert_eq!(csv.lines().count(), 1 + 2 * 12, "{csv}");
+    // Per cell: five fields (the PINN, two baselines, the plane-mean reference and the mean
+    // branch's least-squares fit alone) x three metrics.
+    assert_eq!(csv.lines().count(), 1 + 2 * 15, "{csv}");
     assert!(csv.contains(",plane_mean_of_truth,c_mean_truth,"), "{csv}");
+    assert!(
+        csv.contains(",mean_fit_of_estimates,c_mean_truth,"),
+        "{csv}"
+    );
 
     // A result that disagrees with another directory's copy of the same case is refused.
     let p = result_path(&b, &cases[1]);

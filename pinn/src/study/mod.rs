@@ -181,6 +181,10 @@ pub struct CaseResult {
     /// before this field).
     #[serde(default)]
     pub plane_mean_of_truth: Option<Metrics>,
+    /// Reference: the PINN's mean branch alone fitted to the estimates (absent for an MLP
+    /// branch and in results from before this field).
+    #[serde(default)]
+    pub mean_fit_of_estimates: Option<Metrics>,
 }
 
 impl CaseResult {
@@ -307,6 +311,7 @@ pub fn run_case(dir: &Path, case: &Case, spec: &RunSpec) -> anyhow::Result<CaseR
         profile_of_estimates: r.report.profile_of_estimates,
         profile_of_true_wind: r.report.profile_of_true_wind,
         plane_mean_of_truth: Some(r.report.plane_mean_of_truth),
+        mean_fit_of_estimates: r.report.mean_fit_of_estimates,
     };
     let path = result_path(dir, case);
     let json = serde_json::to_string_pretty(&result)?;

@@ -110,7 +110,7 @@ pub struct SummaryRow {
     /// Paper Table 1 (N, E, D, overall), m/s, where it has this size; compares to (c).
     pub paper: Option<[f64; 4]>,
     /// (field, metric, spread): fields `pinn`, `profile_of_estimates`, `profile_of_true_wind`
-    /// and, where every seed has it, `plane_mean_of_truth`; metrics `a_at_samples`, `b_full_truth`, `c_mean_truth`.
+    /// and, where every seed has it, `plane_mean_of_truth` and `mean_fit_of_estimates`; metrics `a_at_samples`, `b_full_truth`, `c_mean_truth`.
     pub scores: Vec<(String, String, Spread)>,
 }
 
@@ -124,6 +124,10 @@ fn fields(r: &CaseResult) -> Vec<(&'static str, &Metrics)> {
     ];
     if let Some(m) = &r.plane_mean_of_truth {
         f.push(("plane_mean_of_truth", m));
+        // After the plane mean only: a cell keeps the fields every seed has, in this order.
+        if let Some(m) = &r.mean_fit_of_estimates {
+            f.push(("mean_fit_of_estimates", m));
+        }
     }
     f
 }

@@ -133,6 +133,9 @@ struct TrainArgs {
     /// Degree of a Legendre-polynomial mean branch M(z) in height, replacing the MLP branch (0: the MLP of --mean-width).
     #[arg(long, default_value_t = 3)]
     mean_degree: usize,
+    /// The paper's mean-wind model (power law with linear veer) as M(z), replacing --mean-degree's branch; the truth's own family (pinn/README.md).
+    #[arg(long)]
+    power_law_mean: bool,
     /// Weight of the turbulent part's mean square, the prior that returns the field to M(z) away from the tracks (0: off; needs a mean branch).
     #[arg(long, default_value_t = 10.0)]
     lambda_turbulence: f64,
@@ -284,7 +287,8 @@ impl TrainArgs {
             .with_t_modes(self.t_modes)
             .with_use_time(!self.steady)
             .with_mean_width(self.mean_width)
-            .with_mean_degree(self.mean_degree);
+            .with_mean_degree(self.mean_degree)
+            .with_power_law_mean(self.power_law_mean);
         let loss = LossConfig::new()
             .with_lambda_div(self.lambda_div)
             .with_lambda_smooth(self.lambda_smooth)
