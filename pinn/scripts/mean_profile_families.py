@@ -6,7 +6,7 @@ export of the paper's box, scored over its first 400 s as metric (c) is.
 
 Per file and horizontal component:
 - `gust`: the mean truth against its own time average per height: what no steady profile can
-  remove (the paper's slow gust, U_ref (1 + dU sin(2 pi t / T)), is the mean's only time
+  remove (the paper's slow gust, dU sin(2 pi t / T) added to the speed, is the mean's only time
   dependence);
 - for two samples of the wind, `plane` (the full wind averaged over the horizontal grid, then
   over time: a perfect horizontal sample) and `cross5` (the per-height average of what five

@@ -60,6 +60,11 @@ fn forward_tangents_match_finite_differences() {
             let wind: Vec<[f64; 3]> = height.iter().map(|h| truth.at(*h)).collect();
             let weight = vec![[1.0; 3]; height.len()];
             model = model.start_mean_at_power_law([s.mean[2], s.std[2]], &height, &wind, &weight);
+            // Exact samples: the start is the profile itself.
+            let p = model.power_law_profile().expect("a power-law branch");
+            assert!((p.alpha - truth.alpha).abs() < 1e-4, "{p:?}");
+            assert!((p.veer_per_km - truth.veer_per_km).abs() < 1e-4, "{p:?}");
+            assert!((p.u_d - truth.u_d).abs() < 1e-6, "{p:?}");
         }
         let pts = [
             [10.0, -30.0, 120.0, 40.0],
