@@ -11,7 +11,7 @@
 use crate::data::{Observation, Scaling};
 use crate::model::{PinnConfig, legendre_values, weighted_least_squares};
 use crate::power_law::PowerLawProfile;
-use crate::training::sigma_weights;
+use crate::training::observation_weights;
 use sim_host::atmosphere::WindNed;
 use sim_host::frame::horizontal_speed;
 
@@ -108,12 +108,7 @@ impl MeanFit {
     /// The fit of `model`'s mean branch through `obs` (weighted as the data misfit is), or None
     /// for an MLP branch, no branch, or too few heights.
     pub fn of(obs: &[Observation], model: &PinnConfig, scaling: &Scaling) -> Option<Self> {
-        let picked: Vec<&Observation> = obs.iter().collect();
-        let w = sigma_weights(&picked);
-        let weight: Vec<[f64; 3]> = w
-            .chunks_exact(3)
-            .map(|w| [w[0], w[1], w[2]].map(f64::from))
-            .collect();
+        let weight = observation_weights(obs);
         let wind: Vec<[f64; 3]> = obs.iter().map(|o| o.wind.to_array()).collect();
         let height: Vec<f64> = obs.iter().map(|o| o.height).collect();
         if model.power_law_mean {

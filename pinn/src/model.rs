@@ -279,27 +279,22 @@ impl WindPinn {
         self
     }
 
-    /// A power-law mean branch set to the weighted least-squares power law through the
-    /// observations (`PowerLawProfile::fit`), at `height` (m) with `wind` (m/s) and
-    /// per-component `weight`; `height_scaling` is the input's (mean, std) of height, m.
-    /// Unchanged for any other branch, or when the fit has too little to go on (then the
-    /// calm placeholder stays and Adam starts there).
+    /// A power-law mean branch set to `fit`, the weighted least-squares power law through the
+    /// observations (`PowerLawProfile::fit`); `height_scaling` is the input's (mean, std) of
+    /// height, m. Unchanged for any other branch; with no fit (too little to go on) the calm
+    /// placeholder stays and Adam starts there.
     pub fn start_mean_at_power_law(
         mut self,
         height_scaling: [f64; 2],
-        height: &[f64],
-        wind: &[[f64; 3]],
-        weight: &[[f64; 3]],
+        fit: Option<&PowerLawProfile>,
     ) -> Self {
         self.height_scaling = height_scaling.map(|v| v as f32);
-        let Some(old) = &self.power_law else {
+        let (Some(old), Some(fit)) = (&self.power_law, fit) else {
             return self;
         };
         let device = old.val().device();
-        if let Some(fit) = PowerLawProfile::fit(height, wind, weight) {
-            let values = fit.to_array();
-            self.power_law = Some(Param::from_tensor(Tensor::from_floats(values, &device)));
-        }
+        let values = fit.to_array();
+        self.power_law = Some(Param::from_tensor(Tensor::from_floats(values, &device)));
         self
     }
 

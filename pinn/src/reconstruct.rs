@@ -9,7 +9,7 @@ use serde::Serialize;
 use sim_host::atmosphere::{Atmosphere, Domain, Regime};
 use sim_host::output::write_atomic;
 
-use crate::baseline::{HeightProfile, MeanFit, ProfileOf};
+use crate::baseline::{HeightProfile, ProfileOf};
 use crate::data::{Observation, ObservationSource, Scaling, Window, read_observations};
 use crate::eval::{
     GridSpec, Metrics, grid_points, metrics, plane_mean_of_truth, predict, profile_at, truth_at,
@@ -158,7 +158,7 @@ pub fn reconstruct_on(
     let pinn = metrics(|p| predict(&trained.model, &scaling, p), obs, &grid);
     let profile_of_estimates = metrics(|p| profile_at(&p_est, p), obs, &grid);
     let profile_of_true_wind = metrics(|p| profile_at(&p_true, p), obs, &grid);
-    let mean_fit = MeanFit::of(obs, &o.train.model, &scaling).map(|fit| {
+    let mean_fit = trained.mean_fit.as_ref().map(|fit| {
         let at = |pts: &[[f64; 4]]| pts.iter().map(|p| fit.at(p[2])).collect::<Vec<_>>();
         metrics(at, obs, &grid)
     });

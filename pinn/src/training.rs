@@ -19,7 +19,7 @@ use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use sim_host::output::AtomicFile;
 
-use crate::baseline::{HeightProfile, ProfileOf};
+use crate::baseline::{HeightProfile, MeanFit, ProfileOf};
 use crate::data::{CollocationSampler, Observation, Scaling, unit};
 use crate::loss::{Batch, LossConfig, LossTerms, loss};
 use crate::model::{PinnConfig, WindPinn, input_tensor};
@@ -78,6 +78,9 @@ pub struct Trained {
     pub model: WindPinn,
     /// Loss terms per step.
     pub history: Vec<LossTerms>,
+    /// The mean branch alone at its least-squares fit through the observations (None for an
+    /// MLP branch, no branch, or too few heights).
+    pub mean_fit: Option<MeanFit>,
 }
 
 /// Trains a network on `obs` over `scaling`'s window. With `loss_csv`, writes the loss curve
@@ -101,23 +104,22 @@ pub fn train(
     device.seed(cfg.seed);
     let (mean, scale) = output_scaling(obs);
     let mut model = cfg.model.init(mean, scale, &device);
-    let mean_fit_weights = || -> Vec<[f64; 3]> {
-        sigma_weights(&obs.iter().collect::<Vec<_>>())
-            .chunks_exact(3)
-            .map(|w| [w[0], w[1], w[2]].map(f64::from))
-            .collect()
-    };
-    let wind: Vec<[f64; 3]> = obs.iter().map(|o| o.wind.to_array()).collect();
+    // The mean branch alone at its least-squares fit: the power law's start, and the
+    // report's reference for what training adds.
+    let mean_fit = MeanFit::of(obs, &cfg.model, scaling);
     if cfg.model.power_law_mean {
-        let height: Vec<f64> = obs.iter().map(|o| o.height).collect();
-        let scaling_z = [scaling.mean[2], scaling.std[2]];
-        model = model.start_mean_at_power_law(scaling_z, &height, &wind, &mean_fit_weights());
+        let fit = match &mean_fit {
+            Some(MeanFit::PowerLaw(p)) => Some(p),
+            _ => None,
+        };
+        model = model.start_mean_at_power_law([scaling.mean[2], scaling.std[2]], fit);
     } else if cfg.model.mean_degree > 0 {
         let z: Vec<f32> = obs
             .iter()
             .map(|o| scaling.input(o.north, o.east, o.height, o.t)[2])
             .collect();
-        model = model.start_mean_at_profile(&z, &wind, &mean_fit_weights());
+        let wind: Vec<[f64; 3]> = obs.iter().map(|o| o.wind.to_array()).collect();
+        model = model.start_mean_at_profile(&z, &wind, &observation_weights(obs));
     }
     let mut optim = AdamConfig::new().init();
     let tangents = scaling.input_tangents();
@@ -188,6 +190,7 @@ pub fn train(
     Ok(Trained {
         model: model.valid(),
         history,
+        mean_fit,
     })
 }
 
@@ -271,8 +274,17 @@ impl BatchSource<'_> {
     }
 }
 
+/// The data misfit's per-component weights of every observation ([`sigma_weights`] over
+/// all of them), for the least-squares fits of the mean branch.
+pub fn observation_weights(obs: &[Observation]) -> Vec<[f64; 3]> {
+    sigma_weights(&obs.iter().collect::<Vec<_>>())
+        .chunks_exact(3)
+        .map(|w| [w[0], w[1], w[2]].map(f64::from))
+        .collect()
+}
+
 /// 1/sigma^2 per component, normalised to mean 1 over the batch; ones where no sigma exists.
-pub fn sigma_weights(picked: &[&Observation]) -> Vec<f32> {
+fn sigma_weights(picked: &[&Observation]) -> Vec<f32> {
     let raw: Vec<[f64; 3]> = picked
         .iter()
         .map(|o| match o.sigma {

@@ -59,7 +59,8 @@ fn forward_tangents_match_finite_differences() {
             let height: Vec<f64> = (0..50).map(|i| 10.0 * i as f64).collect();
             let wind: Vec<[f64; 3]> = height.iter().map(|h| truth.at(*h)).collect();
             let weight = vec![[1.0; 3]; height.len()];
-            model = model.start_mean_at_power_law([s.mean[2], s.std[2]], &height, &wind, &weight);
+            let fit = PowerLawProfile::fit(&height, &wind, &weight);
+            model = model.start_mean_at_power_law([s.mean[2], s.std[2]], fit.as_ref());
             // Exact samples: the start is the profile itself.
             let p = model.power_law_profile().expect("a power-law branch");
             assert!((p.alpha - truth.alpha).abs() < 1e-4, "{p:?}");
