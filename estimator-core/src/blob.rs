@@ -51,6 +51,17 @@ pub struct Blob<'a> {
     header: Header<'a>,
     meta: ModelMeta,
     tensors: LeF32<'a>,
+    id: u32,
+}
+
+/// The identity of a blob's bytes: the CRC-32 of everything before its last four bytes.
+///
+/// For a valid blob this is the CRC it stores, so two valid blobs with different contents get
+/// different identities (the CRC-32 of a whole valid blob is the same constant for every blob,
+/// since its body ends in its own CRC: never use that). Used wherever two parties must agree
+/// they hold the same weights (the HIL link, study labels, reports).
+pub fn identity(bytes: &[u8]) -> u32 {
+    crc32(bytes.get(..bytes.len().saturating_sub(4)).unwrap_or(&[]))
 }
 
 /// Byte offsets of a blob's parts, derived from the header length and the architecture.
@@ -165,6 +176,7 @@ impl<'a> Blob<'a> {
             header,
             meta,
             tensors,
+            id: stored,
         })
     }
 
@@ -176,6 +188,11 @@ impl<'a> Blob<'a> {
     /// What the model means (features, target, label, envelope).
     pub fn meta(&self) -> &ModelMeta {
         &self.meta
+    }
+
+    /// The blob's identity, the CRC-32 it stores ([`identity`] of its bytes).
+    pub fn id(&self) -> u32 {
+        self.id
     }
 
     /// The architecture.

@@ -95,6 +95,22 @@ impl EstimateMsg {
             physics_sigma: estimate.physics_sigma,
         }
     }
+
+    /// The estimate this message carries (the inverse of [`EstimateMsg::new`]); an unknown
+    /// source code reads as held.
+    pub fn estimate(&self) -> Estimate {
+        Estimate {
+            wind: self.wind,
+            status: crate::status::Status::from_bits_truncate(self.status),
+            source: match self.source {
+                0 => Source::Network,
+                1 => Source::Physics,
+                _ => Source::Held,
+            },
+            physics: self.physics,
+            physics_sigma: self.physics_sigma,
+        }
+    }
 }
 
 /// Bytes of the weight blob per [`BlobChunk`] (a chunk message stays within [`MAX_MESSAGE`]).
@@ -135,8 +151,9 @@ pub enum FromDevice {
     BlobLoaded {
         /// Its length, bytes.
         len: u32,
-        /// CRC-32 of what the firmware received, for the host to compare with what it sent.
-        crc: u32,
+        /// Identity of what the firmware received (`blob::identity`, the CRC the blob
+        /// stores), for the host to compare with what it sent.
+        id: u32,
     },
     /// The blob was not taken; the estimator carries on as before.
     BlobRefused(BlobRefusal),

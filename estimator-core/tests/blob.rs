@@ -494,3 +494,22 @@ fn another_feature_list_label_or_target_is_refused_by_name() {
             .contains("thrust_cmd,roll,pitch")
     );
 }
+
+/// Two valid blobs of the same length with different weights have different identities, and
+/// the identity is the CRC the blob stores (the CRC of a whole valid blob is one constant).
+#[test]
+fn different_blobs_have_different_identities() {
+    let arch = Arch::DEFAULT;
+    let a = make_blob(&arch, &norm_stats(), &random_tensors(&arch, 42));
+    let b = make_blob(&arch, &norm_stats(), &random_tensors(&arch, 43));
+    assert_eq!(a.len(), b.len());
+    let (ia, ib) = (
+        estimator_core::blob::identity(&a),
+        estimator_core::blob::identity(&b),
+    );
+    assert_ne!(ia, ib);
+    assert_eq!(Blob::new_checked(&a).unwrap().id(), ia);
+    assert_eq!(Blob::new_checked(&b).unwrap().id(), ib);
+    // The trap the identity avoids: the whole file's CRC is the same for both.
+    assert_eq!(crc32(&a), crc32(&b));
+}

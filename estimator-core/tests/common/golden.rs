@@ -282,7 +282,7 @@ fn link_seeds(dir: &Path, frames: &[[f32; FRAME_VALUES]], blob: &[u8]) -> Vec<(P
         FromDevice::BlobChunkTaken { received: 48 },
         FromDevice::BlobLoaded {
             len: blob.len() as u32,
-            crc: estimator_core::crc::crc32(blob),
+            id: estimator_core::blob::identity(blob),
         },
         FromDevice::BlobRefused(BlobRefusal::OutOfOrder {
             expected: 48,

@@ -15,7 +15,6 @@ use core::ptr::addr_of_mut;
 use cortex_m as _;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, heprintln};
-use estimator_core::crc::crc32;
 use estimator_core::link::{
     self, BlobAssembler, BlobChunk, BlobRefusal, Decoder, EstimateMsg, FromDevice, MAX_FRAME,
     ToDevice,
@@ -122,7 +121,7 @@ fn bind(bytes: &'static [u8], estimator: &mut DefaultEstimator<'static>) -> From
     }
     FromDevice::BlobLoaded {
         len: bytes.len() as u32,
-        crc: crc32(bytes),
+        id: blob.id(),
     }
 }
 

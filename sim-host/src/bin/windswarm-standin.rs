@@ -3,8 +3,9 @@
 //! stdin/stdout, a loopback UDP port or a new pseudo-terminal.
 
 use clap::Parser;
+use sim_host::hil::Onboard;
 use sim_host::hil::standin::{Server, open_pty};
-use sim_host::hil::{Onboard, load_blob};
+use sim_host::weights::WeightsBlob;
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -30,13 +31,20 @@ struct Args {
     /// Stop answering after this many estimates (keeps reading): a stalled peer, for tests.
     #[arg(long)]
     stall_after: Option<u64>,
+    /// Fault injection: load a blob sent over the link with one weight changed (still valid,
+    /// as long), as a device holding other weights would. For tests.
+    #[arg(long)]
+    fault_load_other_blob: bool,
 }
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
-    let blob = args.weights.as_deref().map(load_blob).transpose()?;
-    let onboard = Onboard::new(blob.as_deref())?;
+    let blob = args.weights.as_deref().map(WeightsBlob::read).transpose()?;
+    let onboard = Onboard::new(blob.as_ref().map(WeightsBlob::bytes))?;
     let mut server = Server::new(onboard, args.stall_after);
+    if args.fault_load_other_blob {
+        server = server.load_other_blob();
+    }
     if args.udp {
         let socket = std::net::UdpSocket::bind("127.0.0.1:0")?;
         println!("UDP {}", socket.local_addr()?);

@@ -3,7 +3,7 @@
 //! to its frame by sequence number.
 
 use super::transport::Transport;
-use estimator_core::crc::crc32;
+use estimator_core::blob::identity;
 use estimator_core::link::{
     self, BlobRefusal, Decoder, EstimateMsg, FrameMsg, FromDevice, MAX_FRAME, ToDevice,
 };
@@ -70,17 +70,17 @@ pub enum ReplayError {
     BlobRefused(BlobRefusal),
     /// The peer took a blob other than the one sent (length or CRC-32 differ).
     #[error(
-        "the firmware loaded {got_len} bytes with CRC {got_crc:#010x}, sent {len} bytes with CRC {crc:#010x}"
+        "the firmware loaded {got_len} bytes of blob {got_id:08x}, sent {len} bytes of blob {id:08x}"
     )]
     BlobMismatch {
         /// Bytes sent.
         len: u32,
-        /// CRC-32 of the bytes sent.
-        crc: u32,
+        /// Identity of the blob sent (`estimator_core::blob::identity`).
+        id: u32,
         /// Bytes the peer reports.
         got_len: u32,
-        /// CRC-32 the peer reports.
-        got_crc: u32,
+        /// Identity the peer reports.
+        got_id: u32,
     },
 }
 
@@ -153,16 +153,16 @@ impl StreamReplay {
                     Some(Ok(FromDevice::BlobRefused(r))) => {
                         return Err(ReplayError::BlobRefused(r));
                     }
-                    Some(Ok(FromDevice::BlobLoaded { len, crc })) => {
-                        let (sent_len, sent_crc) = (blob.len() as u32, crc32(blob));
-                        return if (len, crc) == (sent_len, sent_crc) {
+                    Some(Ok(FromDevice::BlobLoaded { len, id })) => {
+                        let (sent_len, sent_id) = (blob.len() as u32, identity(blob));
+                        return if (len, id) == (sent_len, sent_id) {
                             Ok(())
                         } else {
                             Err(ReplayError::BlobMismatch {
                                 len: sent_len,
-                                crc: sent_crc,
+                                id: sent_id,
                                 got_len: len,
-                                got_crc: crc,
+                                got_id: id,
                             })
                         };
                     }

@@ -3,7 +3,7 @@
 //! over the link is taken as the replay firmware takes it.
 
 use super::onboard::Onboard;
-use estimator_core::crc::crc32;
+use estimator_core::blob::identity;
 use estimator_core::link::{
     self, BlobAssembler, BlobChunk, BlobRefusal, Decoder, FromDevice, MAX_FRAME, ToDevice,
 };
@@ -17,6 +17,7 @@ pub struct Server<'a> {
     stall_after: Option<u64>,
     dropped: u64,
     blob: LinkBlob,
+    load_other_blob: bool,
 }
 
 /// A weight blob sent over the link: none yet, arriving, or received (one per run).
@@ -38,7 +39,16 @@ impl<'a> Server<'a> {
             stall_after,
             dropped: 0,
             blob: LinkBlob::None,
+            load_other_blob: false,
         }
+    }
+
+    /// Fault injection: a blob received over the link is changed in one weight (its CRC
+    /// rewritten, so it stays valid and as long) before it is loaded, as a device holding other
+    /// weights than the host sent would. For tests of the host's identity check.
+    pub fn load_other_blob(mut self) -> Self {
+        self.load_other_blob = true;
+        self
     }
 
     /// Frames dropped as corrupted so far.
@@ -105,13 +115,16 @@ impl<'a> Server<'a> {
                 else {
                     return None;
                 };
-                let bytes = done.into_blob()?;
+                let mut bytes = done.into_blob()?;
+                if self.load_other_blob {
+                    bytes = other_valid_blob(bytes);
+                }
                 match Onboard::new(Some(bytes)) {
                     Ok(onboard) => {
                         self.onboard = onboard;
                         Some(FromDevice::BlobLoaded {
                             len: bytes.len() as u32,
-                            crc: crc32(bytes),
+                            id: identity(bytes),
                         })
                     }
                     Err(e) => {
@@ -178,4 +191,17 @@ pub fn open_pty() -> std::io::Result<(std::fs::File, std::fs::File, std::path::P
     let path = std::path::PathBuf::from(name.to_string_lossy().into_owned());
     let slave = super::transport::open_serial_raw(&path)?;
     Ok((std::fs::File::from(master), slave, path))
+}
+
+/// `bytes` with the lowest bit of its last weight flipped and its CRC rewritten: another valid
+/// blob of the same length (the fault [`Server::load_other_blob`] injects).
+fn other_valid_blob(bytes: &[u8]) -> &'static [u8] {
+    let mut other = bytes.to_vec();
+    let n = other.len();
+    if n >= 8 {
+        other[n - 8] ^= 1;
+        let crc = estimator_core::crc::crc32(&other[..n - 4]);
+        other[n - 4..].copy_from_slice(&crc.to_le_bytes());
+    }
+    Box::leak(other.into_boxed_slice())
 }
