@@ -8,6 +8,7 @@ use estimator_core::{
 use serde::Serialize;
 
 use crate::atmosphere::WindNed;
+use crate::eval::align::estimate_for_sample;
 use crate::eval::labels::{LABEL_MEDIAN_WIDTH, centred_median};
 use crate::eval::metrics::{ComponentErrors, ErrorAccumulator};
 use crate::flight::config::FlightConfig;
@@ -56,7 +57,9 @@ impl<E: FrameEstimator + ?Sized> FrameEstimator for Box<E> {
     }
 }
 
-/// One replayed sample: the estimate beside the truth it is scored against.
+/// One replayed sample j: the estimate for it beside the truth it is scored against, aligned
+/// by [`crate::eval::align`] (the estimate made after frame j - 1, the drag inversion of
+/// frame j).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ReplayedSample {
     /// Time since mission start, s.
@@ -65,7 +68,7 @@ pub struct ReplayedSample {
     pub uas: u32,
     /// Position (n, e, d), m.
     pub pos: PositionNed,
-    /// What the estimator said.
+    /// The estimate for this sample ([`crate::eval::align::estimate_for_sample`]).
     pub estimate: Estimate,
     /// True wind at the vehicle.
     pub truth: WindNed<f64>,
@@ -106,20 +109,24 @@ pub fn replay<E: FrameEstimator>(
             centred_median(&v, LABEL_MEDIAN_WIDTH)
         });
         let mut est = new_estimator();
+        let mut before: Option<Estimate> = None;
         let mut t_prev = f64::NAN;
         for (i, row) in rows.iter().enumerate() {
             if t_prev.is_finite() && is_gap(t_prev, row.t, sample_period) {
                 est.reset();
+                before = None;
             }
             t_prev = row.t;
+            let now = est.push(&row.features(), row.euler.yaw as f32);
             out.push(ReplayedSample {
                 t: row.t,
                 uas,
                 pos: row.pos,
-                estimate: est.push(&row.features(), row.euler.yaw as f32),
+                estimate: estimate_for_sample(before.as_ref(), &now),
                 truth: row.wind,
                 truth_filtered: WindNed::new(filtered[0][i], filtered[1][i], filtered[2][i]),
             });
+            before = Some(now);
         }
     }
     out
@@ -139,10 +146,18 @@ pub struct ReplayScore {
     pub physics_vs_filtered_truth: ComponentErrors,
     /// Scored samples whose wind came from the network.
     pub from_network: usize,
-    /// Scored samples whose wind came from the physics estimator.
-    pub from_physics: usize,
-    /// Samples left out: warming up or held.
-    pub not_scored: usize,
+    /// Scored samples the drag inversion answered because the window left the model's
+    /// training envelope ([`Status::OUTSIDE_TRAINING_ENVELOPE`]).
+    pub outside_envelope: usize,
+    /// Scored samples the drag inversion answered for any other reason (no network
+    /// configured, a non-finite input or output, an input out of range).
+    pub from_physics_other: usize,
+    /// Samples on which nothing could be computed ([`Status::HELD`]: the last wind repeated):
+    /// reported here, never scored as estimates.
+    pub held: usize,
+    /// Samples before a full window since the start or a gap ([`Status::WARMING_UP`]): not
+    /// scored.
+    pub warming_up: usize,
 }
 
 /// Scores `samples` (those for which `keep` is true).
@@ -152,8 +167,13 @@ pub fn score(samples: &[ReplayedSample], keep: impl Fn(&ReplayedSample) -> bool)
         (ErrorAccumulator::default(), ErrorAccumulator::default());
     let mut s = ReplayScore::default();
     for r in samples.iter().filter(|r| keep(r)) {
-        if !r.is_scored() {
-            s.not_scored += 1;
+        let status = r.estimate.status;
+        if status.contains(Status::HELD) || r.estimate.source == Source::Held {
+            s.held += 1;
+            continue;
+        }
+        if status.contains(Status::WARMING_UP) {
+            s.warming_up += 1;
             continue;
         }
         let e = WindNed::from_array(r.estimate.wind.to_array().map(f64::from));
@@ -165,8 +185,8 @@ pub fn score(samples: &[ReplayedSample], keep: impl Fn(&ReplayedSample) -> bool)
         phys_filtered.add(p, r.truth_filtered);
         match r.estimate.source {
             Source::Network => s.from_network += 1,
-            Source::Physics => s.from_physics += 1,
-            Source::Held => s.not_scored += 1,
+            _ if status.contains(Status::OUTSIDE_TRAINING_ENVELOPE) => s.outside_envelope += 1,
+            _ => s.from_physics_other += 1,
         }
     }
     s.vs_raw_truth = raw.finish();

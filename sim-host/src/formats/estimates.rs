@@ -1,8 +1,9 @@
 //! `estimates.csv`, the replay output of DESIGN.md: one row per input row,
 //! `t,uas,est_n,est_e,est_d,status,phys_n,phys_e,phys_d,sigma_n,sigma_e,sigma_d`.
 //!
-//! `est` is what the estimator reported (m/s, NED), `status` its [`Status`] bits, `phys` the
-//! drag-inversion (physics) estimate of the same frame and `sigma` the 1-sigma uncertainty of
+//! Row j is about sample j ([`crate::eval::align`]): `est` is the estimate for it (m/s, NED;
+//! the core's answer after the frame before), `status` that estimate's [`Status`] bits, `phys`
+//! the drag-inversion (physics) estimate of frame j and `sigma` the 1-sigma uncertainty of
 //! `phys` per component from the linearised inversion (m/s); NaN where not known. The truth
 //! and the labels an estimate is scored against are not repeated here: they are in the flight
 //! log the replay read ([`crate::eval::replay`] recomputes them), so a file of real-flight
@@ -10,7 +11,6 @@
 
 use crate::formats::csv::{CsvError, CsvRow, RowWriter, parse_records, read_text};
 use crate::output::AtomicFile;
-use estimator_core::link::EstimateMsg;
 use estimator_core::{Estimate, Status, WindNed};
 use std::path::Path;
 
@@ -48,18 +48,6 @@ impl EstimateRow {
             status: estimate.status,
             phys: estimate.physics,
             sigma: estimate.physics_sigma,
-        }
-    }
-
-    /// The row for an estimate that came back over the framed link (the HIL routes).
-    pub fn from_message(t: f64, uas: u32, msg: &EstimateMsg) -> Self {
-        Self {
-            t,
-            uas,
-            est: msg.wind,
-            status: Status::from_bits_truncate(msg.status),
-            phys: msg.physics,
-            sigma: msg.physics_sigma,
         }
     }
 

@@ -1,8 +1,10 @@
 //! From flight-log rows to the frames sent, and from the estimates back to `estimates.csv`.
 
+use crate::eval::align::estimate_for_sample;
 use crate::eval::replay::is_gap;
 use crate::formats::estimates::{self, EstimateRow};
 use crate::formats::flight_log::FlightLog;
+use estimator_core::Estimate;
 use estimator_core::link::{EstimateMsg, FrameMsg};
 use std::path::Path;
 
@@ -43,7 +45,9 @@ pub fn frames_of_log(log: &FlightLog, sample_period: f64) -> ReplayFrames {
 }
 
 /// Writes `estimates.csv` (the [`crate::formats::estimates`] schema) atomically: row `i` of
-/// the log gets the estimate of the frame sent for it.
+/// the log gets the estimate for its sample, aligned as every replay output is
+/// ([`crate::eval::align`]: the answer to the vehicle's frame before, the drag inversion of
+/// its own frame).
 pub fn write_estimates(
     path: &Path,
     frames: &ReplayFrames,
@@ -55,16 +59,24 @@ pub fn write_estimates(
         estimates.len(),
         frames.frames.len()
     );
-    let mut by_row: Vec<Option<&EstimateMsg>> = vec![None; frames.keys.len()];
-    for (e, &row) in estimates.iter().zip(&frames.row_of) {
-        by_row[row] = Some(e);
+    let mut by_row: Vec<Option<Estimate>> = vec![None; frames.keys.len()];
+    let mut before: Option<Estimate> = None;
+    for ((msg, frame), &row) in estimates.iter().zip(&frames.frames).zip(&frames.row_of) {
+        // Frames go one vehicle after another; each vehicle's first frame and every frame
+        // after a gap carry `reset`, so `before` never crosses vehicles or gaps.
+        if frame.reset {
+            before = None;
+        }
+        let now = msg.estimate();
+        by_row[row] = Some(estimate_for_sample(before.as_ref(), &now));
+        before = Some(now);
     }
     let rows = frames
         .keys
         .iter()
         .zip(by_row)
         .map(|(&(t, uas), e)| {
-            e.map(|e| EstimateRow::from_message(t, uas, e))
+            e.map(|e| EstimateRow::from_estimate(t, uas, &e))
                 .ok_or_else(|| anyhow::anyhow!("no estimate for log row t = {t}, uas {uas}"))
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
