@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
-use estimator_core::{Blob, HostEstimator, LeF32, WindEstimator};
+use estimator_core::{HostEstimator, LeF32, WindEstimator};
 use pinn::reconstruct::ReconstructReport;
 use serde::Serialize;
 use sim_host::atmosphere::{Atmosphere, WindConfig, describe};
@@ -29,7 +29,8 @@ use sim_host::output::write_atomic;
 use crate::figures;
 use crate::reconstruction::{PinnStageOptions, ReconTarget, reconstruct_estimates};
 use crate::summary::print_summary;
-use sim_host::weights::WeightsChoice;
+use sim_host::protocol::SeedSets;
+use sim_host::weights::{WeightsBlob, WeightsChoice};
 
 /// What to run. Defaults are the README's main job.
 #[derive(Clone, Debug)]
@@ -92,6 +93,8 @@ pub struct ReconstructionSummary {
 pub struct PipelineReport {
     /// The atmosphere's parameters.
     pub wind: WindConfig,
+    /// Where the run's seed stands in `seeds.toml` (a tuning seed's scores are no test result).
+    pub seed_standing: Option<String>,
     /// Formation name.
     pub formation: String,
     /// Vehicles flown.
@@ -100,8 +103,9 @@ pub struct PipelineReport {
     pub noise: String,
     /// Which estimator produced the winds.
     pub estimator: String,
-    /// The weight blob used, if any.
-    pub weights: Option<PathBuf>,
+    /// The weight blob used, if any: its name (a path as given, or the shipped blob's
+    /// repository path) and identity.
+    pub weights: Option<String>,
     /// Local estimates scored over every fresh sample of every vehicle (the estimator's answer
     /// and the drag inversion of the same frames, against the raw truth and the labels).
     pub score: ReplayScore,
@@ -118,25 +122,14 @@ pub struct PipelineReport {
 
 /// The estimator chosen for the run, checked before anything is flown.
 struct Estimator {
-    path: Option<PathBuf>,
-    bytes: Option<Vec<u8>>,
+    blob: Option<WeightsBlob>,
 }
 
 impl Estimator {
     fn load(choice: &WeightsChoice, flight: &FlightOptions) -> anyhow::Result<Self> {
         let noise = flight.plan.plan()?.config.noise_mode;
-        let Some(path) = choice.resolve(noise)? else {
-            return Ok(Self {
-                path: None,
-                bytes: None,
-            });
-        };
-        let bytes = std::fs::read(&path)
-            .with_context(|| format!("cannot read weights {}", path.display()))?;
-        Blob::new_checked(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         Ok(Self {
-            path: Some(path),
-            bytes: Some(bytes),
+            blob: choice.resolve(noise)?,
         })
     }
 
@@ -147,24 +140,23 @@ impl Estimator {
         params: &estimator_core::EstimatorParams,
         period: f64,
     ) -> anyhow::Result<(Vec<ReplayedSample>, String)> {
-        let (Some(bytes), Some(path)) = (&self.bytes, &self.path) else {
+        let Some(weights) = &self.blob else {
             let samples = replay(log, period, || {
                 WindEstimator::<1, 1, LeF32<'static>>::physics_only(params)
             });
             return Ok((samples, "drag inversion (physics, no network)".into()));
         };
-        let blob =
-            Blob::new_checked(bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let blob = weights.blob();
         let arch = blob.header().arch;
         // Any refusal (a bad parameter) is an error naming the blob, never a physics fallback.
         let proto = Box::new(
             HostEstimator::new(blob.model(), params)
-                .map_err(|e| anyhow::anyhow!("{}: cannot run this model: {e}", path.display()))?,
+                .map_err(|e| anyhow::anyhow!("{}: cannot run this model: {e}", weights.name()))?,
         );
         let samples = replay(log, period, || proto.clone());
         let name = format!(
             "Bi-LSTM {} (h = {}, {} layers) with drag-inversion fallback",
-            path.display(),
+            weights.label(),
             arch.hidden,
             arch.layers
         );
@@ -295,7 +287,7 @@ pub fn run(cfg: &PipelineConfig) -> anyhow::Result<PipelineReport> {
 
     // 5. Figures.
     let started = Instant::now();
-    let network = estimator.path.is_some();
+    let network = estimator.blob.is_some();
     let figure_files = figures::draw_all(&cfg.out_dir, &atmo, &recon, &samples, network)?;
     stages.figures_s = stage_done(
         started,
@@ -320,13 +312,17 @@ pub fn run(cfg: &PipelineConfig) -> anyhow::Result<PipelineReport> {
     files.extend(figure_files);
     files.push("metrics.json".into());
     stages.total_s = job.elapsed().as_secs_f64();
+    let seed_standing = wind
+        .seed
+        .map(|s| SeedSets::shipped().standing(s).to_string());
     let report = PipelineReport {
         wind,
+        seed_standing,
         formation: plan.formation.name.clone(),
         vehicles: summary.vehicles,
         noise: plan.config.noise_mode.to_string(),
         estimator: estimator_name,
-        weights: estimator.path.clone(),
+        weights: estimator.blob.as_ref().map(WeightsBlob::label),
         score,
         paper_bilstm: wind_regime_reference(&atmo),
         reconstruction: ReconstructionSummary {

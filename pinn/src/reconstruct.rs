@@ -18,6 +18,7 @@ use crate::io::{ReconGrid, truth_atmosphere, write_recon_netcdf};
 use crate::loss::LossTerms;
 use crate::model::WindPinn;
 use crate::training::{TrainConfig, train};
+use sim_host::weights::WeightsBlob;
 
 /// What to reconstruct and how.
 pub struct ReconstructOptions {
@@ -26,7 +27,7 @@ pub struct ReconstructOptions {
     /// Output NetCDF; the run's JSON and loss curve go beside it.
     pub out: PathBuf,
     /// Estimator blob for `--observations core` (physics estimator alone without).
-    pub weights: Option<PathBuf>,
+    pub weights: Option<WeightsBlob>,
     /// Truth file whose configuration rebuilds the atmosphere (else `regime` and `seed`).
     pub truth: Option<PathBuf>,
     /// Regime of the truth when no truth file is given.
@@ -53,8 +54,8 @@ pub struct ReconstructReport {
     /// Observation source.
     pub observations: String,
     /// The estimator blob behind `core` observations (none: the drag inversion alone, or
-    /// `truth` observations).
-    pub weights: Option<PathBuf>,
+    /// `truth` observations): its name and identity ([`WeightsBlob::label`]).
+    pub weights: Option<String>,
     /// Observations trained on.
     pub n_observations: usize,
     /// Which truth the scores use.
@@ -104,7 +105,7 @@ pub struct Reconstruction {
 /// Runs one reconstruction over the whole truth domain.
 pub fn reconstruct(o: &ReconstructOptions) -> anyhow::Result<ReconstructReport> {
     let started = Instant::now();
-    let obs = read_observations(&o.flight_log, o.observations, o.weights.as_deref())?;
+    let obs = read_observations(&o.flight_log, o.observations, o.weights.as_ref())?;
     let atmo = truth_atmosphere(o.truth.as_deref(), o.regime, o.seed)?;
     let truth = truth_label(o);
     Ok(reconstruct_on(o, &obs, &atmo, atmo.domain(), &truth, started)?.report)
@@ -191,7 +192,7 @@ pub fn reconstruct_on(
     let report = ReconstructReport {
         observations: o.observations.to_string(),
         weights: match o.observations {
-            ObservationSource::Core => o.weights.clone(),
+            ObservationSource::Core => o.weights.as_ref().map(WeightsBlob::label),
             ObservationSource::Truth => None,
         },
         n_observations: obs.len(),

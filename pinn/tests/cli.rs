@@ -9,7 +9,7 @@ use pinn::study::case::{BoxKind, CaseFlight, MissionKind, fly};
 use sim_host::atmosphere::{Atmosphere, Regime};
 use sim_host::flight::mission::FormationPreset;
 use sim_host::flight::sensors::NoiseMode;
-use sim_host::weights::shipped_weights;
+use sim_host::weights::WeightsBlob;
 
 const PINN: &str = env!("CARGO_BIN_EXE_pinn");
 
@@ -68,8 +68,8 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
 
     let o = reconstruct(&log, &out, &["--noise", "typical"]);
     assert!(o.status.success(), "{}", text(&o));
-    let typical = shipped_weights(NoiseMode::Typical);
-    assert_eq!(report()["weights"], typical.display().to_string());
+    let typical = WeightsBlob::shipped(NoiseMode::Typical);
+    assert_eq!(report()["weights"], typical.label());
     assert!(std::fs::read(&out).unwrap().starts_with(b"CDF"));
 
     let o = reconstruct(&log, &out, &["--weights", "physics"]);

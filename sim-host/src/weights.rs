@@ -2,15 +2,18 @@
 //! noise, a file the user names, or none (the drag inversion alone). Every command that takes
 //! `--weights` resolves it here, so the shipped defaults live in one place.
 
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
+
+use estimator_core::Blob;
 
 use crate::flight::sensors::NoiseMode;
 
 /// The `--weights` choice.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub enum WeightsChoice {
-    /// The shipped blob for the flight's noise mode ([`shipped_weights`]); missing is an error.
+    /// The shipped blob for the flight's noise mode ([`WeightsBlob::shipped`], built in).
     #[default]
     ForNoiseMode,
     /// No network: the drag inversion (physics) alone (`--weights physics`).
@@ -30,19 +33,24 @@ impl FromStr for WeightsChoice {
     }
 }
 
-/// Why no blob could be chosen.
+/// Why no blob could be had.
 #[derive(Debug, thiserror::Error, PartialEq, Eq)]
 pub enum WeightsError {
-    /// The shipped blob of the noise mode is not on disk.
-    #[error(
-        "{path}: no shipped weights for noise mode {noise} (expected a blob written by \
-         `trainer export`); pass --weights PATH, or --weights physics for the drag inversion alone"
-    )]
-    MissingShipped {
-        /// The path looked for.
+    /// A blob file could not be read.
+    #[error("cannot read weights {path}: {message}")]
+    Unreadable {
+        /// The path as given.
         path: String,
-        /// The noise mode it serves.
-        noise: NoiseMode,
+        /// What the system said.
+        message: String,
+    },
+    /// A blob file is not a valid blob.
+    #[error("weights {path}: {error}")]
+    Invalid {
+        /// The path as given.
+        path: String,
+        /// Why the core refused it.
+        error: estimator_core::BlobError,
     },
     /// A log-reading command was asked for the shipped blob without being told the log's noise.
     #[error(
@@ -54,40 +62,88 @@ pub enum WeightsError {
     NoiseUnstated,
 }
 
-/// The workspace's `weights/` folder (found from the source tree at build time, so it resolves
-/// from any working directory of a clone).
-pub fn weights_dir() -> PathBuf {
-    let here = Path::new(env!("CARGO_MANIFEST_DIR"));
-    here.parent().unwrap_or(here).join("weights")
+/// `weights/default.bin` and `weights/typical.bin`, built into every binary (47 kB each), so a
+/// binary copied out of its clone, or installed by `cargo install`, still has them.
+const SHIPPED_DEFAULT: &[u8] = include_bytes!("../../weights/default.bin");
+const SHIPPED_TYPICAL: &[u8] = include_bytes!("../../weights/typical.bin");
+
+/// A checked weight blob's bytes and the name it is reported by: the shipped blob's path in the
+/// repository, or a file's path as the user gave it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct WeightsBlob {
+    name: String,
+    bytes: Cow<'static, [u8]>,
 }
 
-/// The blob shipped for `noise`: `default.bin` for exact states, `typical.bin` for the
-/// typical sensor noise (what a real flight carries).
-pub fn shipped_weights(noise: NoiseMode) -> PathBuf {
-    weights_dir().join(match noise {
-        NoiseMode::None => "default.bin",
-        NoiseMode::Typical => "typical.bin",
-    })
+impl WeightsBlob {
+    /// The blob shipped for `noise` (built in): `weights/default.bin` for exact states,
+    /// `weights/typical.bin` for the typical sensor noise (what a real flight carries).
+    pub fn shipped(noise: NoiseMode) -> Self {
+        let (name, bytes) = match noise {
+            NoiseMode::None => ("weights/default.bin", SHIPPED_DEFAULT),
+            NoiseMode::Typical => ("weights/typical.bin", SHIPPED_TYPICAL),
+        };
+        Self {
+            name: name.into(),
+            bytes: Cow::Borrowed(bytes),
+        }
+    }
+
+    /// Reads and checks the blob at `path`; errors name the path as given.
+    pub fn read(path: &Path) -> Result<Self, WeightsError> {
+        let shown = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|e| WeightsError::Unreadable {
+            path: shown.clone(),
+            message: e.to_string(),
+        })?;
+        Blob::new_checked(&bytes).map_err(|error| WeightsError::Invalid {
+            path: shown.clone(),
+            error,
+        })?;
+        Ok(Self {
+            name: shown,
+            bytes: Cow::Owned(bytes),
+        })
+    }
+
+    /// The checked blob.
+    pub fn blob(&self) -> Blob<'_> {
+        // Checked when made; the bytes never change.
+        match Blob::new_checked(&self.bytes) {
+            Ok(b) => b,
+            Err(e) => unreachable!("{}: checked when read: {e}", self.name),
+        }
+    }
+
+    /// The raw bytes (what the link sends to a device).
+    pub fn bytes(&self) -> &[u8] {
+        &self.bytes
+    }
+
+    /// The name it is reported by (a path as given, or the shipped blob's repository path).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Its identity ([`estimator_core::blob::identity`]).
+    pub fn id(&self) -> u32 {
+        estimator_core::blob::identity(&self.bytes)
+    }
+
+    /// `name (blob 0123abcd)`: what reports print, so that a report says which weights it
+    /// scored.
+    pub fn label(&self) -> String {
+        format!("{} (blob {:08x})", self.name, self.id())
+    }
 }
 
 impl WeightsChoice {
-    /// The blob to load for a flight with `noise`, or `None` for the drag inversion alone. A
-    /// missing shipped blob is an error naming its path: never a silent physics-only run.
-    pub fn resolve(&self, noise: NoiseMode) -> Result<Option<PathBuf>, WeightsError> {
+    /// The blob for a flight with `noise`, or `None` for the drag inversion alone.
+    pub fn resolve(&self, noise: NoiseMode) -> Result<Option<WeightsBlob>, WeightsError> {
         match self {
             Self::Physics => Ok(None),
-            Self::File(p) => Ok(Some(p.clone())),
-            Self::ForNoiseMode => {
-                let path = shipped_weights(noise);
-                if path.is_file() {
-                    Ok(Some(path))
-                } else {
-                    Err(WeightsError::MissingShipped {
-                        path: path.display().to_string(),
-                        noise,
-                    })
-                }
-            }
+            Self::File(p) => WeightsBlob::read(p).map(Some),
+            Self::ForNoiseMode => Ok(Some(WeightsBlob::shipped(noise))),
         }
     }
 }
@@ -110,7 +166,7 @@ pub struct LogWeightsArgs {
 
 impl LogWeightsArgs {
     /// The blob to load, or `None` for the drag inversion alone.
-    pub fn resolve(&self) -> Result<Option<PathBuf>, WeightsError> {
+    pub fn resolve(&self) -> Result<Option<WeightsBlob>, WeightsError> {
         let choice = self.weights.clone().unwrap_or_default();
         match (&choice, self.noise) {
             (WeightsChoice::ForNoiseMode, None) => Err(WeightsError::NoiseUnstated),
@@ -132,22 +188,54 @@ mod tests {
         );
         assert!("".parse::<WeightsChoice>().is_err());
         assert_eq!(WeightsChoice::Physics.resolve(NoiseMode::None), Ok(None));
-        let none = shipped_weights(NoiseMode::None);
-        let typical = shipped_weights(NoiseMode::Typical);
-        assert!(none.ends_with("weights/default.bin") && none.is_absolute());
-        assert!(typical.ends_with("weights/typical.bin"));
-        assert!(
-            !none.starts_with(env!("CARGO_MANIFEST_DIR")),
-            "the workspace's weights/, not sim-host's: {}",
-            none.display()
+        let none = WeightsChoice::ForNoiseMode
+            .resolve(NoiseMode::None)
+            .unwrap()
+            .unwrap();
+        let typical = WeightsChoice::ForNoiseMode
+            .resolve(NoiseMode::Typical)
+            .unwrap()
+            .unwrap();
+        assert_eq!(none.name(), "weights/default.bin");
+        assert_eq!(typical.name(), "weights/typical.bin");
+        // The built-in bytes are the repository's files.
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../weights");
+        assert_eq!(
+            none.bytes(),
+            std::fs::read(dir.join("default.bin")).unwrap()
         );
-        // Present or not, the answer names the blob of the mode: the path, or an error with it.
-        for (mode, path) in [(NoiseMode::None, none), (NoiseMode::Typical, typical)] {
-            match WeightsChoice::ForNoiseMode.resolve(mode) {
-                Ok(p) => assert_eq!(p, Some(path)),
-                Err(e) => assert!(e.to_string().contains(&path.display().to_string()), "{e}"),
-            }
-        }
+        assert_eq!(
+            typical.bytes(),
+            std::fs::read(dir.join("typical.bin")).unwrap()
+        );
+        assert_ne!(none.id(), typical.id());
+        assert!(
+            none.label().starts_with("weights/default.bin (blob "),
+            "{}",
+            none.label()
+        );
+    }
+
+    #[test]
+    fn a_file_is_read_checked_and_named_as_given() {
+        let dir = tempfile::tempdir().unwrap();
+        let missing = dir.path().join("none.bin");
+        let e = WeightsChoice::File(missing.clone())
+            .resolve(NoiseMode::None)
+            .unwrap_err();
+        assert!(
+            e.to_string().contains(&missing.display().to_string()),
+            "{e}"
+        );
+        let bad = dir.path().join("bad.bin");
+        std::fs::write(&bad, b"not a blob").unwrap();
+        let e = WeightsBlob::read(&bad).unwrap_err();
+        assert!(matches!(e, WeightsError::Invalid { .. }), "{e}");
+        let good = dir.path().join("good.bin");
+        std::fs::write(&good, WeightsBlob::shipped(NoiseMode::None).bytes()).unwrap();
+        let b = WeightsBlob::read(&good).unwrap();
+        assert_eq!(b.name(), good.display().to_string());
+        assert_eq!(b.id(), WeightsBlob::shipped(NoiseMode::None).id());
     }
 
     #[test]
@@ -164,17 +252,10 @@ mod tests {
             "{msg}"
         );
         assert_eq!(args(Some("physics"), None).resolve(), Ok(None));
-        assert_eq!(
-            args(Some("a.bin"), Some(NoiseMode::Typical)).resolve(),
-            Ok(Some(PathBuf::from("a.bin")))
-        );
-        let typical = shipped_weights(NoiseMode::Typical);
-        match args(None, Some(NoiseMode::Typical)).resolve() {
-            Ok(p) => assert_eq!(p, Some(typical)),
-            Err(e) => assert!(
-                e.to_string().contains(&typical.display().to_string()),
-                "{e}"
-            ),
-        }
+        let got = args(None, Some(NoiseMode::Typical))
+            .resolve()
+            .unwrap()
+            .unwrap();
+        assert_eq!(got, WeightsBlob::shipped(NoiseMode::Typical));
     }
 }

@@ -209,26 +209,18 @@ impl CaseResult {
     }
 }
 
-/// What produced a study's `core` observations: the blob's file name and the CRC-32 of the
-/// whole file (what the HIL link reports for a loaded blob), `physics` for the drag inversion alone, or `truth` for the logged wind.
+/// What produced a study's `core` observations: the blob's name and identity
+/// ([`sim_host::weights::WeightsBlob::label`], what the HIL link reports for a loaded blob),
+/// `physics` for the drag inversion alone, or `truth` for the logged wind.
 pub fn estimator_label(spec: &RunSpec) -> anyhow::Result<String> {
     let o = &spec.reconstruct;
     if o.observations == crate::data::ObservationSource::Truth {
         return Ok("truth".into());
     }
-    let Some(p) = &o.weights else {
+    let Some(w) = &o.weights else {
         return Ok("physics".into());
     };
-    let bytes = std::fs::read(p).with_context(|| format!("cannot read weights {}", p.display()))?;
-    estimator_core::Blob::new_checked(&bytes)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
-    let name = p
-        .file_name()
-        .map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into());
-    Ok(format!(
-        "{name} (crc32 {:08x})",
-        estimator_core::crc::crc32(&bytes)
-    ))
+    Ok(w.label())
 }
 
 /// The result file of a case under `dir`.
@@ -277,7 +269,7 @@ pub fn run_case(dir: &Path, case: &Case, spec: &RunSpec) -> anyhow::Result<CaseR
         t_step: base.t_step,
         progress: base.progress,
     };
-    let obs = read_observations(&log, o.observations, o.weights.as_deref())?;
+    let obs = read_observations(&log, o.observations, o.weights.as_ref())?;
     let r = reconstruct_on(&o, &obs, &atmo, &area, &truth_label(&o), started)?;
     if spec.figures {
         crate::figures::write_figures(&case_dir, &atmo, &r)?;

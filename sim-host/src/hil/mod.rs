@@ -14,7 +14,7 @@ pub mod standin;
 mod transport;
 
 pub use client::{ReplayError, StreamReplay};
-pub use onboard::{Onboard, load_blob};
+pub use onboard::Onboard;
 pub use rows::{ReplayFrames, frames_of_log, write_estimates};
 pub use transport::{PipePeer, SerialPeer, Transport, UdpPeer, open_serial_raw};
 

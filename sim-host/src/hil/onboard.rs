@@ -2,15 +2,6 @@
 
 use estimator_core::link::{EstimateMsg, FrameMsg};
 use estimator_core::{Blob, EstimatorParams, HostEstimator};
-use std::path::Path;
-
-/// Reads a weight blob file, checking it as the firmware does.
-pub fn load_blob(path: &Path) -> anyhow::Result<Vec<u8>> {
-    let bytes = std::fs::read(path)
-        .map_err(|e| anyhow::anyhow!("cannot read weights {}: {e}", path.display()))?;
-    Blob::new_checked(&bytes).map_err(|e| anyhow::anyhow!("weights {}: {e}", path.display()))?;
-    Ok(bytes)
-}
 
 /// One vehicle's onboard estimator: the Bi-LSTM with drag-inversion fallback, or the drag
 /// inversion alone, with the paper's airframe at 10 Hz (a replayed log carries no airframe).
@@ -19,7 +10,7 @@ pub struct Onboard<'a> {
 }
 
 impl<'a> Onboard<'a> {
-    /// The estimator for `blob` (checked bytes from [`load_blob`]), or the drag inversion
+    /// The estimator for `blob` (e.g. [`crate::weights::WeightsBlob::bytes`]), or the drag inversion
     /// alone when `None`.
     pub fn new(blob: Option<&'a [u8]>) -> anyhow::Result<Self> {
         let params = EstimatorParams::DEFAULT;

@@ -14,7 +14,8 @@ use pinn::study::{RunSpec, Shard, StudySpec, run_study};
 use pinn::training::TrainConfig;
 use sim_host::atmosphere::Regime;
 use sim_host::flight::sensors::NoiseMode;
-use sim_host::weights::{LogWeightsArgs, WeightsChoice};
+use sim_host::protocol::SeedSets;
+use sim_host::weights::{LogWeightsArgs, WeightsBlob, WeightsChoice};
 
 #[derive(Parser)]
 #[command(
@@ -44,11 +45,14 @@ struct StudyArgs {
     #[arg(long, default_value = "moderate")]
     regime: Regime,
     /// Seeds per cell.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, conflicts_with = "seed_set")]
     seeds: usize,
     /// The first seed (seed index i is seed first_seed + i).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, conflicts_with = "seed_set")]
     first_seed: u64,
+    /// A set of seeds.toml by name (e.g. reconstruction-report): its first seed and count.
+    #[arg(long)]
+    seed_set: Option<String>,
     /// Output directory: <out>/<case>/result.json per case, summary.csv and summary.json.
     #[arg(long)]
     out: PathBuf,
@@ -217,10 +221,24 @@ fn study(a: StudyArgs) -> anyhow::Result<()> {
         println!("wrote {}/summary.csv and summary.json", a.out.display());
         return Ok(());
     }
+    let sets = SeedSets::shipped();
+    let (first_seed, seeds) = match &a.seed_set {
+        Some(name) => {
+            let set = sets.set(name)?;
+            (set.first, set.count as usize)
+        }
+        None => (a.first_seed, a.seeds),
+    };
+    let listed: Vec<u64> = (0..seeds as u64).map(|i| first_seed + i).collect();
+    eprintln!(
+        "seeds {first_seed} to {}: {}",
+        first_seed + seeds.saturating_sub(1) as u64,
+        sets.describe(&listed)
+    );
     let spec = StudySpec {
         formations: a.formations.clone(),
-        seeds: a.seeds,
-        first_seed: a.first_seed,
+        seeds,
+        first_seed,
         boxes: a.boxes.clone(),
         missions: a.missions.clone(),
     };
@@ -256,7 +274,11 @@ fn study(a: StudyArgs) -> anyhow::Result<()> {
 impl TrainArgs {
     /// Reconstruction options from these training options, with `weights` for `core`
     /// observations; paths, truth, regime and seed are the caller's to fill in.
-    fn options(&self, weights: Option<PathBuf>, quiet: bool) -> anyhow::Result<ReconstructOptions> {
+    fn options(
+        &self,
+        weights: Option<WeightsBlob>,
+        quiet: bool,
+    ) -> anyhow::Result<ReconstructOptions> {
         Ok(ReconstructOptions {
             flight_log: PathBuf::new(),
             out: PathBuf::new(),

@@ -7,7 +7,7 @@ use sim_host::formats::flight_log::FlightLog;
 use sim_host::hil::qemu::{DEFAULT_FIRMWARE, spawn_qemu};
 use sim_host::hil::{
     Onboard, PipePeer, Route, SerialPeer, StreamReplay, Transport, UdpPeer, frames_of_log,
-    load_blob, replay_in_process, write_estimates,
+    replay_in_process, write_estimates,
 };
 use sim_host::weights::LogWeightsArgs;
 use std::path::{Path, PathBuf};
@@ -51,38 +51,33 @@ fn standin(args: &ReplayArgs) -> anyhow::Result<PathBuf> {
     Ok(exe.with_file_name("windswarm-standin"))
 }
 
-fn standin_args(weights: Option<&Path>, mode: &str) -> Vec<String> {
-    let mut a = vec![mode.to_string()];
-    if let Some(w) = weights {
-        a.push("--weights".into());
-        a.push(w.display().to_string());
-    }
-    a
-}
-
 pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
     let weights = args.weights.resolve()?;
     let log = FlightLog::read(&args.log)?;
     let frames = frames_of_log(&log, args.sample_period);
-    let blob = weights.as_deref().map(load_blob).transpose()?;
+    let blob = weights.as_ref().map(|w| w.bytes());
     let stream = StreamReplay {
         timeout: Duration::from_millis(args.timeout_ms),
         ..StreamReplay::default()
     };
     let started = Instant::now();
-    let over = |link: &mut dyn Transport| stream.run(link, &frames.frames);
+    // The stand-ins and the replay firmware take the blob over the link before the first
+    // frame, and report its identity back (checked by `send_blob`).
+    let over = |link: &mut dyn Transport| -> anyhow::Result<_> {
+        if let Some(b) = blob {
+            stream.send_blob(link, b)?;
+        }
+        Ok(stream.run(link, &frames.frames)?)
+    };
     let estimates = match args.via {
         Route::InProcess => {
-            let mut onboard = Onboard::new(blob.as_deref())?;
+            let mut onboard = Onboard::new(blob)?;
             replay_in_process(&mut onboard, &frames.frames)
         }
-        Route::Pipe => over(&mut PipePeer::spawn(
-            &standin(&args)?,
-            &standin_args(weights.as_deref(), "--stdio"),
-        )?)?,
+        Route::Pipe => over(&mut PipePeer::spawn(&standin(&args)?, &["--stdio".into()])?)?,
         Route::Udp => over(&mut UdpPeer::spawn(
             &standin(&args)?,
-            &standin_args(weights.as_deref(), "--udp"),
+            &["--udp".into()],
             stream.timeout,
         )?)?,
         Route::Qemu => {
@@ -90,23 +85,20 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
                 .firmware
                 .as_deref()
                 .unwrap_or(Path::new(DEFAULT_FIRMWARE));
-            let mut peer = spawn_qemu(firmware)?;
-            if let Some(b) = &blob {
-                stream.send_blob(&mut peer, b)?;
-            }
-            over(&mut peer)?
+            over(&mut spawn_qemu(firmware)?)?
         }
         Route::Serial => {
+            // A device on a serial line holds its own weights: only frames go to it.
             let device = args.device.as_deref().unwrap_or(Path::new(""));
-            over(&mut SerialPeer::open(device)?)?
+            stream.run(&mut SerialPeer::open(device)?, &frames.frames)?
         }
     };
     let seconds = started.elapsed().as_secs_f64();
     write_estimates(&args.out, &frames, &estimates)?;
     let estimator = weights
-        .as_deref()
-        .map_or("the drag inversion alone".into(), |p| {
-            format!("weights {}", p.display())
+        .as_ref()
+        .map_or("the drag inversion alone".into(), |w| {
+            format!("weights {}", w.label())
         });
     eprintln!(
         "replay via {} ({estimator}): {} frames in {:.3} s ({:.0} frames/s) -> {}",
