@@ -33,15 +33,23 @@ pub fn print_summary(r: &PipelineReport) {
         r.wind
             .regime
             .map_or_else(|| "from file".to_string(), |g| g.to_string()),
-        r.wind
-            .seed
-            .map_or_else(|| "from file".to_string(), |s| s.to_string()),
+        match (r.wind.seed, &r.seed_standing) {
+            (Some(s), Some(standing)) => format!("{s} ({standing})"),
+            (Some(s), None) => s.to_string(),
+            (None, _) => "from file".to_string(),
+        },
         r.noise
     );
     println!("local wind estimates: {}", r.estimator);
     println!(
-        "  {} samples scored ({} network, {} physics; {} warming up or held)",
-        s.vs_raw_truth.samples, s.from_network, s.from_physics, s.not_scored
+        "  {} samples scored ({} network, {} drag inversion outside the training envelope, {} \
+         drag inversion otherwise); not scored: {} warming up, {} held",
+        s.vs_raw_truth.samples,
+        s.from_network,
+        s.outside_envelope,
+        s.from_physics_other,
+        s.warming_up,
+        s.held
     );
     println!(
         "  {:<40} {:>7} {:>7} {:>7}  | {:>6} {:>6} {:>6}",

@@ -5,6 +5,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use sim_host::atmosphere::Regime;
 use sim_host::dataset::{AtmosphereSource, DatasetSpec, HISTOGRAM, MANIFEST, generate};
 use sim_host::flight::options::PlanOptions;
+use sim_host::protocol::SeedSets;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -14,11 +15,14 @@ pub struct DatasetArgs {
     #[arg(long, value_delimiter = ',', default_value = "low,moderate,high")]
     regimes: Vec<Regime>,
     /// Number of realizations (the paper's training set: 75).
-    #[arg(long, default_value_t = 75)]
+    #[arg(long, default_value_t = 75, conflicts_with = "seed_set")]
     realizations: usize,
-    /// Base seed: realization r uses seed + r (train with 1000, test with 9000).
+    /// Base seed: realization r uses seed + r.
+    #[arg(long, required_unless_present = "seed_set")]
+    seed: Option<u64>,
+    /// A set of seeds.toml by name (e.g. estimator-report): its first seed and count.
     #[arg(long)]
-    seed: u64,
+    seed_set: Option<String>,
     #[command(flatten)]
     plan: PlanOptions,
     /// Output directory (created if missing).
@@ -28,7 +32,20 @@ pub struct DatasetArgs {
 
 pub fn run(args: DatasetArgs) -> anyhow::Result<()> {
     let plan = args.plan.plan()?;
-    let bar = ProgressBar::new(args.realizations as u64);
+    let sets = SeedSets::shipped();
+    let (seed, realizations) = match &args.seed_set {
+        Some(name) => {
+            let set = sets.set(name)?;
+            (set.first, set.count as usize)
+        }
+        None => (args.seed.unwrap_or_default(), args.realizations),
+    };
+    let seeds: Vec<u64> = (0..realizations as u64).map(|r| seed + r).collect();
+    println!(
+        "{realizations} realizations from seed {seed}: {}",
+        sets.describe(&seeds)
+    );
+    let bar = ProgressBar::new(realizations as u64);
     bar.set_style(
         ProgressStyle::with_template(
             "{elapsed_precise} [{bar:40}] {pos}/{len} realizations, eta {eta}",
@@ -39,8 +56,8 @@ pub fn run(args: DatasetArgs) -> anyhow::Result<()> {
     let (vehicles, duration) = (plan.formation.len(), plan.mission.duration_s);
     let spec = DatasetSpec {
         regimes: args.regimes,
-        realizations: args.realizations,
-        seed: args.seed,
+        realizations,
+        seed,
         plan,
         out_dir: args.out.clone(),
     };
