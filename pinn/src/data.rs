@@ -14,6 +14,7 @@ use sim_host::atmosphere::{Domain, WindNed};
 use sim_host::eval::replay::{ReplayedSample, replay};
 use sim_host::formats::flight_log::FlightLog;
 use sim_host::frame::height_of_down;
+use sim_host::weights::WeightsBlob;
 
 /// One wind observation: a place, a time and the wind (NED, m/s) seen there.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -71,7 +72,7 @@ impl std::fmt::Display for ObservationSource {
 pub fn read_observations(
     log_path: &Path,
     source: ObservationSource,
-    weights: Option<&Path>,
+    weights: Option<&WeightsBlob>,
 ) -> anyhow::Result<Vec<Observation>> {
     let log = FlightLog::read(log_path)?;
     let period = log_period(&log)
@@ -93,16 +94,12 @@ pub fn read_observations(
         ObservationSource::Core => {
             let params = EstimatorParams::default();
             let samples = match weights {
-                Some(p) => {
-                    let bytes = std::fs::read(p)
-                        .with_context(|| format!("cannot read weights {}", p.display()))?;
-                    let blob = estimator_core::Blob::new_checked(&bytes)
-                        .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
+                Some(w) => {
                     // Every blob the format accepts fits the host estimator; a refusal (a bad
                     // parameter) is an error, never a silent physics-only run.
                     let proto =
-                        Box::new(HostEstimator::new(blob.model(), &params).map_err(|e| {
-                            anyhow::anyhow!("{}: cannot run this model: {e}", p.display())
+                        Box::new(HostEstimator::new(w.blob().model(), &params).map_err(|e| {
+                            anyhow::anyhow!("{}: cannot run this model: {e}", w.name())
                         })?);
                     replay(&log, period, || proto.clone())
                 }
@@ -117,29 +114,36 @@ pub fn read_observations(
 }
 
 /// The observations of replayed estimates: every fresh estimate (not warming up, not held),
-/// weighted by the drag inversion's sigma where the physics estimator answered.
+/// each placed at its sample ([`sim_host::eval::align`]) and carrying the one noise model of
+/// every core observation (see [`observation_sigma`]). Samples without a finite sigma (a
+/// frame the inversion could not invert) are left out.
 pub fn observations_of(samples: &[ReplayedSample]) -> Vec<Observation> {
     samples
         .iter()
         .filter(|s| s.is_scored())
-        .map(|s| Observation {
-            north: s.pos.x,
-            east: s.pos.y,
-            height: height_of_down(s.pos.z),
-            t: s.t,
-            wind: WindNed::from_array(s.estimate.wind.to_array().map(f64::from)),
-            // The drag inversion's own 1-sigma (from its linearised inversion) weights
-            // its estimates; a network estimate carries none.
-            sigma: physics_sigma(&s.estimate),
-            truth: s.truth,
+        .filter_map(|s| {
+            Some(Observation {
+                north: s.pos.x,
+                east: s.pos.y,
+                height: height_of_down(s.pos.z),
+                t: s.t,
+                wind: WindNed::from_array(s.estimate.wind.to_array().map(f64::from)),
+                sigma: Some(observation_sigma(&s.estimate)?),
+                truth: s.truth,
+            })
         })
         .collect()
 }
 
-/// The 1-sigma of an estimate the physics estimator answered, where finite and positive.
-fn physics_sigma(e: &estimator_core::Estimate) -> Option<WindNed<f64>> {
+/// The noise model of a core observation, the same whichever estimator answered: the drag
+/// inversion's 1-sigma at the sample (its linearised response to the core's input-noise
+/// model). The network reads the same frames and corrects that inversion, so the sigma ranks
+/// its samples the same way (large at low airspeed); one unit, m/s, for every weight.
+fn observation_sigma(e: &estimator_core::Estimate) -> Option<WindNed<f64>> {
     let sigma = e.physics_sigma.to_array().map(f64::from);
-    (e.source == estimator_core::Source::Physics && sigma.iter().all(|s| s.is_finite() && *s > 0.0))
+    sigma
+        .iter()
+        .all(|s| s.is_finite() && *s > 0.0)
         .then_some(WindNed::from_array(sigma))
 }
 
