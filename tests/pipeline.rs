@@ -7,6 +7,7 @@ use estimator_core::blob::{encode, encoded_len};
 use estimator_core::{Arch, ModelMeta, NormStats};
 use sim_host::atmosphere::read_truth;
 use sim_host::flight::options::FlightOptions;
+use sim_host::flight::sensors::NoiseMode;
 use sim_host::formats::estimates::{self, Estimates};
 use sim_host::formats::flight_log::FlightLog;
 use sim_host::weights::WeightsChoice;
@@ -42,6 +43,7 @@ fn default_job_writes_every_file_and_scores_the_physics_estimator() {
     }
     let log = FlightLog::read(&dir.path().join("flight.csv")).expect("flight log reads back");
     assert_eq!(log.vehicles().len(), 5, "cross5 flies five vehicles");
+    // The drag inversion alone answers every sample from its own frame.
     assert_eq!(report.score.vs_raw_truth.samples, log.rows.len());
     // With exact states the drag inversion recovers the instantaneous wind closely: a sign or
     // frame error anywhere between the simulator and the core would show here.
@@ -74,7 +76,8 @@ fn default_job_writes_every_file_and_scores_the_physics_estimator() {
     assert!(text.starts_with(&(estimates::COLUMNS.join(",") + "\n")));
     let est = Estimates::read(&dir.path().join("estimates.csv")).expect("estimates read back");
     assert_eq!(est.rows.len(), log.rows.len(), "one estimate per log row");
-    assert_eq!(metrics["paper_bilstm"]["rmse"][0], 0.122);
+    // The paper's row beside the scores is the run's own regime's.
+    assert_eq!(metrics["paper_bilstm"]["regime"], metrics["wind"]["regime"]);
 }
 
 /// A flight flown with another airframe is estimated with that airframe: the drag inversion of
@@ -207,10 +210,36 @@ fn weights_blob_runs_the_network_after_warm_up() {
     };
     let report = run(&cfg).expect("pipeline with weights");
     let window = Arch::DEFAULT.window as usize;
-    // Each of the five vehicles warms up for window - 1 frames, then the network answers.
-    assert_eq!(report.score.not_scored, 5 * (window - 1));
+    // Each of the five vehicles warms up for window - 1 frames, then the network answers; its
+    // answer after frame k is for sample k + 1, so the first `window` samples have none.
+    assert_eq!(report.score.warming_up, 5 * window);
+    assert_eq!(report.score.held, 0);
     assert!(report.score.from_network > 19_000, "{:?}", report.score);
     assert!(report.estimator.contains("Bi-LSTM"));
+    // estimates.csv row j holds the network's answer after frame j - 1 (it is for sample j),
+    // beside frame j's own drag inversion: checked against the core run here, frame by frame.
+    let log = FlightLog::read(&dir.path().join("flight.csv")).expect("flight log");
+    let est = Estimates::read(&dir.path().join("estimates.csv")).expect("estimates");
+    let bytes = std::fs::read(dir.path().join("weights.bin")).expect("blob");
+    let blob = estimator_core::Blob::new_checked(&bytes).expect("blob");
+    let params = sim_host::eval::replay::estimator_params(&cfg.flight.plan.plan().unwrap().config);
+    let mut core = Box::new(estimator_core::HostEstimator::new(blob.model(), &params).unwrap());
+    let rows: Vec<_> = log.vehicle(0).collect();
+    let ours: Vec<_> = est.rows.iter().filter(|r| r.uas == 0).collect();
+    let answers: Vec<_> = rows
+        .iter()
+        .map(|r| core.push(&r.features(), r.euler.yaw as f32))
+        .collect();
+    let mut compared = 0;
+    for j in window..rows.len() {
+        assert_eq!(ours[j].t, rows[j].t);
+        assert_eq!(ours[j].phys, answers[j].physics, "t = {}", rows[j].t);
+        if answers[j - 1].source == estimator_core::Source::Network {
+            assert_eq!(ours[j].est, answers[j - 1].wind, "t = {}", rows[j].t);
+            compared += 1;
+        }
+    }
+    assert!(compared > 3000, "{compared} network samples compared");
 }
 
 #[test]
@@ -403,7 +432,7 @@ fn main_job_cli_writes_every_output_and_each_opens() {
         metrics["reconstruction"]["paper_compares_to"],
         "c_mean_truth"
     );
-    assert_eq!(metrics["paper_bilstm"]["rmse"][1], 0.129);
+    assert_eq!(metrics["paper_bilstm"]["regime"], metrics["wind"]["regime"]);
     assert!(finite(&metrics["stages"]["total_s"]));
 
     // The reconstruction lies on the truth's grid: same coordinates, records up to the last
@@ -454,13 +483,12 @@ print("xarray ok", dict(ds.sizes))
 /// With no --weights the shipped blob of the noise mode is used; where it is missing the run
 /// stops before flying, naming the path (never a silent physics-only run).
 #[test]
-fn default_weights_follow_the_noise_mode_or_the_error_names_the_blob() {
-    for (noise, name) in [("none", "default.bin"), ("typical", "typical.bin")] {
+fn default_weights_follow_the_noise_mode() {
+    for noise in [NoiseMode::None, NoiseMode::Typical] {
         let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-        let blob = root.join("weights").join(name);
         let dir = tempfile::tempdir().expect("tempdir");
         let out = Command::new(env!("CARGO_BIN_EXE_windswarm"))
-            .args(["run", "--noise", noise, "--truth-stride", "8"])
+            .args(["run", "--noise", &noise.to_string(), "--truth-stride", "8"])
             .args(["--pinn-steps", "2", "--pinn-batch", "64", "--quiet"])
             .arg("--mission")
             .arg(root.join("examples/missions/short_profile.toml"))
@@ -468,24 +496,17 @@ fn default_weights_follow_the_noise_mode_or_the_error_names_the_blob() {
             .arg(dir.path())
             .output()
             .expect("run windswarm");
-        if blob.is_file() {
-            // Shipped: the run used it (whatever it scores).
-            assert!(
-                out.status.success(),
-                "{}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-            let metrics: serde_json::Value = serde_json::from_str(
-                &std::fs::read_to_string(dir.path().join("metrics.json")).expect("metrics"),
-            )
-            .expect("json");
-            assert_eq!(metrics["weights"], blob.display().to_string());
-            continue;
-        }
-        assert!(!out.status.success());
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(stderr.contains(&blob.display().to_string()), "{stderr}");
-        assert!(!dir.path().join("flight.csv").exists());
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let metrics: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join("metrics.json")).expect("metrics"),
+        )
+        .expect("json");
+        let shipped = sim_host::weights::WeightsBlob::shipped(noise);
+        assert_eq!(metrics["weights"], shipped.label(), "--noise {noise}");
     }
 }
 
@@ -554,4 +575,47 @@ fn an_interrupted_run_leaves_only_complete_files() {
         })
         .count();
     assert_eq!(partials, 0);
+}
+
+/// The shipped blobs are built into the binary: a `windswarm` copied out of the clone (as
+/// `cargo install` leaves it) runs the main job with weights/default.bin, named by its path
+/// in the repository and its identity, from a working directory with no weights/ in sight.
+#[test]
+fn a_binary_copied_out_of_the_tree_runs_with_the_shipped_weights() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().expect("tempdir");
+    let exe = dir.path().join("windswarm");
+    std::fs::copy(env!("CARGO_BIN_EXE_windswarm"), &exe).expect("copy the binary");
+    let mission = dir.path().join("short.toml");
+    std::fs::copy(root.join("examples/missions/short_profile.toml"), &mission).expect("mission");
+    let out = Command::new(&exe)
+        .current_dir(dir.path())
+        .args([
+            "run",
+            "--seed",
+            "3",
+            "--truth-stride",
+            "4",
+            "--truth-t-step",
+            "50",
+        ])
+        .args(["--pinn-steps", "2", "--pinn-batch", "64", "--quiet"])
+        .args(["--mission", "short.toml", "--out-dir", "out"])
+        .output()
+        .expect("run the copied windswarm");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let shipped =
+        sim_host::weights::WeightsBlob::shipped(sim_host::flight::sensors::NoiseMode::None);
+    assert!(stdout.contains(&shipped.label()), "{stdout}");
+    let metrics: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("out/metrics.json")).expect("metrics.json"),
+    )
+    .expect("metrics.json parses");
+    assert_eq!(metrics["weights"], shipped.label());
+    assert!(metrics["score"]["from_network"].as_u64().unwrap_or(0) > 0);
 }

@@ -350,15 +350,16 @@ fn profiles(wind: impl Fn(f64) -> [f64; 3]) -> Vec<Observation> {
     v
 }
 
-fn recover(wind: impl Fn(f64) -> [f64; 3] + Copy, use_time: bool, tol: f64) {
+/// Trains `model` (steady, no turbulence prior) on `wind` seen by five climbing columns and
+/// requires the grid RMSE within `tol` in every component, from a start (the model before its
+/// first step: output scaling, and the mean branch at its least-squares fit where it has one)
+/// worse than `5 tol` in some component: what the test sees is what training did.
+fn recover(wind: impl Fn(f64) -> [f64; 3] + Copy, model: PinnConfig, tol: f64) {
     let obs = profiles(wind);
     let s = Scaling::new(window());
     let cfg = TrainConfig::new(
-        PinnConfig::new()
-            .with_width(32)
-            .with_depth(3)
-            .with_use_time(use_time),
-        LossConfig::new(),
+        model.with_width(32).with_depth(3).with_use_time(false),
+        LossConfig::new().with_lambda_turbulence(0.0),
     )
     .with_steps(300)
     .with_data_batch(512)
@@ -367,8 +368,7 @@ fn recover(wind: impl Fn(f64) -> [f64; 3] + Copy, use_time: bool, tol: f64) {
     .with_lr_end(5e-4);
     let started = std::time::Instant::now();
     // The loss curve goes to a CSV and a PNG beside it.
-    let dir =
-        std::env::temp_dir().join(format!("pinn-test-{}-{use_time}-{tol}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("pinn-test-{}-{tol}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let csv = dir.join("loss.csv");
     let trained = train(&obs, &s, &cfg, Some(&csv), false).unwrap();
@@ -392,10 +392,19 @@ fn recover(wind: impl Fn(f64) -> [f64; 3] + Copy, use_time: bool, tol: f64) {
         .map(|p| WindNed::from_array(wind(p[2])))
         .collect();
     let sc = score(&predict(&trained.model, &s, &pts), &truth);
+    let untrained = train(&obs, &s, &cfg.clone().with_steps(0), None, false).unwrap();
+    let start = score(&predict(&untrained.model, &s, &pts), &truth);
     eprintln!(
-        "recovered in {:.1} s: RMSE {:?}",
+        "recovered in {:.1} s: RMSE {:?} (start {:?})",
         started.elapsed().as_secs_f64(),
-        sc.rmse
+        sc.rmse,
+        start.rmse
+    );
+    let worst_start = start.rmse.to_array().into_iter().fold(0.0, f64::max);
+    assert!(
+        worst_start > 5.0 * tol,
+        "the start already fits: {:?}",
+        start.rmse
     );
     for (c, rmse) in sc.rmse.to_array().into_iter().enumerate() {
         assert!(
@@ -406,17 +415,28 @@ fn recover(wind: impl Fn(f64) -> [f64; 3] + Copy, use_time: bool, tol: f64) {
 }
 
 #[test]
-fn recovers_a_uniform_wind() {
-    recover(|_| [3.0, -2.0, 0.3], true, 0.05);
-}
-
-#[test]
-fn recovers_a_linear_shear() {
+fn the_network_alone_recovers_a_linear_shear() {
     // Divergence-free: horizontal winds vary with height only. The swarm climbs together, so
     // each height is seen at one time: with time as an input nothing pins U at other times
     // (measured: RMSE 0.20 m/s on U_N after 300 steps), so the steady model is the one that
-    // must recover it.
-    recover(|z| [1.0 + 0.004 * z, -2.0 + 0.002 * z, 0.0], false, 0.05);
+    // must recover it. No mean branch: its least-squares start would fit a line exactly.
+    let alone = PinnConfig::new().with_mean_degree(0).with_mean_width(0);
+    recover(|z| [1.0 + 0.004 * z, -2.0 + 0.002 * z, 0.0], alone, 0.05);
+}
+
+#[test]
+fn training_recovers_a_low_level_jet_the_cubic_start_cannot_fit() {
+    // A jet near 250 m: the default cubic mean branch's least-squares start misses it, so the
+    // network has to learn the rest.
+    let jet = |z: f64| {
+        let bump = |c: f64, w: f64| (-((z - c) / w).powi(2)).exp();
+        [
+            2.0 + 3.0 * bump(250.0, 60.0),
+            -1.0 + 1.5 * bump(330.0, 70.0),
+            0.0,
+        ]
+    };
+    recover(jet, PinnConfig::new(), 0.1);
 }
 
 #[test]
@@ -516,15 +536,18 @@ fn the_turbulence_prior_returns_the_field_to_the_profile_away_from_the_columns()
         let trained = train(&obs, &s, &cfg, None, false).unwrap();
         score(&predict(&trained.model, &s, &corners), &truth).rmse.n
     };
-    let without = corner_rmse(0, 0, 0.0);
+    // Each branch with and without the prior, from the same start: the cubic branch starts at
+    // the observations' least-squares profile, which is already the corners' truth, so only
+    // the change training makes (away from it without the prior) can show the prior at work.
     for (branch, width, degree) in [("MLP", 32, 0), ("cubic", 0, 3)] {
+        let without = corner_rmse(width, degree, 0.0);
         let with_prior = corner_rmse(width, degree, 10.0);
         eprintln!(
-            "U_N RMSE at the corners: {branch} branch and prior {with_prior:.3}, none {without:.3} m/s"
+            "U_N RMSE at the corners, {branch} branch: with the prior {with_prior:.3}, without {without:.3} m/s"
         );
         assert!(
             with_prior < 0.5 * without && with_prior < 0.3,
-            "U_N RMSE at the corners: with the {branch} branch and the prior {with_prior} m/s, without {without} m/s"
+            "U_N RMSE at the corners, {branch} branch: with the prior {with_prior} m/s, without {without} m/s"
         );
     }
 }

@@ -155,16 +155,20 @@ fn in_process_route_matches_the_library_replay() {
         )
         .unwrap()
     });
-    // Both send vehicle after vehicle, so the sequences line up.
+    // Both go vehicle after vehicle, so the sequences line up once the raw answers are put at
+    // the samples they are for, by the one alignment (`reset` marks every vehicle's start).
     assert_eq!(ours.len(), theirs.len());
+    let raw: Vec<_> = ours.iter().map(|m| m.estimate()).collect();
+    let resets: Vec<bool> = frames.frames.iter().map(|f| f.reset).collect();
+    let aligned = sim_host::eval::align::align_vehicle(&raw, &resets);
     let mut network = 0;
-    for (a, b) in ours.iter().zip(&theirs) {
+    for (a, b) in aligned.iter().zip(&theirs) {
         assert_eq!(
             a.wind.to_array().map(f32::to_bits),
             b.estimate.wind.to_array().map(f32::to_bits)
         );
-        assert_eq!(a.status, b.estimate.status.bits());
-        network += usize::from(a.source == 0);
+        assert_eq!(a.status, b.estimate.status);
+        network += usize::from(a.source == estimator_core::Source::Network);
     }
     assert!(network > 1000, "the network answered {network} times");
 }
@@ -423,6 +427,28 @@ fn a_blob_over_the_link_is_checked_and_a_bad_one_refused() {
 }
 
 #[test]
+fn a_peer_that_loaded_another_blob_of_the_same_length_is_a_mismatch() {
+    use sim_host::hil::{PipePeer, ReplayError, StreamReplay};
+    let bytes = std::fs::read(golden_blob()).unwrap();
+    let stream = StreamReplay::default();
+    let args = ["--stdio".into(), "--fault-load-other-blob".into()];
+    let mut peer = PipePeer::spawn(Path::new(STANDIN), &args).unwrap();
+    let e = stream.send_blob(&mut peer, &bytes).unwrap_err();
+    match e {
+        ReplayError::BlobMismatch {
+            len,
+            id,
+            got_len,
+            got_id,
+        } => {
+            assert_eq!((len, got_len), (bytes.len() as u32, bytes.len() as u32));
+            assert_ne!(id, got_id);
+        }
+        other => panic!("expected BlobMismatch, got {other}"),
+    }
+}
+
+#[test]
 fn the_firmware_under_qemu_checks_the_blob_itself() {
     use sim_host::hil::{ReplayError, StreamReplay, qemu::spawn_qemu};
     let Some(fw) = qemu_firmware() else {
@@ -451,9 +477,9 @@ fn the_firmware_under_qemu_checks_the_blob_itself() {
         sim_host::flight::sensors::NoiseMode::None,
         sim_host::flight::sensors::NoiseMode::Typical,
     ] {
-        let blob = std::fs::read(sim_host::weights::shipped_weights(noise)).unwrap();
+        let blob = sim_host::weights::WeightsBlob::shipped(noise);
         let mut peer = spawn_qemu(&fw).unwrap();
-        let r = stream.send_blob(&mut peer, &blob);
+        let r = stream.send_blob(&mut peer, blob.bytes());
         assert!(r.is_ok(), "{noise}: {:?}", r.err());
     }
 }
@@ -480,16 +506,16 @@ fn without_weights_the_log_noise_picks_the_shipped_blob() {
     );
     assert!(!out.exists());
     // --noise typical replays through weights/typical.bin; --weights physics needs no noise.
-    let shipped = sim_host::weights::shipped_weights(sim_host::flight::sensors::NoiseMode::Typical);
+    let shipped =
+        sim_host::weights::WeightsBlob::shipped(sim_host::flight::sensors::NoiseMode::Typical);
     let o = run(&[&base[..], &["--noise", "typical"]].concat());
     assert!(o.status.success(), "{}", text(&o));
-    assert!(
-        text(&o).contains(&shipped.display().to_string()),
-        "{}",
-        text(&o)
-    );
+    assert!(text(&o).contains(&shipped.label()), "{}", text(&o));
     let with_typical = std::fs::read(&out).unwrap();
-    let o = run(&[&base[..], &["--weights", shipped.to_str().unwrap()]].concat());
+    // The same blob as a file gives the same bytes.
+    let file = dir.path().join("typical.bin");
+    std::fs::write(&file, shipped.bytes()).unwrap();
+    let o = run(&[&base[..], &["--weights", file.to_str().unwrap()]].concat());
     assert!(o.status.success(), "{}", text(&o));
     assert_eq!(std::fs::read(&out).unwrap(), with_typical);
     let o = run(&[&base[..], &["--weights", "physics"]].concat());

@@ -3,20 +3,22 @@
 //! causal moving average, per regime and per realization, with the paper's RMSE and relative
 //! error, against the labels (median-21 truth) and against the raw truth.
 //!
-//! Alignment (see `data.rs`): the network's estimate after frame `k` is scored at `k + 1`; the
-//! physics estimate of frame `k + 1` is scored at `k + 1`. Every estimator is scored on the
-//! same samples: `k + 1` for every `k` at which the network answered (the first `L - 1`
-//! frames of each vehicle warm the window up) and whose next frame follows without a gap.
+//! Alignment is sim-host's, the one every replay output uses (`sim_host::eval::align`): sample
+//! j carries the network's estimate made after frame j - 1 and the drag inversion of frame j.
+//! Every estimator is scored on the same samples: those at which the network answered from a
+//! full window (not warming up, not held) and frame j could be inverted. Held answers and
+//! frames the inversion could not invert are counted apart, never scored as estimates.
 
 use crate::data::{FlightInfo, SAMPLE_PERIOD_S, read_flight_log, read_manifest};
 use anyhow::{Context, Result, bail};
 use estimator_core::{
-    Blob, EstimatorParams, HOST_SCRATCH, HOST_WINDOW, Source, WindEstimator, WindNed,
+    EstimatorParams, HOST_SCRATCH, HOST_WINDOW, Source, Status, WindEstimator, WindNed,
 };
 use rayon::prelude::*;
 use sim_host::eval::metrics::{ComponentErrors, ErrorAccumulator};
 use sim_host::eval::replay::{ReplayedSample, replay};
-use sim_host::frame::mean_wind;
+use sim_host::protocol::SeedSets;
+use sim_host::weights::WeightsBlob;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -36,19 +38,25 @@ pub const ESTIMATORS: [&str; 3] = ["bilstm", "physics", "physics_smoothed"];
 pub struct Aligned {
     /// Time of each scored sample since mission start, s.
     pub t: Vec<f64>,
-    /// Network estimate (from the frame before).
+    /// Network estimate (made after the frame before).
     pub bilstm: Vec<WindNed<f64>>,
     /// Raw drag inversion at the sample.
     pub physics: Vec<WindNed<f64>>,
     /// The drag inversion of the `MAX_SMOOTHER` samples up to this one, newest last (for the
-    /// causal moving averages).
+    /// causal moving averages; NaN where a frame could not be inverted).
     pub physics_history: Vec<Vec<WindNed<f64>>>,
     /// Label (median-21 truth).
     pub label: Vec<WindNed<f64>>,
     /// Raw truth.
     pub raw: Vec<WindNed<f64>>,
-    /// Scored samples whose network answer was the physics fallback.
-    pub fallbacks: usize,
+    /// Scored samples the drag inversion answered because the window left the training
+    /// envelope (`Status::OUTSIDE_TRAINING_ENVELOPE`).
+    pub outside_envelope: usize,
+    /// Scored samples the drag inversion answered for another reason.
+    pub physics_other: usize,
+    /// Samples left out although the network had a full window: its answer was held, or
+    /// frame j could not be inverted.
+    pub unscored: usize,
 }
 
 /// Replays one flight log through the core (touch point with sim-host's replay): a network
@@ -75,7 +83,7 @@ fn replay_flight(
     Ok((network, physics))
 }
 
-/// Aligns one flight's replays per vehicle (see the module doc).
+/// Collects one flight's scored samples per vehicle (see the module doc).
 fn align(network: &[ReplayedSample], physics: &[ReplayedSample], window: usize) -> Vec<Aligned> {
     let mut out: BTreeMap<u32, Aligned> = BTreeMap::new();
     let has_net = !network.is_empty();
@@ -87,61 +95,96 @@ fn align(network: &[ReplayedSample], physics: &[ReplayedSample], window: usize) 
             .position(|s| s.uas != uas)
             .map_or(physics.len(), |p| start + p);
         let a = out.entry(uas).or_default();
-        for k in start..end.saturating_sub(1) {
-            let next = &physics[k + 1];
-            let contiguous = ((next.t - physics[k].t) / SAMPLE_PERIOD_S - 1.0).abs() < 0.1;
-            if !contiguous || k + 1 - start < window {
+        for j in start + 1..end {
+            let now = &physics[j];
+            let contiguous = ((now.t - physics[j - 1].t) / SAMPLE_PERIOD_S - 1.0).abs() < 0.1;
+            if !contiguous || j - start < window {
                 continue;
             }
-            if has_net {
-                let n = &network[k];
-                if !n.is_scored() {
-                    continue;
-                }
-                if n.estimate.source == Source::Physics {
-                    a.fallbacks += 1;
+            let inverted = inversion(now);
+            let net = has_net.then(|| &network[j]);
+            let net_ok = net.is_none_or(ReplayedSample::is_scored);
+            if !net_ok || !inverted.to_array().iter().all(|v| v.is_finite()) {
+                a.unscored += 1;
+                continue;
+            }
+            if let Some(n) = net {
+                match n.estimate.source {
+                    Source::Network => {}
+                    _ if n
+                        .estimate
+                        .status
+                        .contains(Status::OUTSIDE_TRAINING_ENVELOPE) =>
+                    {
+                        a.outside_envelope += 1;
+                    }
+                    _ => a.physics_other += 1,
                 }
                 a.bilstm.push(wind(n));
             }
-            a.t.push(next.t);
-            a.physics.push(wind(next));
-            let lo = (k + 2).saturating_sub(MAX_SMOOTHER).max(start);
+            a.t.push(now.t);
+            a.physics.push(inverted);
+            let lo = (j + 1).saturating_sub(MAX_SMOOTHER).max(start);
             a.physics_history
-                .push(physics[lo..=k + 1].iter().map(wind).collect());
-            a.label.push(next.truth_filtered);
-            a.raw.push(next.truth);
+                .push(physics[lo..=j].iter().map(inversion).collect());
+            a.label.push(now.truth_filtered);
+            a.raw.push(now.truth);
         }
         start = end;
     }
     out.into_values().collect()
 }
 
+/// The drag inversion of the sample's own frame (NaN where it could not be inverted).
+fn inversion(s: &ReplayedSample) -> WindNed<f64> {
+    WindNed::from_array(s.estimate.physics.to_array().map(f64::from))
+}
+
 fn wind(s: &ReplayedSample) -> WindNed<f64> {
     WindNed::from_array(s.estimate.wind.to_array().map(f64::from))
 }
 
-/// The causal moving average of the last `width` entries of `history` (newest last).
-pub fn moving_average(history: &[WindNed<f64>], width: usize) -> WindNed<f64> {
-    mean_wind(&history[history.len().saturating_sub(width)..])
+/// Widths of the causal moving average of the drag inversion (`physics_smoothed`), samples,
+/// per component N, E, D.
+pub type SmootherWidths = [usize; 3];
+
+/// The causal moving average of component `k` over the last `width` entries of `history`
+/// (newest last), over the entries that are finite (NaN where none is).
+fn component_average(history: &[WindNed<f64>], width: usize, k: usize) -> f64 {
+    let (sum, n) = history[history.len().saturating_sub(width)..]
+        .iter()
+        .map(|w| w.to_array()[k])
+        .filter(|v| v.is_finite())
+        .fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    if n == 0 { f64::NAN } else { sum / n as f64 }
 }
 
-/// The causal moving-average width (1..=[`MAX_SMOOTHER`] samples) of the drag inversion with
-/// the least total squared error against the labels of `vehicles`.
-pub fn best_smoother(vehicles: &[Aligned]) -> usize {
-    let mut best = (f64::INFINITY, 1);
-    for width in 1..=MAX_SMOOTHER {
-        let mut sse = 0.0;
-        for v in vehicles {
-            for (h, y) in v.physics_history.iter().zip(&v.label) {
-                let (m, y) = (moving_average(h, width).to_array(), y.to_array());
-                sse += (0..3).map(|k| (m[k] - y[k]).powi(2)).sum::<f64>();
+/// The causal moving average of `history` (newest last), component k over its `widths[k]`
+/// newest entries.
+pub fn moving_average(history: &[WindNed<f64>], widths: SmootherWidths) -> WindNed<f64> {
+    WindNed::from_array(std::array::from_fn(|k| {
+        component_average(history, widths[k], k)
+    }))
+}
+
+/// Per component, the causal moving-average width (1..=[`MAX_SMOOTHER`] samples) of the drag
+/// inversion with the least squared error against the labels of `vehicles`.
+pub fn best_smoother(vehicles: &[Aligned]) -> SmootherWidths {
+    std::array::from_fn(|k| {
+        let mut best = (f64::INFINITY, 1);
+        for width in 1..=MAX_SMOOTHER {
+            let mut sse = 0.0;
+            for v in vehicles {
+                for (h, y) in v.physics_history.iter().zip(&v.label) {
+                    sse += (component_average(h, width, k) - y.to_array()[k]).powi(2);
+                }
+            }
+            if sse < best.0 {
+                best = (sse, width);
             }
         }
-        if sse < best.0 {
-            best = (sse, width);
-        }
-    }
-    best.1
+        best.1
+    })
 }
 
 /// One flight's aligned vehicles.
@@ -176,7 +219,7 @@ struct Scores {
 }
 
 impl Scores {
-    fn add(&mut self, v: &Aligned, smoother: usize) {
+    fn add(&mut self, v: &Aligned, smoother: SmootherWidths) {
         for i in 0..v.label.len() {
             let est = [
                 v.bilstm[i],
@@ -193,8 +236,8 @@ impl Scores {
 
 /// What [`evaluate`] found.
 pub struct EvalReport {
-    /// Width of the chosen causal moving average, samples.
-    pub smoother: usize,
+    /// Widths of the chosen causal moving average per component N, E, D, samples.
+    pub smoother: SmootherWidths,
     /// Per regime (test flights whose vehicles stayed in the domain): estimator -> errors
     /// against the labels.
     pub by_regime: BTreeMap<String, [ComponentErrors; 3]>,
@@ -202,10 +245,21 @@ pub struct EvalReport {
     pub by_regime_raw: BTreeMap<String, [ComponentErrors; 3]>,
     /// Test flights reported apart because a vehicle left the domain.
     pub left_domain: usize,
-    /// Scored samples where the network fell back to the physics estimate.
-    pub fallbacks: usize,
+    /// Scored samples the drag inversion answered because the window left the training
+    /// envelope.
+    pub outside_envelope: usize,
+    /// Scored samples the drag inversion answered for another reason.
+    pub physics_other: usize,
+    /// Samples with a full window left out: a held answer, or a frame not invertible.
+    pub unscored: usize,
     /// Scored samples.
     pub samples: usize,
+    /// The blob scored: its name as given and its identity.
+    pub weights: String,
+    /// Where the test seeds stand in `seeds.toml`.
+    pub test_seeds: String,
+    /// Where the validation seeds stand.
+    pub val_seeds: String,
 }
 
 /// `trainer eval`: scores the blob at `weights` on the dataset `data` through the core, the
@@ -213,14 +267,13 @@ pub struct EvalReport {
 /// `metrics_per_realization.csv`, `summary.txt` and the figures ([`crate::figures`]) into
 /// `out`.
 pub fn evaluate(weights: &Path, data: &Path, val: &Path, out: &Path) -> Result<EvalReport> {
-    let bytes = std::fs::read(weights).with_context(|| format!("reading {}", weights.display()))?;
-    let blob =
-        Blob::new_checked(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", weights.display()))?;
+    let weights = WeightsBlob::read(weights)?;
+    let blob = weights.blob();
     let arch = *blob.arch();
     let mut storage = vec![0.0f32; arch.param_count()];
     let model = blob
         .copy_into(&mut storage)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", weights.display()))?;
+        .map_err(|e| anyhow::anyhow!("{}: {e}", weights.name()))?;
     let window = usize::from(arch.window);
 
     let val_flights: Vec<FlightInfo> = read_manifest(val)?
@@ -249,7 +302,7 @@ pub fn evaluate(weights: &Path, data: &Path, val: &Path, out: &Path) -> Result<E
     let mut regimes: BTreeMap<String, Scores> = BTreeMap::new();
     let mut per_flight =
         String::from("realization,seed,regime,left_domain,estimator,component,rmse,rel_err\n");
-    let (mut fallbacks, mut samples) = (0, 0);
+    let (mut outside_envelope, mut physics_other, mut unscored, mut samples) = (0, 0, 0, 0);
     for r in &results {
         let mut s = Scores::default();
         for v in &r.vehicles {
@@ -282,7 +335,9 @@ pub fn evaluate(weights: &Path, data: &Path, val: &Path, out: &Path) -> Result<E
         let entry = regimes.entry(r.info.regime.clone()).or_default();
         for v in &r.vehicles {
             entry.add(v, smoother);
-            fallbacks += v.fallbacks;
+            outside_envelope += v.outside_envelope;
+            physics_other += v.physics_other;
+            unscored += v.unscored;
             samples += v.label.len();
         }
     }
@@ -307,8 +362,13 @@ pub fn evaluate(weights: &Path, data: &Path, val: &Path, out: &Path) -> Result<E
         by_regime,
         by_regime_raw,
         left_domain: results.iter().filter(|r| r.info.left_domain).count(),
-        fallbacks,
+        outside_envelope,
+        physics_other,
+        unscored,
         samples,
+        weights: weights.label(),
+        test_seeds: seed_standing(&test),
+        val_seeds: seed_standing(&val_flights),
     };
     let shown: Vec<(&str, &[Aligned])> = results
         .iter()
@@ -317,7 +377,7 @@ pub fn evaluate(weights: &Path, data: &Path, val: &Path, out: &Path) -> Result<E
         .collect();
     crate::figures::write_eval_figures(out, &shown, smoother)?;
     let path = out.join("summary.txt");
-    sim_host::output::write_atomic(&path, summary(&report, weights, data, val).as_bytes())
+    sim_host::output::write_atomic(&path, summary(&report, data, val).as_bytes())
         .with_context(|| format!("writing {}", path.display()))?;
     Ok(report)
 }
@@ -354,22 +414,37 @@ fn ordered(
     v
 }
 
-/// The printed table: RMSE (m/s) and relative error (%) per component per regime.
-pub fn summary(report: &EvalReport, weights: &Path, data: &Path, val: &Path) -> String {
+/// Where the seeds of `flights` stand in `seeds.toml`, with their range.
+fn seed_standing(flights: &[FlightInfo]) -> String {
+    let seeds: Vec<u64> = flights.iter().map(|f| f.seed).collect();
+    let (lo, hi) = (seeds.iter().min(), seeds.iter().max());
+    let range = match (lo, hi) {
+        (Some(lo), Some(hi)) => format!("{} realizations, seeds {lo}-{hi}", seeds.len()),
+        _ => "no realizations".into(),
+    };
+    format!("{range}: {}", SeedSets::shipped().describe(&seeds))
+}
+
+/// The printed table: RMSE (m/s) and relative error (%) per component per regime. Paths are
+/// printed as given.
+pub fn summary(report: &EvalReport, data: &Path, val: &Path) -> String {
     let mut s = String::new();
+    let [n, e, d] = report.smoother;
+    let _ = writeln!(s, "weights {}", report.weights);
+    let _ = writeln!(s, "test {}: {}", data.display(), report.test_seeds);
+    let _ = writeln!(s, "validation {}: {}", val.display(), report.val_seeds);
     let _ = writeln!(
         s,
-        "weights {}, test {}; physics_smoothed = causal moving average of {} samples ({:.1} s), chosen on {}",
-        weights.display(),
-        data.display(),
-        report.smoother,
-        report.smoother as f64 * SAMPLE_PERIOD_S,
-        val.display()
+        "physics_smoothed = causal moving average of {n} / {e} / {d} samples (N / E / D), each chosen on the validation set"
     );
     let _ = writeln!(
         s,
-        "{} scored samples; {} network fallbacks to physics; {} test realizations with vehicles off the domain reported only per realization",
-        report.samples, report.fallbacks, report.left_domain
+        "{} scored samples ({} drag inversion outside the training envelope, {} drag inversion otherwise); {} not scored (held, or the frame not invertible); {} test realizations with vehicles off the domain reported only per realization",
+        report.samples,
+        report.outside_envelope,
+        report.physics_other,
+        report.unscored,
+        report.left_domain
     );
     for (title, table) in [
         ("labels (median-21 truth)", &report.by_regime),

@@ -1,7 +1,7 @@
 //! The evaluation's figures: per regime, one vehicle's estimates against its labels over the
 //! mission (the paper's Figures 8-10), and predicted against true per component.
 
-use crate::eval::{Aligned, moving_average};
+use crate::eval::{Aligned, SmootherWidths, moving_average};
 use anyhow::Result;
 use sim_host::atmosphere::WindNed;
 use sim_host::figure::{LineChart, ScatterPanel, Series, write_line_panels, write_scatter_panels};
@@ -17,7 +17,7 @@ const SCATTER_STRIDE: usize = 10;
 pub fn write_eval_figures(
     out: &Path,
     flights: &[(&str, &[Aligned])],
-    smoother: usize,
+    smoother: SmootherWidths,
 ) -> Result<()> {
     let smoothed = |v: &Aligned| -> Vec<WindNed<f64>> {
         v.physics_history
@@ -25,7 +25,8 @@ pub fn write_eval_figures(
             .map(|h| moving_average(h, smoother))
             .collect()
     };
-    let physics_name = format!("physics, {smoother}-sample causal mean");
+    let [n, e, d] = smoother;
+    let physics_name = format!("physics, causal mean of {n}/{e}/{d} samples (N/E/D)");
     let mut seen: Vec<&str> = Vec::new();
     for (regime, vehicles) in flights {
         let Some(v) = vehicles.iter().find(|v| !v.t.is_empty()) else {

@@ -24,23 +24,23 @@ use estimator_core::{Arch, N_OUTPUTS};
 #[derive(Config, Debug, PartialEq)]
 pub struct WindLstmConfig {
     /// Hidden size h of each LSTM direction.
-    #[config(default = 16)]
+    #[config(default = "Arch::DEFAULT.hidden as usize")]
     pub hidden: usize,
     /// Stacked bidirectional layers.
-    #[config(default = 2)]
+    #[config(default = "Arch::DEFAULT.layers as usize")]
     pub layers: usize,
     /// Width of the head's hidden layer.
-    #[config(default = 32)]
+    #[config(default = "Arch::DEFAULT.head_hidden as usize")]
     pub head_hidden: usize,
     /// Window length L, frames.
-    #[config(default = 40)]
+    #[config(default = "Arch::DEFAULT.window as usize")]
     pub window: usize,
     /// Dropout probability between the head's Linear layers (the paper: 0.2).
     #[config(default = 0.2)]
     pub dropout: f64,
     /// Input features per frame: the paper's 11, or 14 for the hybrid that also takes the
     /// drag inversion ([`estimator_core::FeatureSet`]).
-    #[config(default = 11)]
+    #[config(default = "Arch::DEFAULT.inputs as usize")]
     pub inputs: usize,
 }
 
@@ -215,5 +215,15 @@ impl WindLstm {
     pub fn forward_window(&self, x: Tensor<3>) -> Tensor<2> {
         let steps: Vec<Tensor<2>> = x.iter_dim(1).map(|s| s.squeeze_dim(1)).collect();
         self.forward(&steps)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_configuration_is_the_cores_default_architecture() {
+        assert_eq!(WindLstmConfig::new().arch(), Arch::DEFAULT);
     }
 }

@@ -160,5 +160,13 @@ fn hybrid_batcher_rotates_physics_and_residual_target() {
     for k in 0..3 {
         assert!((y[k] - want[k]).abs() < 1e-5, "{y:?} vs {want:?}");
     }
-    assert_eq!(target_at(&split.series[0], 15, Some(4)).len(), 3);
+    // The trainer's own target for this window is the unrotated residual, and the batcher's
+    // target is exactly that rotated.
+    let unrotated = target_at(&split.series[0], 15, Some(4));
+    let rotated = r.wind(&unrotated);
+    for k in 0..3 {
+        let want = labels[15][k] - mean[k];
+        assert!((unrotated[k] - want).abs() < 1e-5, "{unrotated:?}");
+        assert!((y[k] - rotated[k]).abs() < 1e-6, "{y:?} vs {rotated:?}");
+    }
 }

@@ -52,7 +52,6 @@ fn eval_table_matches_an_independent_replay() {
     std::fs::write(&weights, &bytes).unwrap();
 
     let report = evaluate(&weights, &test, &val, &out).unwrap();
-    assert!((1..=40).contains(&report.smoother));
     let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     let mut lines = csv.lines();
     assert_eq!(
@@ -75,51 +74,100 @@ fn eval_table_matches_an_independent_replay() {
         let png = std::fs::read(out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
         assert_eq!(&png[1..4], b"PNG", "{f}");
     }
+    // The summary names the blob by its identity and the seeds by their standing.
+    let summary = std::fs::read_to_string(out.join("summary.txt")).unwrap();
+    let id = estimator_core::blob::identity(&bytes);
+    assert!(summary.contains(&format!("(blob {id:08x})")), "{summary}");
+    assert!(
+        summary.contains("seeds in no set of seeds.toml"),
+        "{summary}"
+    );
 
-    // Independent replay: estimate after frame k scored at k + 1 for the network, the physics
-    // estimate of k + 1 (raw and causally averaged) at k + 1.
+    // Independent replay: the network's answer after frame k is for sample k + 1, scored
+    // there against the label; the drag inversion of frame k + 1 (raw, and its causal mean
+    // per component over the widths chosen on the validation set) too.
     let blob = Blob::new_checked(&bytes).unwrap();
     let params = EstimatorParams::DEFAULT;
-    let mut acc: BTreeMap<String, [ErrorAccumulator; 3]> = BTreeMap::new();
-    for f in read_manifest(&test).unwrap() {
-        let log = read_flight_log(&f.file).unwrap();
-        let a = acc.entry(f.regime.clone()).or_default();
-        for uas in log.vehicles() {
-            let rows: Vec<_> = log.vehicle(uas).collect();
-            let lab: [Vec<f64>; 3] = std::array::from_fn(|k| {
-                let v: Vec<f64> = rows.iter().map(|r| r.wind.to_array()[k]).collect();
-                centred_median(&v, LABEL_MEDIAN_WIDTH)
-            });
-            let mut net = Net::new(blob.model(), &params).unwrap();
-            let mut phys = Net::physics_only(&params);
-            let n: Vec<[f64; 3]> = rows
-                .iter()
-                .map(|r| {
-                    net.push(&r.features(), r.euler.yaw as f32)
-                        .wind
-                        .to_array()
-                        .map(f64::from)
-                })
-                .collect();
-            let p: Vec<[f64; 3]> = rows
-                .iter()
-                .map(|r| {
-                    phys.push(&r.features(), r.euler.yaw as f32)
-                        .wind
-                        .to_array()
-                        .map(f64::from)
-                })
-                .collect();
-            for k in L - 1..rows.len() - 1 {
-                let y = [lab[0][k + 1], lab[1][k + 1], lab[2][k + 1]];
-                let lo = (k + 2).saturating_sub(report.smoother);
-                let m: [f64; 3] = std::array::from_fn(|c| {
-                    p[lo..=k + 1].iter().map(|w| w[c]).sum::<f64>() / (k + 2 - lo) as f64
-                });
-                a[0].add(WindNed::from_array(n[k]), WindNed::from_array(y));
-                a[1].add(WindNed::from_array(p[k + 1]), WindNed::from_array(y));
-                a[2].add(WindNed::from_array(m), WindNed::from_array(y));
+    // Per vehicle: (network answers, inversions, labels).
+    let replay_set = |dir: &std::path::Path, with_net: bool| {
+        let mut out = Vec::new();
+        for f in read_manifest(dir).unwrap() {
+            let log = read_flight_log(&f.file).unwrap();
+            for uas in log.vehicles() {
+                let rows: Vec<_> = log.vehicle(uas).collect();
+                let lab: Vec<[f64; 3]> = {
+                    let c: [Vec<f64>; 3] = std::array::from_fn(|k| {
+                        let v: Vec<f64> = rows.iter().map(|r| r.wind.to_array()[k]).collect();
+                        centred_median(&v, LABEL_MEDIAN_WIDTH)
+                    });
+                    (0..rows.len())
+                        .map(|i| [c[0][i], c[1][i], c[2][i]])
+                        .collect()
+                };
+                let mut net = Net::new(blob.model(), &params).unwrap();
+                let mut phys = Net::physics_only(&params);
+                let n: Vec<[f64; 3]> = rows
+                    .iter()
+                    .map(|r| {
+                        let e = net.push(&r.features(), r.euler.yaw as f32);
+                        e.wind.to_array().map(f64::from)
+                    })
+                    .collect();
+                let p: Vec<[f64; 3]> = rows
+                    .iter()
+                    .map(|r| {
+                        let e = phys.push(&r.features(), r.euler.yaw as f32);
+                        e.physics.to_array().map(f64::from)
+                    })
+                    .collect();
+                out.push((
+                    f.regime.clone(),
+                    if with_net { n } else { Vec::new() },
+                    p,
+                    lab,
+                ));
             }
+        }
+        out
+    };
+    let mean = |p: &[[f64; 3]], k: usize, w: usize, c: usize| -> f64 {
+        let lo = (k + 2).saturating_sub(w);
+        let v: Vec<f64> = p[lo..=k + 1]
+            .iter()
+            .map(|x| x[c])
+            .filter(|x| x.is_finite())
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    // The smoother: per component, the width with the least squared error on validation.
+    let val_vehicles = replay_set(&val, false);
+    let widths: [usize; 3] = std::array::from_fn(|c| {
+        let sse = |w: usize| -> f64 {
+            let mut s = 0.0;
+            for (_, _, p, lab) in &val_vehicles {
+                for k in L - 1..p.len() - 1 {
+                    if p[k + 1].iter().all(|x| x.is_finite()) {
+                        s += (mean(p, k, w, c) - lab[k + 1][c]).powi(2);
+                    }
+                }
+            }
+            s
+        };
+        (1..=40).min_by(|a, b| sse(*a).total_cmp(&sse(*b))).unwrap()
+    });
+    assert_eq!(report.smoother, widths);
+    let mut acc: BTreeMap<String, [ErrorAccumulator; 3]> = BTreeMap::new();
+    for (regime, n, p, lab) in replay_set(&test, true) {
+        let a = acc.entry(regime).or_default();
+        for k in L - 1..p.len() - 1 {
+            if !p[k + 1].iter().all(|x| x.is_finite()) {
+                continue;
+            }
+            let y = WindNed::from_array(lab[k + 1]);
+            let m: [f64; 3] = std::array::from_fn(|c| mean(&p, k, widths[c], c));
+            a[0].add(WindNed::from_array(n[k]), y);
+            a[1].add(WindNed::from_array(p[k + 1]), y);
+            a[2].add(WindNed::from_array(m), y);
         }
     }
     let mut i = 0;

@@ -191,7 +191,7 @@ fn main() -> Result<()> {
                 })?,
             };
             let r = trainer::eval::evaluate(&weights, &data, &val, &out)?;
-            print!("{}", trainer::eval::summary(&r, &weights, &data, &val));
+            print!("{}", trainer::eval::summary(&r, &data, &val));
         }
     }
     Ok(())
