@@ -25,6 +25,12 @@ pub struct EstimatorParams {
     pub physics: PhysicsParams,
     /// Gate activations of the network ([`Activation::Fast`] by default).
     pub activation: Activation,
+    /// Run the network on every `network_every`-th frame only (1, the default: every frame).
+    /// On the frames in between the drag inversion answers, flagged `FALLBACK_USED` with no
+    /// other reason flag set, and the estimator does 1/N of the inference work on average.
+    /// The first frame on which the network can run (after warm-up, a reset or a window
+    /// that was not clean) runs it; the count starts again from there. Must be at least 1.
+    pub network_every: u16,
 }
 
 impl EstimatorParams {
@@ -32,10 +38,14 @@ impl EstimatorParams {
     pub const DEFAULT: Self = Self {
         physics: PhysicsParams::DEFAULT,
         activation: Activation::Fast,
+        network_every: 1,
     };
 
-    /// Checks the physics parameters ([`PhysicsParams::validate`]).
+    /// Checks the physics parameters ([`PhysicsParams::validate`]) and `network_every >= 1`.
     pub fn validate(&self) -> Result<(), ParamError> {
+        if self.network_every == 0 {
+            return Err(ParamError::new("network_every", 0.0, ">= 1"));
+        }
         self.physics.validate()
     }
 }
@@ -81,6 +91,10 @@ pub struct WindEstimator<const L: usize, const S: usize, W: WeightSlice> {
     physics: DragInversion,
     low_airspeed: f32,
     last: WindNed,
+    /// `EstimatorParams::network_every`.
+    network_every: u16,
+    /// Frames to go before the network may run again (0: on the next clean full window).
+    network_due_in: u16,
 }
 
 const NAN_WIND: WindNed = WindNed::new(f32::NAN, f32::NAN, f32::NAN);
@@ -112,6 +126,8 @@ impl<const L: usize, const S: usize, W: WeightSlice> WindEstimator<L, S, W> {
             physics: DragInversion::new(&params.physics),
             low_airspeed: params.physics.low_airspeed,
             last: WindNed::new(0.0, 0.0, 0.0),
+            network_every: params.network_every,
+            network_due_in: 0,
         }
     }
 
@@ -151,6 +167,8 @@ impl<const L: usize, const S: usize, W: WeightSlice> WindEstimator<L, S, W> {
         self.physics = DragInversion::new(&params.physics);
         self.low_airspeed = params.physics.low_airspeed;
         self.last = WindNed::new(0.0, 0.0, 0.0);
+        self.network_every = params.network_every;
+        self.network_due_in = 0;
         Ok(())
     }
 
@@ -174,6 +192,7 @@ impl<const L: usize, const S: usize, W: WeightSlice> WindEstimator<L, S, W> {
         self.window.clear();
         self.physics.reset();
         self.last = WindNed::default();
+        self.network_due_in = 0;
     }
 
     /// Records a missed frame (a gap of one sample in the log): the motor lag integrates over
@@ -236,7 +255,15 @@ impl<const L: usize, const S: usize, W: WeightSlice> WindEstimator<L, S, W> {
                     blocked = true;
                 }
             }
-            if !blocked {
+            // Decimation: between the network's frames the drag inversion answers
+            // (FALLBACK_USED and no reason flag). The count runs on every frame, so the network
+            // runs at most once per `network_every` frames, and on the first clean frame
+            // that is due.
+            let due = self.network_due_in == 0;
+            self.network_due_in = self.network_due_in.saturating_sub(1);
+            if !blocked && due {
+                // An unchecked 0 (`physics_only`) counts as 1.
+                self.network_due_in = self.network_every.saturating_sub(1);
                 match network_wind(model, &self.window, &mut self.scratch) {
                     Some(wind) if is_finite(&wind) => {
                         return self.emit(wind, status, Source::Network, physics, physics_sigma);

@@ -18,6 +18,8 @@ impl Status {
     /// The network (or the physics estimator) produced a NaN or infinite wind; it was discarded.
     pub const OUTPUT_NOT_FINITE: Self = Self(1 << 2);
     /// A network is configured, but this wind comes from the physics (drag-inversion) estimator.
+    /// With no other flag but `LOW_AIRSPEED`, the network was not due on this frame
+    /// ([`crate::EstimatorParams::network_every`] > 1); otherwise the other flags say why.
     pub const FALLBACK_USED: Self = Self(1 << 3);
     /// Nothing could be computed this step: the wind repeats the last valid estimate
     /// (zero before the first one).

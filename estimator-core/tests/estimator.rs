@@ -1,5 +1,6 @@
 //! WindEstimator status transitions: warm-up, a non-finite frame flagged and forgotten after
-//! one window, fallback on a non-finite network output, physics-only mode, reset.
+//! one window, fallback on a non-finite network output, physics-only mode, reset, the
+//! network run on every N-th frame only.
 #![allow(clippy::unwrap_used, clippy::indexing_slicing)]
 
 mod common;
@@ -275,6 +276,63 @@ fn a_skipped_sample_makes_the_network_wait_one_window() {
         } else if i >= L - 1 {
             assert_eq!(e.source, Source::Network, "push {i}");
         }
+    }
+}
+
+#[test]
+fn the_network_runs_every_nth_frame_with_the_drag_inversion_in_between() {
+    let bytes = make_blob(&ARCH, &norm_stats(), &random_tensors(&ARCH, 14));
+    let blob = Blob::new_checked(&bytes).unwrap();
+    // Refused where it is built: 0 would never run the network.
+    let zero = EstimatorParams {
+        network_every: 0,
+        ..EstimatorParams::default()
+    };
+    let err = Est::new(blob.model(), &zero).unwrap_err();
+    assert!(err.to_string().contains("network_every = 0"), "{err}");
+    let every = |n| EstimatorParams {
+        network_every: n,
+        ..EstimatorParams::default()
+    };
+    let mut each = Est::new(blob.model(), &every(1)).unwrap();
+    let mut third = Est::new(blob.model(), &every(3)).unwrap();
+    let fs = frames(3 * L, 15);
+    let bad = 2 * L; // a non-finite frame: the network waits one window, then runs at once
+    let mut runs = Vec::new();
+    for (i, f) in fs.iter().enumerate() {
+        let mut f = *f;
+        if i == bad {
+            f.vn = f32::NAN;
+        }
+        let (a, b) = (each.push(&f, 0.0), third.push(&f, 0.0));
+        // Every frame's drag inversion is the same (NaN on the bad frame); a network answer
+        // is the every-frame estimator's, bit for bit.
+        let bits = |w: estimator_core::WindNed| w.to_array().map(f32::to_bits);
+        assert_eq!(bits(a.physics), bits(b.physics), "push {i}");
+        if b.source == Source::Network {
+            assert_eq!(a.source, Source::Network, "push {i}");
+            assert_eq!(a.wind, b.wind, "push {i}");
+            assert_eq!(b.status, Status::empty(), "push {i}");
+            runs.push(i);
+        } else if a.source == Source::Network {
+            // Not due: the drag inversion answers, FALLBACK_USED and no reason flag.
+            assert_eq!(b.status, Status::FALLBACK_USED, "push {i}");
+            assert_eq!(b.source, Source::Physics, "push {i}");
+            assert_eq!(b.wind, b.physics, "push {i}");
+        } else {
+            assert_eq!(a.status, b.status, "push {i}");
+        }
+    }
+    // From the first full window every third frame, until the bad frame; after it has left
+    // the window, at once and then every third frame again.
+    let before: Vec<usize> = (L - 1..bad).step_by(3).collect();
+    let after: Vec<usize> = (bad + L..3 * L).step_by(3).collect();
+    assert_eq!(runs, [before, after].concat());
+    // A reset makes the network due on its first full window again.
+    third.reset();
+    for (i, f) in fs[..L].iter().enumerate() {
+        let e = third.push(f, 0.0);
+        assert_eq!(e.source == Source::Network, i == L - 1, "push {i}");
     }
 }
 
