@@ -8,7 +8,7 @@
 //!   high-water mark and `DONE`.
 //!   `estimator-core/tests/firmware_bits.rs` compares these bits with the host's.
 //! - `bench <what> <n>`: runs `what` n times, for instruction counting with a QEMU plugin as
-//!   the difference between n and 0 repetitions (see estimator-core/README.md). `infer-blob`
+//!   the difference between n and 0 repetitions (see estimator-core/docs/measurements.md). `infer-blob`
 //!   runs the size-study blob chosen at build time (WINDSWARM_BENCH_BLOB, see build.rs).
 #![no_std]
 #![no_main]
