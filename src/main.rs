@@ -19,6 +19,9 @@ struct Cli {
     command: Command,
 }
 
+// Parsed once at start-up: the size of the `run` variant costs nothing, and boxing it would
+// reshape that variant's fields for no gain.
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 enum Command {
     /// Draw an atmosphere, fly a swarm through it, estimate the wind onboard, reconstruct the
@@ -36,6 +39,17 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "out")]
         out_dir: PathBuf,
+    },
+    /// Write the result tables (docs/results/*.md and the README blocks showing them) from
+    /// the committed result files (weights/reports/, pinn/results/).
+    Results {
+        /// Write nothing: regenerate in memory, compare with docs/results/ and the README
+        /// blocks, and fail naming each file and table that differs.
+        #[arg(long)]
+        check: bool,
+        /// The repository root.
+        #[arg(long, default_value = ".")]
+        root: PathBuf,
     },
 }
 
@@ -55,5 +69,27 @@ fn main() -> anyhow::Result<()> {
             };
             run(&cfg).map(|_| ())
         }
+        Command::Results { check, root } => results(check, &root),
     }
+}
+
+fn results(check: bool, root: &std::path::Path) -> anyhow::Result<()> {
+    if !check {
+        for f in windswarm::results::write(root)? {
+            println!("wrote {}", f.display());
+        }
+        return Ok(());
+    }
+    let differences = windswarm::results::check(root)?;
+    if differences.is_empty() {
+        println!("result tables are current");
+        return Ok(());
+    }
+    for d in &differences {
+        eprintln!("{d}");
+    }
+    anyhow::bail!(
+        "{} result table(s) differ from the committed result files: run `windswarm results` and commit",
+        differences.len()
+    )
 }

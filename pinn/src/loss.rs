@@ -30,7 +30,7 @@ pub struct LossConfig {
     /// default: on cross5, moderate, seed 7 (true wind observed) weight 1 cut metric (c) of the
     /// 4-D network from 0.661 / 0.357 / 0.021 to 0.351 / 0.251 / 0.016 m/s. Weight 10 beat 1 on
     /// the mean over four cross5 profile cases (seeds 1, 2, 3 with physics estimates, seed 7
-    /// with `weights/default.bin`) in every component of (c) (pinn/README.md, "Taylor weight").
+    /// with `weights/default.bin`) in every component of (c) (pinn/docs/defaults.md, "Taylor weight").
     #[config(default = 10.0)]
     pub lambda_taylor: f64,
     /// Length that turns derivatives (per m) into m/s, so every term is in (m/s)^2: the
@@ -42,7 +42,7 @@ pub struct LossConfig {
     /// finite-variance prior that returns the field to its mean profile away from the tracks
     /// (needs the model's mean branch; 0: off). Weight 10 cut the mean (c) over four cross5
     /// cases from 0.370 / 0.384 / 0.082 (no branch, no prior) to 0.273 / 0.294 / 0.020 m/s
-    /// (pinn/README.md, "Turbulence prior").
+    /// (pinn/docs/defaults.md, "Turbulence prior").
     #[config(default = 10.0)]
     pub lambda_turbulence: f64,
 }

@@ -13,7 +13,7 @@
 //! features or a Legendre polynomial of low degree in height: the mean wind of the boundary
 //! layer is smooth over hundreds of metres while the turbulence decorrelates over about one
 //! length scale, so a low-degree M averages the turbulence the swarm sampled at nearby
-//! heights out of the profile (pinn/README.md, "Smooth mean profile").
+//! heights out of the profile (pinn/docs/defaults.md, "Smooth mean profile").
 
 use burn::config::Config;
 use burn::module::{Module, Param};
@@ -56,7 +56,7 @@ pub struct PinnConfig {
     pub use_time: bool,
     /// Width of the height-only MLP mean branch M(z), used when `mean_degree` is 0 (0 there:
     /// no branch, U is one network). Any branch goes with the loss's turbulence prior
-    /// (pinn/README.md, "Turbulence prior").
+    /// (pinn/docs/defaults.md, "Turbulence prior").
     #[config(default = 32)]
     pub mean_width: usize,
     /// Hidden layers of the mean branch.
@@ -64,13 +64,13 @@ pub struct PinnConfig {
     pub mean_depth: usize,
     /// Degree of a Legendre-polynomial mean branch in height (0: the MLP branch of
     /// `mean_width`; above 0 it replaces that MLP, whatever `mean_width` says). Cubic by
-    /// default: the degree that scored best against the mean truth (pinn/README.md, "Smooth
+    /// default: the degree that scored best against the mean truth (pinn/docs/defaults.md, "Smooth
     /// mean profile").
     #[config(default = 3)]
     pub mean_degree: usize,
     /// The paper's mean-wind model as the mean branch, a power law with linear veer
     /// (`crate::power_law`), in place of the polynomial or MLP branch. Off by default: it is
-    /// the synthetic truth's own family (pinn/README.md, "Power-law mean profile").
+    /// the synthetic truth's own family (pinn/docs/defaults.md, "Power-law mean profile").
     #[config(default = false)]
     pub power_law_mean: bool,
 }

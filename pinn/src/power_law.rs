@@ -5,7 +5,7 @@
 //! M_N = -U(z) cos gamma(z), M_E = -U(z) sin gamma(z), M_D = w, with U(z) = u_ref
 //! (max(z, Z_REF) / Z_REF)^alpha and gamma(z) = gamma_0 + veer z / 1000 m (gamma is where the
 //! wind blows FROM, DESIGN.md). Five numbers average the turbulence of a whole column out of
-//! the profile, where a cubic in height keeps what bends within it (pinn/README.md, "Power-law
+//! the profile, where a cubic in height keeps what bends within it (pinn/docs/defaults.md, "Power-law
 //! mean profile"). It is the synthetic truth's own family: a real boundary layer above the
 //! surface layer (a low-level jet, an inversion) need not follow it.
 

@@ -1,11 +1,12 @@
 """Usage: python3 trainer/scripts/label_floor.py DATASET_DIR (a `sim-host dataset` folder).
 
-Causal floor of the paper's label against PERFECT wind knowledge: for each realization that
+Causal smoothing of PERFECT wind knowledge against the paper's label: for each realization that
 stayed in the domain, the true wind up to sample k (the log's wind_* columns) through causal
 moving means of 1..21 samples, scored against the centred median-21 label at k + 1 (the time
 the core's estimate after frame k is scored at), per component and regime, after the first
 40 samples of each vehicle (the network's warm-up). The best window per regime and component
-is the floor of that smoother family."""
+is what that smoother family reaches; it is no bound for an estimator that predicts (the
+shipped default.bin scores below it in the moderate and high U_D cells)."""
 import json, sys, numpy as np
 from numpy.lib.stride_tricks import sliding_window_view as sw
 root = sys.argv[1]

@@ -133,7 +133,7 @@ struct TrainArgs {
     /// Degree of a Legendre-polynomial mean branch M(z) in height, replacing the MLP branch (0: the MLP of --mean-width).
     #[arg(long, default_value_t = 3)]
     mean_degree: usize,
-    /// The paper's mean-wind model (power law with linear veer) as M(z), replacing --mean-degree's branch; the truth's own family (pinn/README.md).
+    /// The paper's mean-wind model (power law with linear veer) as M(z), replacing --mean-degree's branch; the truth's own family (pinn/docs/defaults.md).
     #[arg(long)]
     power_law_mean: bool,
     /// Weight of the turbulent part's mean square, the prior that returns the field to M(z) away from the tracks (0: off; needs a mean branch).
