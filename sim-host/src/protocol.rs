@@ -197,10 +197,10 @@ impl SeedSets {
         if !tuning.is_empty() {
             let mut names: Vec<&str> = Vec::new();
             for &s in seeds {
-                if let SeedStanding::Tuning(n) = self.standing(s) {
-                    if !names.contains(&n) {
-                        names.push(n);
-                    }
+                if let SeedStanding::Tuning(n) = self.standing(s)
+                    && !names.contains(&n)
+                {
+                    names.push(n);
                 }
             }
             return format!(
