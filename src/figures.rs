@@ -4,14 +4,14 @@
 
 use std::path::Path;
 
-use pinn::eval::predict;
 use pinn::reconstruct::Reconstruction;
+use pinn::scores::predict;
 use sim_host::atmosphere::{Atmosphere, WindNed};
 use sim_host::eval::replay::ReplayedSample;
 use sim_host::figure::{
-    FieldImage, FieldPanel, LineChart, Series, write_field_panels, write_line_chart,
+    Curve, FieldImage, FieldPanel, LineChart, write_field_panels, write_line_chart,
 };
-use sim_host::frame::{direction_from_deg, height_of_down, horizontal_speed, mean_wind};
+use sim_host::ned::{direction_from_deg, height_of_down, horizontal_speed, mean_wind};
 
 /// Height of the horizontal slice when the mission reaches it (the paper's), m.
 pub const SLICE_HEIGHT_M: f64 = 700.0;
@@ -41,7 +41,7 @@ pub fn draw_all(
 
 /// The true wind at `points` (north, east, height, t): pinn's one sampler of the truth.
 fn truth_at(atmo: &Atmosphere, points: &[[f64; 4]]) -> Vec<WindNed<f64>> {
-    pinn::eval::truth_at(atmo, points).full
+    pinn::scores::truth_at(atmo, points).full
 }
 
 /// Cell centres of `n` cells over `[lo, hi]`.
@@ -243,7 +243,7 @@ fn profiles(
                 log_y: false,
                 series: curves
                     .iter()
-                    .map(|(name, points)| Series { name, points })
+                    .map(|(name, points)| Curve { name, points })
                     .collect(),
             },
         )?;
@@ -284,21 +284,21 @@ fn estimate_series(
         let truth = series_of(&|s| Some(s.truth.to_array()[k]));
         // Drawn in this order, so the estimates lie on top of the truth they are scored on.
         let mut series = vec![
-            Series {
+            Curve {
                 name: "truth",
                 points: &truth,
             },
-            Series {
+            Curve {
                 name: "label (21-sample median of truth)",
                 points: &label,
             },
-            Series {
+            Curve {
                 name: "physics (drag inversion)",
                 points: &phys,
             },
         ];
         if network {
-            series.push(Series {
+            series.push(Curve {
                 name: "network",
                 points: &net,
             });

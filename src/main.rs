@@ -3,8 +3,8 @@
 use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
+use sim_host::blob_choice::WeightsChoice;
 use sim_host::flight::options::FlightOptions;
-use sim_host::weights::WeightsChoice;
 use windswarm::pipeline::{PipelineConfig, run};
 use windswarm::reconstruction::PinnStageOptions;
 

@@ -29,8 +29,8 @@ use sim_host::output::write_atomic;
 use crate::figures;
 use crate::reconstruction::{PinnStageOptions, ReconTarget, reconstruct_estimates};
 use crate::summary::print_summary;
+use sim_host::blob_choice::{WeightsBlob, WeightsChoice};
 use sim_host::protocol::SeedSets;
-use sim_host::weights::{WeightsBlob, WeightsChoice};
 
 /// What to run. Defaults are the README's main job.
 #[derive(Clone, Debug)]

@@ -8,10 +8,10 @@ use std::path::Path;
 use std::time::Instant;
 
 use pinn::data::{ObservationSource, observations_of};
-use pinn::eval::GridSpec;
 use pinn::loss::LossConfig;
 use pinn::model::PinnConfig;
 use pinn::reconstruct::{ReconstructOptions, Reconstruction, reconstruct_on};
+use pinn::scores::GridSpec;
 use pinn::training::TrainConfig;
 use sim_host::atmosphere::{Atmosphere, Regime};
 use sim_host::eval::replay::ReplayedSample;

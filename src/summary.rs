@@ -1,7 +1,7 @@
 //! The summary table the job prints at its end: local estimation and reconstruction scores
 //! beside the paper's, every row labelled with what it is scored against.
 
-use pinn::eval::Scores;
+use pinn::scores::Scores;
 use sim_host::eval::metrics::ComponentErrors;
 
 use crate::pipeline::PipelineReport;

@@ -6,11 +6,11 @@ use std::process::Command;
 use estimator_core::blob::{encode, encoded_len};
 use estimator_core::{Arch, ModelMeta, NormStats};
 use sim_host::atmosphere::read_truth;
+use sim_host::blob_choice::WeightsChoice;
 use sim_host::flight::options::FlightOptions;
 use sim_host::flight::sensors::NoiseMode;
 use sim_host::formats::estimates::{self, Estimates};
 use sim_host::formats::flight_log::FlightLog;
-use sim_host::weights::WeightsChoice;
 use windswarm::pipeline::{PipelineConfig, run};
 use windswarm::reconstruction::PinnStageOptions;
 
@@ -505,7 +505,7 @@ fn default_weights_follow_the_noise_mode() {
             &std::fs::read_to_string(dir.path().join("metrics.json")).expect("metrics"),
         )
         .expect("json");
-        let shipped = sim_host::weights::WeightsBlob::shipped(noise);
+        let shipped = sim_host::blob_choice::WeightsBlob::shipped(noise);
         assert_eq!(metrics["weights"], shipped.label(), "--noise {noise}");
     }
 }
@@ -610,7 +610,7 @@ fn a_binary_copied_out_of_the_tree_runs_with_the_shipped_weights() {
         String::from_utf8_lossy(&out.stderr)
     );
     let shipped =
-        sim_host::weights::WeightsBlob::shipped(sim_host::flight::sensors::NoiseMode::None);
+        sim_host::blob_choice::WeightsBlob::shipped(sim_host::flight::sensors::NoiseMode::None);
     assert!(stdout.contains(&shipped.label()), "{stdout}");
     let metrics: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.path().join("out/metrics.json")).expect("metrics.json"),

@@ -13,7 +13,7 @@ use crate::model::{PinnConfig, legendre_values, weighted_least_squares};
 use crate::power_law::PowerLawProfile;
 use crate::training::observation_weights;
 use sim_host::atmosphere::WindNed;
-use sim_host::frame::horizontal_speed;
+use sim_host::ned::horizontal_speed;
 
 /// The swarm-average wind profile U(z), linear between bin centres, constant beyond the ends.
 #[derive(Clone, Debug, PartialEq)]

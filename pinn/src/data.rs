@@ -11,10 +11,10 @@ use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 use sim_host::atmosphere::{Domain, WindNed};
+use sim_host::blob_choice::WeightsBlob;
 use sim_host::eval::replay::{ReplayedSample, replay};
 use sim_host::formats::flight_log::FlightLog;
-use sim_host::frame::height_of_down;
-use sim_host::weights::WeightsBlob;
+use sim_host::ned::height_of_down;
 
 /// One wind observation: a place, a time and the wind (NED, m/s) seen there.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -7,12 +7,12 @@ use std::path::Path;
 
 use sim_host::atmosphere::{Atmosphere, WindNed};
 use sim_host::figure::{
-    FieldImage, FieldPanel, LineChart, Series, write_field_panels, write_line_chart,
+    Curve, FieldImage, FieldPanel, LineChart, write_field_panels, write_line_chart,
 };
-use sim_host::frame::{direction_from_deg, horizontal_speed, mean_wind};
+use sim_host::ned::{direction_from_deg, horizontal_speed, mean_wind};
 
-use crate::eval::{predict, profile_at, truth_at};
 use crate::reconstruct::Reconstruction;
+use crate::scores::{predict, profile_at, truth_at};
 
 const COMPONENTS: [&str; 3] = ["U_N", "U_E", "U_D"];
 /// Cells per slice axis.
@@ -166,7 +166,7 @@ pub fn write_figures(dir: &Path, atmo: &Atmosphere, r: &Reconstruction) -> anyho
                 log_y: false,
                 series: owned
                     .iter()
-                    .map(|(n, p)| Series { name: n, points: p })
+                    .map(|(n, p)| Curve { name: n, points: p })
                     .collect(),
             },
         )?;
@@ -231,7 +231,7 @@ pub fn write_figures(dir: &Path, atmo: &Atmosphere, r: &Reconstruction) -> anyho
                 log_y: false,
                 series: lines
                     .iter()
-                    .map(|(n, p)| Series { name: n, points: p })
+                    .map(|(n, p)| Curve { name: n, points: p })
                     .collect(),
             },
         )?;

@@ -4,12 +4,12 @@
 
 pub mod baseline;
 pub mod data;
-pub mod eval;
 pub mod figures;
 pub mod io;
 pub mod loss;
 pub mod model;
 pub mod power_law;
 pub mod reconstruct;
+pub mod scores;
 pub mod study;
 pub mod training;

@@ -11,14 +11,14 @@ use sim_host::output::write_atomic;
 
 use crate::baseline::{HeightProfile, ProfileOf};
 use crate::data::{Observation, ObservationSource, Scaling, Window, read_observations};
-use crate::eval::{
-    GridSpec, Metrics, grid_points, metrics, plane_mean_of_truth, predict, profile_at, truth_at,
-};
 use crate::io::{ReconGrid, truth_atmosphere, write_recon_netcdf};
 use crate::loss::LossTerms;
 use crate::model::WindPinn;
+use crate::scores::{
+    GridSpec, Metrics, grid_points, metrics, plane_mean_of_truth, predict, profile_at, truth_at,
+};
 use crate::training::{TrainConfig, train};
-use sim_host::weights::WeightsBlob;
+use sim_host::blob_choice::WeightsBlob;
 
 /// What to reconstruct and how.
 pub struct ReconstructOptions {

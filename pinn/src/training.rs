@@ -5,7 +5,7 @@
 //! The loss-curve PNG comes from sim-host's figure module once it is merged (one call on the
 //! CSV written here).
 
-use sim_host::figure::{LineChart, Series, write_line_chart};
+use sim_host::figure::{Curve, LineChart, write_line_chart};
 use std::io::Write;
 use std::path::Path;
 
@@ -339,7 +339,7 @@ fn write_loss_csv(path: &Path, cfg: &TrainConfig, history: &[LossTerms]) -> anyh
     let series = terms
         .iter()
         .filter(|(_, p)| !p.is_empty())
-        .map(|(name, points)| Series { name, points })
+        .map(|(name, points)| Curve { name, points })
         .collect();
     write_line_chart(
         &path.with_extension("png"),

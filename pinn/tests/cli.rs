@@ -7,9 +7,9 @@ use std::process::{Command, Output};
 
 use pinn::study::case::{BoxKind, CaseFlight, MissionKind, fly};
 use sim_host::atmosphere::{Atmosphere, Regime};
+use sim_host::blob_choice::WeightsBlob;
 use sim_host::flight::mission::FormationPreset;
 use sim_host::flight::sensors::NoiseMode;
-use sim_host::weights::WeightsBlob;
 
 const PINN: &str = env!("CARGO_BIN_EXE_pinn");
 

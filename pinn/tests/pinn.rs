@@ -6,10 +6,10 @@ use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::{Tensor, TensorData};
 use pinn::data::{Observation, Scaling, Window};
-use pinn::eval::{GridSpec, grid_points, predict, score};
 use pinn::loss::{Batch, LossConfig, divergence, loss};
 use pinn::model::{Activation, PinnConfig, input_tensor, weighted_least_squares};
 use pinn::power_law::PowerLawProfile;
+use pinn::scores::{GridSpec, grid_points, predict, score};
 use pinn::training::{TrainConfig, device, train};
 use sim_host::atmosphere::WindNed;
 

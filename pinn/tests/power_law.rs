@@ -3,10 +3,10 @@
 //! profile where a cubic in height follows the turbulence of a long vertical wavelength.
 
 use pinn::data::{Observation, Scaling, Window};
-use pinn::eval::{GridSpec, grid_points, predict, score};
 use pinn::loss::LossConfig;
 use pinn::model::PinnConfig;
 use pinn::power_law::PowerLawProfile;
+use pinn::scores::{GridSpec, grid_points, predict, score};
 use pinn::training::{TrainConfig, train};
 use sim_host::atmosphere::WindNed;
 

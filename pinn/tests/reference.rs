@@ -4,7 +4,7 @@
 //! 210 m it does change.
 
 use pinn::data::Window;
-use pinn::eval::{GridSpec, plane_mean_of_truth};
+use pinn::scores::{GridSpec, plane_mean_of_truth};
 use pinn::study::case::BoxKind;
 use sim_host::atmosphere::{Atmosphere, Regime};
 

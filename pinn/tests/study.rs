@@ -5,10 +5,10 @@
 use std::path::{Path, PathBuf};
 
 use pinn::data::ObservationSource;
-use pinn::eval::GridSpec;
 use pinn::loss::LossConfig;
 use pinn::model::PinnConfig;
 use pinn::reconstruct::ReconstructOptions;
+use pinn::scores::GridSpec;
 use pinn::study::case::{BoxKind, MissionKind};
 use pinn::study::summary::write_summary;
 use pinn::study::{Case, RunSpec, Shard, StudySpec, result_path, run_study};

@@ -1,7 +1,7 @@
 //! The one validation vocabulary of the host: a parameter error naming the field path, the
 //! value and what was expected, and the checks every configuration uses to produce it.
 //!
-//! Each crate's error enum wraps [`ParamError`] (e.g. `ConfigError::Invalid`,
+//! Each crate's error enum wraps [`FieldError`] (e.g. `ConfigError::Invalid`,
 //! `AtmosphereError::InvalidParameter`), adding where the value came from (a file, a table);
 //! the checks themselves are written only here.
 
@@ -11,7 +11,7 @@ use std::fmt::Display;
 /// A parameter outside what it may be: `` `field` = value: expected ... ``.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("`{field}` = {value}: expected {expected}")]
-pub struct ParamError {
+pub struct FieldError {
     /// Dotted path of the parameter as the user writes it, with an index for arrays
     /// (e.g. `controller.kp_att[2]`, `turbulence.length_scale`).
     pub field: String,
@@ -21,7 +21,7 @@ pub struct ParamError {
     pub expected: Cow<'static, str>,
 }
 
-impl ParamError {
+impl FieldError {
     /// The error for `field` holding `value` when `expected` was required.
     pub fn new(
         field: impl Into<String>,
@@ -58,26 +58,26 @@ pub fn ensure(
     field: &str,
     value: impl Display,
     expected: impl Into<Cow<'static, str>>,
-) -> Result<(), ParamError> {
+) -> Result<(), FieldError> {
     if ok {
         Ok(())
     } else {
-        Err(ParamError::new(field, value, expected))
+        Err(FieldError::new(field, value, expected))
     }
 }
 
 /// A finite number.
-pub fn finite(field: &str, v: f64) -> Result<f64, ParamError> {
+pub fn finite(field: &str, v: f64) -> Result<f64, FieldError> {
     ensure(v.is_finite(), field, v, "a finite number").map(|()| v)
 }
 
 /// A finite number > 0.
-pub fn positive(field: &str, v: f64) -> Result<f64, ParamError> {
+pub fn positive(field: &str, v: f64) -> Result<f64, FieldError> {
     ensure(is_positive(v), field, v, "a finite number > 0").map(|()| v)
 }
 
 /// A finite number >= 0.
-pub fn non_negative(field: &str, v: f64) -> Result<f64, ParamError> {
+pub fn non_negative(field: &str, v: f64) -> Result<f64, FieldError> {
     ensure(is_non_negative(v), field, v, "a finite number >= 0").map(|()| v)
 }
 
@@ -88,7 +88,7 @@ pub fn in_range(
     lo: f64,
     hi: f64,
     expected: &'static str,
-) -> Result<f64, ParamError> {
+) -> Result<f64, FieldError> {
     ensure((lo..=hi).contains(&v), field, v, expected).map(|()| v)
 }
 
@@ -98,12 +98,12 @@ pub fn at_least(
     v: usize,
     min: usize,
     expected: &'static str,
-) -> Result<usize, ParamError> {
+) -> Result<usize, FieldError> {
     ensure(v >= min, field, v, expected).map(|()| v)
 }
 
 /// A list with at least one element (an empty one reads `[]`).
-pub fn non_empty<T>(field: &str, items: &[T], expected: &'static str) -> Result<(), ParamError> {
+pub fn non_empty<T>(field: &str, items: &[T], expected: &'static str) -> Result<(), FieldError> {
     ensure(!items.is_empty(), field, "[]", expected)
 }
 
@@ -111,8 +111,8 @@ pub fn non_empty<T>(field: &str, items: &[T], expected: &'static str) -> Result<
 pub fn each(
     field: &str,
     values: &[f64],
-    check: impl Fn(&str, f64) -> Result<f64, ParamError>,
-) -> Result<(), ParamError> {
+    check: impl Fn(&str, f64) -> Result<f64, FieldError>,
+) -> Result<(), FieldError> {
     values
         .iter()
         .enumerate()

@@ -4,7 +4,7 @@ use sim_host::atmosphere::{
     Advection, Atmosphere, AtmosphereError, MeanWindConfig, Regime, SamplePoint, WindConfig,
     WindField, WindNed,
 };
-use sim_host::frame::PositionNed;
+use sim_host::ned::PositionNed;
 
 fn mean_cfg() -> MeanWindConfig {
     MeanWindConfig {

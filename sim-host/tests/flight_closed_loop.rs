@@ -343,7 +343,7 @@ fn logged_acceleration_is_dv_dt_at_the_sample_instant() {
     let mut swarm = Swarm::new(&config, &f, tracks, 0).unwrap();
     let h = swarm.step_s();
     let mut checked = 0;
-    let mut previous_vel: Option<sim_host::frame::VelocityNed> = None;
+    let mut previous_vel: Option<sim_host::ned::VelocityNed> = None;
     while swarm.time() < 60.0 {
         let vel_before = swarm.states()[0].vel;
         let logged = swarm.step(&Gusty).map(|rows| rows[0].acc);

@@ -477,7 +477,7 @@ fn the_firmware_under_qemu_checks_the_blob_itself() {
         sim_host::flight::sensors::NoiseMode::None,
         sim_host::flight::sensors::NoiseMode::Typical,
     ] {
-        let blob = sim_host::weights::WeightsBlob::shipped(noise);
+        let blob = sim_host::blob_choice::WeightsBlob::shipped(noise);
         let mut peer = spawn_qemu(&fw).unwrap();
         let r = stream.send_blob(&mut peer, blob.bytes());
         assert!(r.is_ok(), "{noise}: {:?}", r.err());
@@ -507,7 +507,7 @@ fn without_weights_the_log_noise_picks_the_shipped_blob() {
     assert!(!out.exists());
     // --noise typical replays through weights/typical.bin; --weights physics needs no noise.
     let shipped =
-        sim_host::weights::WeightsBlob::shipped(sim_host::flight::sensors::NoiseMode::Typical);
+        sim_host::blob_choice::WeightsBlob::shipped(sim_host::flight::sensors::NoiseMode::Typical);
     let o = run(&[&base[..], &["--noise", "typical"]].concat());
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains(&shipped.label()), "{}", text(&o));

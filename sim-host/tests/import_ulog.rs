@@ -164,7 +164,7 @@ fn a_yawing_flight_imports_at_10_hz_with_its_euler_attitude() {
         // The setpoint holds the last 1 Hz step.
         assert_eq!(
             r.pos_ref,
-            sim_host::frame::PositionNed::new((at - 1e-9).floor().max(1.0), 0.5, -10.0),
+            sim_host::ned::PositionNed::new((at - 1e-9).floor().max(1.0), 0.5, -10.0),
             "ref at {at}"
         );
         let yaw = YAW_RATE * (at - 1.0);
@@ -186,7 +186,7 @@ fn a_yawing_flight_imports_at_10_hz_with_its_euler_attitude() {
             assert!((x - y).abs() < 1e-3, "physics at {at}: {x} vs {y}");
         }
     }
-    let e = sim_host::frame::Euler321::from_quaternion(quaternion(ROLL, PITCH, 0.3));
+    let e = sim_host::ned::Euler321::from_quaternion(quaternion(ROLL, PITCH, 0.3));
     assert!(
         (e.roll - ROLL).abs() < 1e-12
             && (e.pitch - PITCH).abs() < 1e-12

@@ -111,7 +111,7 @@ pub fn read_flight_log(path: &Path) -> Result<FlightLog, DataError> {
 
 /// One vehicle's contiguous run of samples: features and labels, sample by sample.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct Series {
+pub struct VehicleSeries {
     /// Index of the flight in its split.
     pub flight: usize,
     /// Vehicle index.
@@ -124,7 +124,7 @@ pub struct Series {
 
 /// The contiguous series of every vehicle of one log, cut at time gaps and at frames the
 /// drag inversion rejects (the core's window would not answer across them either).
-pub fn series_of(log: &FlightLog, flight: usize) -> Vec<Series> {
+pub fn series_of(log: &FlightLog, flight: usize) -> Vec<VehicleSeries> {
     // The physics features exactly as the core computes them in flight (its default
     // parameters: the paper's airframe at 10 Hz, the datasets' vehicle), reset at gaps.
     let params = EstimatorParams::DEFAULT;
@@ -132,7 +132,7 @@ pub fn series_of(log: &FlightLog, flight: usize) -> Vec<Series> {
         Box::new(PhysicsEstimator::physics_only(&params))
     });
     let mut out = Vec::new();
-    let mut current = Series::default();
+    let mut current = VehicleSeries::default();
     let mut t_prev = f64::NAN;
     // `replay` visits the rows in this order: each vehicle's rows in time order.
     let rows = log.vehicles().into_iter().flat_map(|uas| log.vehicle(uas));
@@ -179,7 +179,7 @@ pub struct Split {
     /// Realizations left out because a vehicle left the domain.
     pub excluded: Vec<FlightInfo>,
     /// Every vehicle's contiguous series.
-    pub series: Vec<Series>,
+    pub series: Vec<VehicleSeries>,
 }
 
 impl Split {
@@ -192,7 +192,7 @@ impl Split {
             .partition(|f| exclude_left_domain && f.left_domain);
         // Each log becomes its series at once: the parsed rows of every flight together
         // would need several times the memory of the features.
-        let per_flight: Vec<Vec<Series>> = flights
+        let per_flight: Vec<Vec<VehicleSeries>> = flights
             .par_iter()
             .enumerate()
             .map(|(i, f)| Ok(series_of(&read_flight_log(&f.file)?, i)))
@@ -256,7 +256,7 @@ pub struct WindowRef {
 /// The network's target for the window whose label is sample `end` of `series`: the label
 /// itself, or with `residual = Some(s)` its residual on the causal mean of the physics
 /// features of the window's last `s` frames (`end - s .. end - 1`), as the core adds it back.
-pub fn target_at(series: &Series, end: usize, residual: Option<usize>) -> [f32; N_OUTPUTS] {
+pub fn target_at(series: &VehicleSeries, end: usize, residual: Option<usize>) -> [f32; N_OUTPUTS] {
     let label = series.labels[end];
     let Some(s) = residual else {
         return label;

@@ -1,10 +1,10 @@
 //! The evaluation's figures: per regime, one vehicle's estimates against its labels over the
 //! mission (the paper's Figures 8-10), and predicted against true per component.
 
-use crate::eval::{Aligned, SmootherWidths, moving_average};
+use crate::report::{Aligned, SmootherWidths, moving_average};
 use anyhow::Result;
 use sim_host::atmosphere::WindNed;
-use sim_host::figure::{LineChart, ScatterPanel, Series, write_line_panels, write_scatter_panels};
+use sim_host::figure::{Curve, LineChart, ScatterPanel, write_line_panels, write_scatter_panels};
 use std::path::Path;
 
 const COMPONENTS: [&str; 3] = ["U_N", "U_E", "U_D"];
@@ -57,15 +57,15 @@ pub fn write_eval_figures(
                 y_label: "wind [m/s]",
                 log_y: false,
                 series: vec![
-                    Series {
+                    Curve {
                         name: "label (median-21 truth)",
                         points: &series[k][0],
                     },
-                    Series {
+                    Curve {
                         name: "Bi-LSTM",
                         points: &series[k][1],
                     },
-                    Series {
+                    Curve {
                         name: &physics_name,
                         points: &series[k][2],
                     },

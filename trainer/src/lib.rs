@@ -3,9 +3,9 @@
 
 pub mod augment;
 pub mod data;
-pub mod eval;
 pub mod export;
 pub mod figures;
 pub mod model;
 pub mod reference;
+pub mod report;
 pub mod training;

@@ -537,11 +537,11 @@ fn write_loss_curve(path: &Path, history: &[EpochRecord]) -> Result<()> {
                 y_label: "loss",
                 log_y: true,
                 series: vec![
-                    sim_host::figure::Series {
+                    sim_host::figure::Curve {
                         name: "train",
                         points: &train,
                     },
-                    sim_host::figure::Series {
+                    sim_host::figure::Curve {
                         name: "validation",
                         points: &val,
                     },

@@ -6,7 +6,7 @@ use estimator_core::{
     DragInversion, FeatureFrame, MAX_INPUTS, N_FEATURES, NormStats, PhysicsParams,
 };
 use trainer::augment::HorizontalRotation;
-use trainer::data::{Series, Split, WindowBatcher, WindowRef, target_at};
+use trainer::data::{Split, VehicleSeries, WindowBatcher, WindowRef, target_at};
 use trainer::training::device;
 
 fn frames(n: usize) -> Vec<[f32; N_FEATURES]> {
@@ -79,7 +79,7 @@ fn rows(f: &[[f32; N_FEATURES]]) -> Vec<[f32; MAX_INPUTS]> {
 
 fn one_series_split(features: Vec<[f32; MAX_INPUTS]>, labels: Vec<[f32; 3]>) -> Split {
     Split {
-        series: vec![Series {
+        series: vec![VehicleSeries {
             flight: 0,
             uas: 0,
             features,

@@ -10,9 +10,9 @@ use sim_host::eval::labels::{LABEL_MEDIAN_WIDTH, centred_median};
 use sim_host::eval::metrics::ErrorAccumulator;
 use std::collections::BTreeMap;
 use trainer::data::{read_flight_log, read_manifest};
-use trainer::eval::evaluate;
 use trainer::export::{encode_blob, flatten};
 use trainer::model::WindLstmConfig;
+use trainer::report::evaluate;
 use trainer::training::device;
 
 const L: usize = 12;

@@ -2,12 +2,12 @@
 //! run continues the same history, and the run exports to a blob the core accepts.
 
 use estimator_core::{Blob, FeatureSet, MAX_INPUTS, N_FEATURES, Target};
-use trainer::data::{FlightInfo, Series, Split};
+use trainer::data::{FlightInfo, Split, VehicleSeries};
 use trainer::export::{export, flatten, model_from_blob};
 use trainer::model::WindLstmConfig;
 use trainer::training::{RunDir, TrainingConfig, device, load_model, train};
 
-/// Series whose label at t is a fixed linear function of the features at t - 1, so the
+/// VehicleSeries whose label at t is a fixed linear function of the features at t - 1, so the
 /// window's last frame determines its target.
 fn synthetic(name: &str, seed: u64, series: usize, len: usize) -> Split {
     let mut out = Split {
@@ -35,7 +35,7 @@ fn synthetic(name: &str, seed: u64, series: usize, len: usize) -> Split {
             regime: "low".into(),
             left_domain: false,
         });
-        out.series.push(Series {
+        out.series.push(VehicleSeries {
             flight: s,
             uas: 0,
             features,

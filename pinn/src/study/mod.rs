@@ -17,8 +17,8 @@ use sim_host::flight::sensors::NoiseMode;
 use sim_host::output::write_atomic;
 
 use crate::data::read_observations;
-use crate::eval::Metrics;
 use crate::reconstruct::{ReconstructOptions, reconstruct_on, truth_label};
+use crate::scores::Metrics;
 use case::{BoxKind, CaseFlight, MissionKind, fly, preset_of_size, repeat_period_s};
 
 /// One case of a study.
@@ -210,7 +210,7 @@ impl CaseResult {
 }
 
 /// What produced a study's `core` observations: the blob's name and identity
-/// ([`sim_host::weights::WeightsBlob::label`], what the HIL link reports for a loaded blob),
+/// ([`sim_host::blob_choice::WeightsBlob::label`], what the HIL link reports for a loaded blob),
 /// `physics` for the drag inversion alone, or `truth` for the logged wind.
 pub fn estimator_label(spec: &RunSpec) -> anyhow::Result<String> {
     let o = &spec.reconstruct;

@@ -12,7 +12,7 @@ use sim_host::output::write_atomic;
 
 use super::CaseResult;
 use super::case::{BoxKind, MissionKind};
-use crate::eval::{Metrics, Scores};
+use crate::scores::{Metrics, Scores};
 
 /// Reads every `<dir>/<case>/result.json` of `dirs`; a case found twice (the same case name in
 /// two shard directories) is an error unless both measured the same (timings aside).

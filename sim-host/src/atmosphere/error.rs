@@ -1,6 +1,6 @@
 //! Errors of the atmosphere: bad parameters, unreadable configs, failed exports.
 
-use crate::validate::ParamError;
+use crate::validate::FieldError;
 use std::path::PathBuf;
 
 /// Everything that can go wrong building, configuring or exporting an atmosphere.
@@ -9,7 +9,7 @@ pub enum AtmosphereError {
     /// A parameter is out of its valid range; names the field (dotted TOML path, e.g.
     /// `turbulence.length_scale`), the value and what was expected.
     #[error("invalid wind parameter {0}")]
-    InvalidParameter(#[from] ParamError),
+    InvalidParameter(#[from] FieldError),
     /// The config file could not be read.
     #[error("cannot read wind config {}: {source}", path.display())]
     ConfigRead {
@@ -50,7 +50,7 @@ impl AtmosphereError {
         value: impl ToString,
         expected: &'static str,
     ) -> Self {
-        Self::InvalidParameter(ParamError::new(field, value.to_string(), expected))
+        Self::InvalidParameter(FieldError::new(field, value.to_string(), expected))
     }
 
     pub(crate) fn output(path: &std::path::Path, message: impl ToString) -> Self {

@@ -33,9 +33,9 @@ pub trait WindField: Sync {
     fn wind_at(&self, north: f64, east: f64, height: f64, t: f64) -> WindNed<f64>;
 
     /// The same, at a vehicle position given in NED (`down` is negative in flight).
-    /// Every vehicle-side sample goes through here, converting with [`crate::frame`].
-    fn wind_at_ned(&self, pos_ned: &crate::frame::PositionNed, t: f64) -> WindNed<f64> {
-        let height = crate::frame::height_of_down(pos_ned.z);
+    /// Every vehicle-side sample goes through here, converting with [`crate::ned`].
+    fn wind_at_ned(&self, pos_ned: &crate::ned::PositionNed, t: f64) -> WindNed<f64> {
+        let height = crate::ned::height_of_down(pos_ned.z);
         self.wind_at(pos_ned.x, pos_ned.y, height, t)
     }
 }

@@ -3,9 +3,9 @@
 //! stdin/stdout, a loopback UDP port or a new pseudo-terminal.
 
 use clap::Parser;
+use sim_host::blob_choice::WeightsBlob;
 use sim_host::hil::Onboard;
 use sim_host::hil::standin::{Server, open_pty};
-use sim_host::weights::WeightsBlob;
 use std::io::Write;
 use std::path::PathBuf;
 

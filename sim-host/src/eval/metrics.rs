@@ -1,7 +1,7 @@
 //! The paper's error measures, per wind component: RMSE and relative error.
 
 use crate::atmosphere::WindNed;
-use crate::frame::{wind_of, wind_vector};
+use crate::ned::{wind_of, wind_vector};
 use nalgebra::Vector3;
 use serde::Serialize;
 
@@ -9,10 +9,10 @@ use serde::Serialize;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct ComponentErrors {
     /// RMSE_k = sqrt(mean((est - ref)^2)), m/s.
-    #[serde(with = "crate::frame::ned_array")]
+    #[serde(with = "crate::ned::ned_array")]
     pub rmse: WindNed<f64>,
     /// RE_k = mean|est - ref| / mean|ref| x 100, percent (the paper's relative error).
-    #[serde(with = "crate::frame::ned_array")]
+    #[serde(with = "crate::ned::ned_array")]
     pub relative_error_pct: WindNed<f64>,
     /// RMSE of the whole vector, sqrt(mean(|est - ref|^2)), m/s.
     pub rmse_vector: f64,

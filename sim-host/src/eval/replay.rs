@@ -13,7 +13,7 @@ use crate::eval::labels::{LABEL_MEDIAN_WIDTH, centred_median};
 use crate::eval::metrics::{ComponentErrors, ErrorAccumulator};
 use crate::flight::config::FlightConfig;
 use crate::formats::flight_log::{FlightLog, FlightLogRow};
-use crate::frame::PositionNed;
+use crate::ned::PositionNed;
 
 /// The estimator parameters for logs flown with `config`: its airframe and its log period
 /// (the drag inversion must invert the vehicle that flew, at the rate it was logged).

@@ -11,7 +11,7 @@ use super::{Axes, AxisTicks, FigureError, PALETTE, chart, render};
 /// One named series of (x, y) points; non-finite points (and, on a log axis, y <= 0) are
 /// left out.
 #[derive(Clone, Copy, Debug)]
-pub struct Series<'a> {
+pub struct Curve<'a> {
     /// Legend entry.
     pub name: &'a str,
     /// The points, in drawing order.
@@ -30,7 +30,7 @@ pub struct LineChart<'a> {
     /// Draw y on a log10 axis (decades labelled as powers of ten).
     pub log_y: bool,
     /// The series, each in its palette colour.
-    pub series: Vec<Series<'a>>,
+    pub series: Vec<Curve<'a>>,
 }
 
 const SIZE: (u32, u32) = (900, 560);
@@ -167,11 +167,11 @@ mod tests {
                 y_label: "MSE [m^2/s^2]",
                 log_y,
                 series: vec![
-                    Series {
+                    Curve {
                         name: "train",
                         points: &train,
                     },
-                    Series {
+                    Curve {
                         name: "validation",
                         points: &val,
                     },
@@ -185,7 +185,7 @@ mod tests {
             x_label: "x",
             y_label: "y",
             log_y: true,
-            series: vec![Series {
+            series: vec![Curve {
                 name: "neg",
                 points: &[(0.0, -1.0)],
             }],
@@ -197,7 +197,7 @@ mod tests {
             x_label: "t [s]",
             y_label: "U [m/s]",
             log_y: false,
-            series: vec![Series {
+            series: vec![Curve {
                 name: "train",
                 points: &train,
             }],

@@ -14,7 +14,7 @@ pub mod ticks;
 
 pub use field::{FieldImage, FieldPanel, write_field_panels};
 pub use histogram::{HistogramPanel, write_histograms};
-pub use line::{LineChart, Series, write_line_chart, write_line_panels};
+pub use line::{Curve, LineChart, write_line_chart, write_line_panels};
 pub use scatter::{ScatterPanel, write_scatter_panels};
 
 use std::path::{Path, PathBuf};

@@ -6,7 +6,7 @@ use crate::flight::control::ControllerParams;
 use crate::flight::sensors::{NoiseMode, SensorNoiseParams};
 use crate::flight::vehicle::{VehicleError, WindSampling};
 use crate::formats::toml_file::{self, TomlFileError};
-use crate::validate::{ParamError, ensure, is_positive};
+use crate::validate::{FieldError, ensure, is_positive};
 use estimator_core::AirframeParams;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -70,7 +70,7 @@ pub enum ConfigError {
     /// A controller, integration or noise parameter is out of range (the field path names
     /// the table: `controller.kp_v`, `integration.step_s`, `noise.velocity.white[2]`).
     #[error("flight parameter {0}")]
-    Invalid(#[from] ParamError),
+    Invalid(#[from] FieldError),
     /// The airframe is not flyable.
     #[error(transparent)]
     Vehicle(#[from] VehicleError),
@@ -200,7 +200,7 @@ mod tests {
         assert!(e.contains("mass"), "{e}");
     }
 
-    /// Every table reports through the one `ParamError`, with the path a user writes.
+    /// Every table reports through the one `FieldError`, with the path a user writes.
     #[test]
     fn parameter_errors_give_the_full_field_path() {
         let cases = [

@@ -7,7 +7,7 @@ use crate::flight::config::FlightConfig;
 use crate::flight::mission::{Formation, Mission, MissionError};
 use crate::flight::swarm::{FlightError, FlightReport, Swarm};
 use crate::formats::flight_log::{FlightLogRow, FlightLogWriter};
-use crate::frame::{height_of_down, wind_of, wind_vector};
+use crate::ned::{height_of_down, wind_of, wind_vector};
 use crate::output::AtomicFile;
 use estimator_core::WindNed;
 use nalgebra::Vector3;

@@ -7,8 +7,8 @@
 //! and is logged exactly.
 
 use crate::flight::control::wrap_pi;
-use crate::frame::{AccelNed, Euler321, PositionNed, VelocityNed};
-use crate::validate::{ParamError, ensure, is_non_negative, is_positive};
+use crate::ned::{AccelNed, Euler321, PositionNed, VelocityNed};
+use crate::validate::{FieldError, ensure, is_non_negative, is_positive};
 use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
@@ -56,13 +56,13 @@ impl FromStr for NoiseMode {
 #[serde(deny_unknown_fields)]
 pub struct AxisErrors {
     /// White noise per logged sample, per axis.
-    #[serde(with = "crate::frame::axes")]
+    #[serde(with = "crate::ned::axes")]
     pub white: Vector3<f64>,
     /// Constant bias drawn once per vehicle per flight, per axis.
-    #[serde(with = "crate::frame::axes")]
+    #[serde(with = "crate::ned::axes")]
     pub bias: Vector3<f64>,
     /// Stationary standard deviation of the Gauss-Markov error, per axis.
-    #[serde(with = "crate::frame::axes")]
+    #[serde(with = "crate::ned::axes")]
     pub markov: Vector3<f64>,
     /// Correlation time of the Gauss-Markov error, s.
     pub markov_tau_s: f64,
@@ -147,7 +147,7 @@ impl SensorNoiseParams {
 
     /// Checks every standard deviation is finite and >= 0 and every correlation time > 0;
     /// the field path is the config file's (`noise.velocity.white[2]`).
-    pub fn validate(&self) -> Result<(), ParamError> {
+    pub fn validate(&self) -> Result<(), FieldError> {
         for (name, q) in self.groups() {
             for (kind, v) in [("white", q.white), ("bias", q.bias), ("markov", q.markov)] {
                 for (i, &x) in v.iter().enumerate() {

@@ -12,7 +12,7 @@ use crate::flight::mission::{Formation, Track};
 use crate::flight::sensors::{NavErrorSource, NoiseMode};
 use crate::flight::vehicle::{StepWind, VehicleModel, VehicleState, WindSampling, rk4_step};
 use crate::formats::flight_log::FlightLogRow;
-use crate::frame::{Euler321, PositionNed, down_of_height, height_of_down};
+use crate::ned::{Euler321, PositionNed, down_of_height, height_of_down};
 use crate::seed;
 use estimator_core::WindNed;
 

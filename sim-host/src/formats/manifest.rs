@@ -3,7 +3,7 @@
 
 use crate::flight::{FlightPlan, FlightSummary, WindStats};
 use crate::output::write_atomic;
-use crate::validate::{ParamError, ensure};
+use crate::validate::{FieldError, ensure};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -40,7 +40,7 @@ pub enum ManifestError {
         /// The file.
         path: String,
         /// The field, its value and what this reader expects.
-        source: ParamError,
+        source: FieldError,
     },
 }
 

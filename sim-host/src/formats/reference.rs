@@ -11,10 +11,10 @@ pub struct LocalEstimationReference {
     /// The wind regime.
     pub regime: Regime,
     /// RMSE per component (N, E, D), m/s.
-    #[serde(with = "crate::frame::ned_array")]
+    #[serde(with = "crate::ned::ned_array")]
     pub rmse: WindNed<f64>,
     /// Relative error per component (N, E, D), percent.
-    #[serde(with = "crate::frame::ned_array")]
+    #[serde(with = "crate::ned::ned_array")]
     pub relative_error_pct: WindNed<f64>,
 }
 
@@ -52,7 +52,7 @@ pub struct ReconstructionReference {
     /// Vehicles in the formation.
     pub vehicles: usize,
     /// RMSE per component (N, E, D), m/s.
-    #[serde(with = "crate::frame::ned_array")]
+    #[serde(with = "crate::ned::ned_array")]
     pub rmse: WindNed<f64>,
     /// Overall RMSE, m/s, as printed.
     pub rmse_overall: f64,

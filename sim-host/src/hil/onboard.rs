@@ -10,7 +10,7 @@ pub struct Onboard<'a> {
 }
 
 impl<'a> Onboard<'a> {
-    /// The estimator for `blob` (e.g. [`crate::weights::WeightsBlob::bytes`]), or the drag inversion
+    /// The estimator for `blob` (e.g. [`crate::blob_choice::WeightsBlob::bytes`]), or the drag inversion
     /// alone when `None`.
     pub fn new(blob: Option<&'a [u8]>) -> anyhow::Result<Self> {
         let params = EstimatorParams::DEFAULT;

@@ -37,8 +37,8 @@ mod topics;
 pub use resample::MAX_BRIDGE_S;
 
 use crate::formats::flight_log::FlightLogRow;
-use crate::frame::{AccelNed, Euler321, PositionNed, VelocityNed};
-use resample::Series;
+use crate::ned::{AccelNed, Euler321, PositionNed, VelocityNed};
+use resample::TopicSeries;
 use std::path::Path;
 use topics::Topics;
 
@@ -164,7 +164,7 @@ pub fn import_ulog(
     let file = path.display().to_string();
     let t = Topics::read(path)?;
     let mut rows = Vec::new();
-    let continuous: [&Series; 3] = [&t.local_position, &t.attitude, &t.thrust];
+    let continuous: [&TopicSeries; 3] = [&t.local_position, &t.attitude, &t.thrust];
     let start = continuous
         .iter()
         .map(|s| s.first_t())

@@ -5,12 +5,12 @@ pub const MAX_BRIDGE_S: f64 = 0.5;
 
 /// Samples of some fields of one topic, time strictly increasing (s since boot).
 #[derive(Clone, Debug, Default)]
-pub struct Series {
+pub struct TopicSeries {
     pub t: Vec<f64>,
     pub v: Vec<Vec<f64>>,
 }
 
-impl Series {
+impl TopicSeries {
     /// Appends a sample; one not later than the last is dropped.
     pub fn push(&mut self, t: f64, v: Vec<f64>) {
         if self.t.last().is_none_or(|&last| t > last) {

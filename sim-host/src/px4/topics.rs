@@ -1,8 +1,8 @@
 //! The topics the import reads, from a ULog through `yule_log`, instance 0 of each.
 
 use super::ImportError;
-use super::resample::Series;
-use crate::frame::PositionNed;
+use super::resample::TopicSeries;
+use crate::ned::PositionNed;
 use std::collections::HashMap;
 use std::path::Path;
 use yule_log::builder::ULogParserBuilder;
@@ -45,12 +45,12 @@ const POSITION: [Pick; 3] = [
 
 /// The series the conversion uses, seconds since boot.
 pub struct Topics {
-    pub local_position: Series,
-    pub attitude: Series,
+    pub local_position: TopicSeries,
+    pub attitude: TopicSeries,
     /// Body z of the normalised thrust setpoint (negative up).
-    pub thrust: Series,
-    pub trajectory: Series,
-    pub position_setpoint: Series,
+    pub thrust: TopicSeries,
+    pub trajectory: TopicSeries,
+    pub position_setpoint: TopicSeries,
 }
 
 fn number(v: &FieldValue, index: Option<usize>) -> Option<f64> {
@@ -105,7 +105,7 @@ impl Topics {
             .build()
             .map_err(parse)?;
         let mut subscriptions: HashMap<u16, (String, u8)> = HashMap::new();
-        let mut series: HashMap<&'static str, Series> = HashMap::new();
+        let mut series: HashMap<&'static str, TopicSeries> = HashMap::new();
         for message in parser {
             match message.map_err(parse)? {
                 UlogMessage::AddSubscription(s) => {

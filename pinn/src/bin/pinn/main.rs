@@ -4,18 +4,18 @@ use std::path::{Path, PathBuf};
 
 use clap::{Parser, Subcommand};
 use pinn::data::ObservationSource;
-use pinn::eval::GridSpec;
 use pinn::loss::LossConfig;
 use pinn::model::{Activation, PinnConfig};
 use pinn::reconstruct::{ReconstructOptions, print_report, reconstruct};
+use pinn::scores::GridSpec;
 use pinn::study::case::{BoxKind, MissionKind};
 use pinn::study::summary::write_summary;
 use pinn::study::{RunSpec, Shard, StudySpec, run_study};
 use pinn::training::TrainConfig;
 use sim_host::atmosphere::Regime;
+use sim_host::blob_choice::{LogWeightsArgs, WeightsBlob, WeightsChoice};
 use sim_host::flight::sensors::NoiseMode;
 use sim_host::protocol::SeedSets;
-use sim_host::weights::{LogWeightsArgs, WeightsBlob, WeightsChoice};
 
 #[derive(Parser)]
 #[command(

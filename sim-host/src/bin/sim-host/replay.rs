@@ -3,13 +3,13 @@
 //! qemu-system-arm, into `estimates.csv`.
 
 use anyhow::Context;
+use sim_host::blob_choice::LogWeightsArgs;
 use sim_host::formats::flight_log::FlightLog;
 use sim_host::hil::qemu::{DEFAULT_FIRMWARE, spawn_qemu};
 use sim_host::hil::{
     Onboard, PipePeer, Route, SerialPeer, StreamReplay, Transport, UdpPeer, frames_of_log,
     replay_in_process, write_estimates,
 };
-use sim_host::weights::LogWeightsArgs;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 

@@ -10,8 +10,8 @@ mod params;
 pub use params::ControllerParams;
 
 use crate::flight::vehicle::{VehicleModel, VehicleState};
-use crate::frame::{AccelNed, Euler321, PositionNed, TorqueBody, height_of_down};
-use crate::validate::ParamError;
+use crate::ned::{AccelNed, Euler321, PositionNed, TorqueBody, height_of_down};
+use crate::validate::FieldError;
 use nalgebra::{Vector2, Vector3};
 
 /// Integrator memory of one vehicle's controller.
@@ -52,7 +52,7 @@ pub struct Controller {
 
 impl Controller {
     /// A controller with `params` (validated by [`ControllerParams::validate`]).
-    pub fn new(params: ControllerParams, gravity: f64) -> Result<Self, ParamError> {
+    pub fn new(params: ControllerParams, gravity: f64) -> Result<Self, FieldError> {
         params.validate()?;
         let a_xy_max =
             params.lateral_accel_g_fraction * gravity * params.lateral_tilt_deg.to_radians().tan();

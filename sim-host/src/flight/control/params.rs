@@ -1,6 +1,6 @@
 //! Gains and limits of the cascaded controller, defaulting to the paper's (Section 4).
 
-use crate::validate::{ParamError, each, ensure, is_positive, non_negative};
+use crate::validate::{FieldError, each, ensure, is_positive, non_negative};
 use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -13,13 +13,13 @@ use serde::{Deserialize, Serialize};
 #[serde(deny_unknown_fields)]
 pub struct ControllerParams {
     /// Horizontal proportional gains (K_p,x, K_p,y), 1/s^2. Paper: (1.3, 1.3).
-    #[serde(with = "crate::frame::axes")]
+    #[serde(with = "crate::ned::axes")]
     pub kp_xy: Vector2<f64>,
     /// Horizontal integral gains (K_i,x, K_i,y), 1/s^3. Paper: (0.15, 0.08).
-    #[serde(with = "crate::frame::axes")]
+    #[serde(with = "crate::ned::axes")]
     pub ki_xy: Vector2<f64>,
     /// Horizontal derivative (velocity) gains (K_d,x, K_d,y), 1/s. Paper: (1.4, 1.4).
-    #[serde(with = "crate::frame::axes")]
+    #[serde(with = "crate::ned::axes")]
     pub kd_xy: Vector2<f64>,
     /// Lateral acceleration limit as a fraction of g tan(tilt). Paper: 0.95.
     pub lateral_accel_g_fraction: f64,
@@ -42,13 +42,13 @@ pub struct ControllerParams {
     /// Vertical back-calculation anti-windup gain K_i,back,z. Paper: 0.3.
     pub ki_back_z: f64,
     /// Attitude proportional gains K_p,att (roll, pitch, yaw), N m / rad. Paper: (1.3, 1.3, 1.2).
-    #[serde(with = "crate::frame::axes")]
+    #[serde(with = "crate::ned::axes")]
     pub kp_att: Vector3<f64>,
     /// Attitude rate damping K_d,att (roll, pitch, yaw), N m s / rad. Paper: (0.9, 0.9, 0.7).
-    #[serde(with = "crate::frame::axes")]
+    #[serde(with = "crate::ned::axes")]
     pub kd_att: Vector3<f64>,
     /// Body torque limits tau_max, N m. Paper: (4, 4, 3).
-    #[serde(with = "crate::frame::axes")]
+    #[serde(with = "crate::ned::axes")]
     pub torque_max: Vector3<f64>,
     /// Floor of the tilt compensation: T_cmd = m (g + a_z) / max(this, cos phi cos theta). Paper: 0.2.
     pub min_tilt_cos: f64,
@@ -78,7 +78,7 @@ impl ControllerParams {
 
     /// Checks every gain is finite and non-negative and every limit positive; the field path
     /// is the config file's (`controller.kp_att[2]`).
-    pub fn validate(&self) -> Result<(), ParamError> {
+    pub fn validate(&self) -> Result<(), FieldError> {
         let arrays: [(&str, &[f64]); 6] = [
             ("kp_xy", self.kp_xy.as_slice()),
             ("ki_xy", self.ki_xy.as_slice()),
@@ -96,7 +96,7 @@ impl ControllerParams {
             ("ki_v", self.ki_v),
             ("ki_back_z", self.ki_back_z),
         ];
-        let checks = || -> Result<(), ParamError> {
+        let checks = || -> Result<(), FieldError> {
             for (name, values) in arrays {
                 each(name, values, non_negative)?;
             }

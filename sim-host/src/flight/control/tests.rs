@@ -1,6 +1,6 @@
 use super::*;
 use crate::flight::vehicle::VehicleModel;
-use crate::frame::PositionNed;
+use crate::ned::PositionNed;
 
 fn setup() -> (VehicleModel, Controller) {
     let m = VehicleModel::paper();

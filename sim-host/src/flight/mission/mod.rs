@@ -12,7 +12,7 @@ pub use track::{Knot, Track, TrackPoint};
 
 use crate::atmosphere::Domain;
 use crate::formats::toml_file::{self, TomlFileError};
-use crate::validate::{ParamError, ensure, is_non_negative, is_positive, non_empty};
+use crate::validate::{FieldError, ensure, is_non_negative, is_positive, non_empty};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -36,7 +36,7 @@ pub enum MissionError {
         /// The file or preset.
         file: String,
         /// The field (with indices), its value and what it must be.
-        source: ParamError,
+        source: FieldError,
     },
     /// A vehicle's reference leaves the atmosphere's domain.
     #[error(
@@ -72,10 +72,10 @@ impl MissionError {
         value: &str,
         expected: impl Into<std::borrow::Cow<'static, str>>,
     ) -> Self {
-        Self::in_file(source, ParamError::new(field, value, expected))
+        Self::in_file(source, FieldError::new(field, value, expected))
     }
 
-    pub(crate) fn in_file(file: &str, source: ParamError) -> Self {
+    pub(crate) fn in_file(file: &str, source: FieldError) -> Self {
         Self::Invalid {
             file: file.into(),
             source,

@@ -2,7 +2,7 @@
 //! rotation, 3-2-1 Euler-angle kinematics and first-order motor lag.
 
 use super::{VehicleModel, VehicleState};
-use crate::frame::{AccelNed, VelocityNed, wind_vector};
+use crate::ned::{AccelNed, VelocityNed, wind_vector};
 use estimator_core::WindNed;
 use nalgebra::Vector3;
 

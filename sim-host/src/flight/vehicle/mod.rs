@@ -12,8 +12,8 @@ mod dynamics;
 pub use allocation::Allocation;
 pub use dynamics::Derivative;
 
-use crate::frame::{BodyRates, Euler321, PositionNed, VelocityNed};
-use crate::validate::{ParamError, each, non_negative, positive};
+use crate::ned::{BodyRates, Euler321, PositionNed, VelocityNed};
+use crate::validate::{FieldError, each, non_negative, positive};
 use estimator_core::{AirframeParams, WindNed};
 use nalgebra::Vector3;
 
@@ -22,7 +22,7 @@ use nalgebra::Vector3;
 pub enum VehicleError {
     /// A constant is out of range (field path `airframe.mass`, `airframe.inertia[0]`, ...).
     #[error("airframe parameter {0}")]
-    Invalid(#[from] ParamError),
+    Invalid(#[from] FieldError),
     /// The rotor speed limits are not an interval `0 <= omega_min < omega_max`.
     #[error(
         "airframe rotor-speed limits omega_min = {min}, omega_max = {max}: expected 0 <= omega_min < omega_max"

@@ -1,5 +1,5 @@
 use super::*;
-use crate::frame::{Euler321, PositionNed};
+use crate::ned::{Euler321, PositionNed};
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol

@@ -12,7 +12,7 @@ mod read;
 pub use read::{FlightLog, FlightLogError};
 
 use crate::formats::csv::{CsvRow, RowWriter};
-use crate::frame::{AccelNed, Euler321, PositionNed, VelocityNed, components_mut};
+use crate::ned::{AccelNed, Euler321, PositionNed, VelocityNed, components_mut};
 use estimator_core::{FeatureFrame, WindNed};
 
 /// Features of [`FeatureFrame::NAMES`] that are logged as they are, in model order: all but

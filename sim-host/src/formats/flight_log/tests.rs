@@ -1,5 +1,5 @@
 use super::*;
-use crate::frame::{AccelNed, Euler321, PositionNed, VelocityNed};
+use crate::ned::{AccelNed, Euler321, PositionNed, VelocityNed};
 
 fn row(t: f64, uas: u32) -> FlightLogRow {
     FlightLogRow {

@@ -190,8 +190,8 @@ fn main() -> Result<()> {
                     anyhow::anyhow!("give --val: {} has no parent", data.display())
                 })?,
             };
-            let r = trainer::eval::evaluate(&weights, &data, &val, &out)?;
-            print!("{}", trainer::eval::summary(&r, &data, &val));
+            let r = trainer::report::evaluate(&weights, &data, &val, &out)?;
+            print!("{}", trainer::report::summary(&r, &data, &val));
         }
     }
     Ok(())

@@ -15,10 +15,10 @@ use estimator_core::{
     EstimatorParams, HOST_SCRATCH, HOST_WINDOW, Source, Status, WindEstimator, WindNed,
 };
 use rayon::prelude::*;
+use sim_host::blob_choice::WeightsBlob;
 use sim_host::eval::metrics::{ComponentErrors, ErrorAccumulator};
 use sim_host::eval::replay::{ReplayedSample, replay};
 use sim_host::protocol::SeedSets;
-use sim_host::weights::WeightsBlob;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;

@@ -16,7 +16,7 @@ use crate::training::device;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Scores {
     /// RMSE of U_N, U_E, U_D.
-    #[serde(with = "sim_host::frame::ned_array")]
+    #[serde(with = "sim_host::ned::ned_array")]
     pub rmse: WindNed<f64>,
     /// sqrt((RMSE_N^2 + RMSE_E^2 + RMSE_D^2) / 3).
     pub rms_over_components: f64,

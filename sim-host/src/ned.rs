@@ -186,7 +186,7 @@ pub fn mean_wind(winds: &[WindNed<f64>]) -> WindNed<f64> {
 
 /// Serde for a per-component score held as a [`WindNed<f64>`] (an RMSE, a relative error per
 /// wind component) as a plain `[n, e, d]` array, the shape report files have always had; used
-/// as `#[serde(with = "sim_host::frame::ned_array")]`.
+/// as `#[serde(with = "sim_host::ned::ned_array")]`.
 pub mod ned_array {
     use super::WindNed;
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -203,7 +203,7 @@ pub mod ned_array {
 }
 
 /// Serde for a per-axis vector of a config table as a plain array (`kp_att = [1.3, 1.3, 1.2]`),
-/// used as `#[serde(with = "crate::frame::axes")]`. Written here rather than through
+/// used as `#[serde(with = "crate::ned::axes")]`. Written here rather than through
 /// nalgebra's serde feature, which would also switch on num-complex's and so rebuild every
 /// crate above it (burn included).
 pub mod axes {
