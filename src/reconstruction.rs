@@ -8,8 +8,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use pinn::data::{ObservationSource, observations_of};
-use pinn::loss::LossConfig;
-use pinn::model::PinnConfig;
+use pinn::options::TrainOptions;
 use pinn::reconstruct::{ReconstructOptions, Reconstruction, reconstruct_on};
 use pinn::scores::GridSpec;
 use pinn::training::TrainConfig;
@@ -88,60 +87,31 @@ impl Default for PinnStageOptions {
 }
 
 impl PinnStageOptions {
-    /// The training configuration: pinn's defaults with the options given.
+    /// The training configuration: pinn's defaults with the options given (through
+    /// `pinn reconstruct`'s own options, so the two commands lay options over defaults alike).
     pub fn train_config(&self) -> TrainConfig {
-        let mut model = PinnConfig::new().with_use_time(!self.steady);
-        if let Some(v) = self.width {
-            model = model.with_width(v);
-        }
-        if let Some(v) = self.depth {
-            model = model.with_depth(v);
-        }
-        if let Some(v) = self.z_modes {
-            model = model.with_z_modes(v);
-        }
-        if let Some(v) = self.t_modes {
-            model = model.with_t_modes(v);
-        }
-        if let Some(v) = self.mean_width {
-            model = model.with_mean_width(v);
-        }
-        if let Some(v) = self.mean_degree {
-            model = model.with_mean_degree(v);
-        }
-        if self.power_law_mean {
-            model = model.with_power_law_mean(true);
-        }
-        let mut loss = LossConfig::new();
-        if let Some(v) = self.lambda_div {
-            loss = loss.with_lambda_div(v);
-        }
-        if let Some(v) = self.lambda_smooth {
-            loss = loss.with_lambda_smooth(v);
-        }
-        if let Some(v) = self.lambda_taylor {
-            loss = loss.with_lambda_taylor(v);
-        }
-        if let Some(v) = self.lambda_turbulence {
-            loss = loss.with_lambda_turbulence(v);
-        }
-        let mut train = TrainConfig::new(model, loss);
-        if let Some(v) = self.steps {
-            train = train.with_steps(v);
-        }
-        if let Some(v) = self.batch {
-            train = train.with_data_batch(v).with_colloc_batch(v);
-        }
-        if let Some(v) = self.lr {
-            train = train.with_lr(v);
-        }
-        if let Some(v) = self.seed {
-            train = train.with_seed(v);
-        }
-        if let Some(v) = self.lbfgs_iters {
-            train = train.with_lbfgs_iters(v);
-        }
-        train
+        let options = TrainOptions {
+            steps: self.steps,
+            width: self.width,
+            depth: self.depth,
+            activation: None,
+            z_modes: self.z_modes,
+            t_modes: self.t_modes,
+            steady: self.steady,
+            lambda_div: self.lambda_div,
+            lambda_smooth: self.lambda_smooth,
+            lambda_taylor: self.lambda_taylor,
+            taylor_advection_height: None,
+            mean_width: self.mean_width,
+            mean_degree: self.mean_degree,
+            power_law_mean: self.power_law_mean,
+            lambda_turbulence: self.lambda_turbulence,
+            lbfgs_iters: self.lbfgs_iters,
+            batch: self.batch,
+            lr: self.lr,
+            train_seed: self.seed,
+        };
+        options.config()
     }
 }
 

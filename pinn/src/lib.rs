@@ -8,6 +8,7 @@ pub mod figures;
 pub mod io;
 pub mod loss;
 pub mod model;
+pub mod options;
 pub mod power_law;
 pub mod reconstruct;
 pub mod scores;

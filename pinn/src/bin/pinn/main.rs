@@ -4,14 +4,12 @@ use std::path::{Path, PathBuf};
 
 use clap::{Parser, Subcommand};
 use pinn::data::ObservationSource;
-use pinn::loss::LossConfig;
-use pinn::model::{Activation, PinnConfig};
+use pinn::options::TrainOptions;
 use pinn::reconstruct::{ReconstructOptions, print_report, reconstruct};
 use pinn::scores::GridSpec;
 use pinn::study::case::{BoxKind, MissionKind};
 use pinn::study::summary::write_summary;
 use pinn::study::{RunSpec, Shard, StudySpec, run_study};
-use pinn::training::TrainConfig;
 use sim_host::atmosphere::Regime;
 use sim_host::blob_choice::{LogWeightsArgs, WeightsBlob, WeightsChoice};
 use sim_host::flight::sensors::NoiseMode;
@@ -98,63 +96,8 @@ struct TrainArgs {
     /// Observations: `core` (the estimator replayed over the log) or `truth` (the logged wind).
     #[arg(long, default_value = "core")]
     observations: ObservationSource,
-    /// Adam steps.
-    #[arg(long, default_value_t = 1500)]
-    steps: usize,
-    /// Hidden width.
-    #[arg(long, default_value_t = 64)]
-    width: usize,
-    /// Hidden layers.
-    #[arg(long, default_value_t = 4)]
-    depth: usize,
-    /// Hidden activation: tanh or silu.
-    #[arg(long, default_value = "tanh")]
-    activation: String,
-    /// Fourier modes in z.
-    #[arg(long, default_value_t = 4)]
-    z_modes: usize,
-    /// Fourier modes in t.
-    #[arg(long, default_value_t = 2)]
-    t_modes: usize,
-    /// Drop time from the inputs (a steady 3-D field).
-    #[arg(long)]
-    steady: bool,
-    /// Weight of the divergence penalty.
-    #[arg(long, default_value_t = 1.0)]
-    lambda_div: f64,
-    /// Weight of the near-ground dU_D/dz penalty.
-    #[arg(long, default_value_t = 0.1)]
-    lambda_smooth: f64,
-    /// Weight of the Taylor frozen-advection residual (0: off).
-    #[arg(long, default_value_t = 10.0)]
-    lambda_taylor: f64,
-    /// Taylor residual: advect the turbulence everywhere with the profile wind at this height, m (0: each height's own).
-    #[arg(long, default_value_t = 0.0)]
-    taylor_advection_height: f64,
-    /// Width of the height-only MLP mean branch M(z) of U = M(z) + u', used with --mean-degree 0 (0 there: one network).
-    #[arg(long, default_value_t = 32)]
-    mean_width: usize,
-    /// Degree of a Legendre-polynomial mean branch M(z) in height, replacing the MLP branch (0: the MLP of --mean-width).
-    #[arg(long, default_value_t = 3)]
-    mean_degree: usize,
-    /// The paper's mean-wind model (power law with linear veer) as M(z), replacing --mean-degree's branch; the truth's own family (pinn/docs/defaults.md).
-    #[arg(long)]
-    power_law_mean: bool,
-    /// Weight of the turbulent part's mean square, the prior that returns the field to M(z) away from the tracks (0: off; needs a mean branch).
-    #[arg(long, default_value_t = 10.0)]
-    lambda_turbulence: f64,
-    /// Iterations of an L-BFGS finish after Adam (0: none).
-    #[arg(long, default_value_t = 0)]
-    lbfgs_iters: usize,
-    /// Observations and collocation points per step.
-    #[arg(long, default_value_t = 2048)]
-    batch: usize,
-    /// Initial learning rate.
-    #[arg(long, default_value_t = 3e-3)]
-    lr: f64,
-    /// Seed of weights, batches and collocation points.
-    #[arg(long, default_value_t = 1)]
-    train_seed: u64,
+    #[command(flatten)]
+    options: TrainOptions,
     /// recon.nc: every n-th node of the truth grid.
     #[arg(long, default_value_t = 4)]
     stride: usize,
@@ -287,42 +230,11 @@ impl TrainArgs {
             regime: Regime::Moderate,
             seed: 0,
             observations: self.observations,
-            train: self.config()?,
+            train: self.options.config(),
             grid: GridSpec::default(),
             stride: self.stride,
             t_step: self.t_step,
             progress: !quiet,
         })
-    }
-
-    fn config(&self) -> anyhow::Result<TrainConfig> {
-        let activation = match self.activation.as_str() {
-            "tanh" => Activation::Tanh,
-            "silu" | "swish" => Activation::Silu,
-            other => anyhow::bail!("--activation: unknown {other:?}, expected tanh or silu"),
-        };
-        let model = PinnConfig::new()
-            .with_width(self.width)
-            .with_depth(self.depth)
-            .with_activation(activation)
-            .with_z_modes(self.z_modes)
-            .with_t_modes(self.t_modes)
-            .with_use_time(!self.steady)
-            .with_mean_width(self.mean_width)
-            .with_mean_degree(self.mean_degree)
-            .with_power_law_mean(self.power_law_mean);
-        let loss = LossConfig::new()
-            .with_lambda_div(self.lambda_div)
-            .with_lambda_smooth(self.lambda_smooth)
-            .with_lambda_taylor(self.lambda_taylor)
-            .with_lambda_turbulence(self.lambda_turbulence);
-        Ok(TrainConfig::new(model, loss)
-            .with_steps(self.steps)
-            .with_lr(self.lr)
-            .with_data_batch(self.batch)
-            .with_colloc_batch(self.batch)
-            .with_seed(self.train_seed)
-            .with_lbfgs_iters(self.lbfgs_iters)
-            .with_taylor_advection_height_m(self.taylor_advection_height))
     }
 }

@@ -1,0 +1,184 @@
+//! The reconstruction's command-line options, laid over the library's configurations: each is
+//! an `Option` (or an off switch), and one left out keeps the default documented on
+//! [`PinnConfig`], [`LossConfig`] or [`TrainConfig`], so every default lives in one place.
+//! `pinn reconstruct` and `pinn study` flatten [`TrainOptions`]; the main job's `--pinn-*`
+//! options convert into it.
+
+use crate::loss::LossConfig;
+use crate::model::{Activation, PinnConfig};
+use crate::training::TrainConfig;
+
+/// Network, loss and training options (unset: the configuration's default).
+#[derive(clap::Args, Clone, Debug, Default, PartialEq)]
+pub struct TrainOptions {
+    /// Adam steps (default: `TrainConfig::steps`).
+    #[arg(long)]
+    pub steps: Option<usize>,
+    /// Hidden width (default: `PinnConfig::width`).
+    #[arg(long)]
+    pub width: Option<usize>,
+    /// Hidden layers (default: `PinnConfig::depth`).
+    #[arg(long)]
+    pub depth: Option<usize>,
+    /// Hidden activation: tanh or silu (default: `PinnConfig::activation`).
+    #[arg(long, value_parser = parse_activation)]
+    pub activation: Option<Activation>,
+    /// Fourier modes in z (default: `PinnConfig::z_modes`).
+    #[arg(long)]
+    pub z_modes: Option<usize>,
+    /// Fourier modes in t (default: `PinnConfig::t_modes`).
+    #[arg(long)]
+    pub t_modes: Option<usize>,
+    /// Drop time from the inputs (a steady 3-D field).
+    #[arg(long)]
+    pub steady: bool,
+    /// Weight of the divergence penalty (default: `LossConfig::lambda_div`).
+    #[arg(long)]
+    pub lambda_div: Option<f64>,
+    /// Weight of the near-ground dU_D/dz penalty (default: `LossConfig::lambda_smooth`).
+    #[arg(long)]
+    pub lambda_smooth: Option<f64>,
+    /// Weight of the Taylor frozen-advection residual, 0 for off (default:
+    /// `LossConfig::lambda_taylor`).
+    #[arg(long)]
+    pub lambda_taylor: Option<f64>,
+    /// Taylor residual: advect the turbulence everywhere with the profile wind at this height,
+    /// m; 0 for each height's own (default: `TrainConfig::taylor_advection_height_m`).
+    #[arg(long)]
+    pub taylor_advection_height: Option<f64>,
+    /// Width of the height-only MLP mean branch M(z) of U = M(z) + u', used with
+    /// --mean-degree 0; 0 there for one network (default: `PinnConfig::mean_width`).
+    #[arg(long)]
+    pub mean_width: Option<usize>,
+    /// Degree of a Legendre-polynomial mean branch M(z) in height, replacing the MLP branch;
+    /// 0 for the MLP of --mean-width (default: `PinnConfig::mean_degree`).
+    #[arg(long)]
+    pub mean_degree: Option<usize>,
+    /// The paper's mean-wind model (power law with linear veer) as M(z), replacing
+    /// --mean-degree's branch; the truth's own family (pinn/docs/defaults.md).
+    #[arg(long)]
+    pub power_law_mean: bool,
+    /// Weight of the turbulent part's mean square, the prior that returns the field to M(z)
+    /// away from the tracks; 0 for off, needs a mean branch (default:
+    /// `LossConfig::lambda_turbulence`).
+    #[arg(long)]
+    pub lambda_turbulence: Option<f64>,
+    /// Iterations of an L-BFGS finish after Adam, 0 for none (default:
+    /// `TrainConfig::lbfgs_iters`).
+    #[arg(long)]
+    pub lbfgs_iters: Option<usize>,
+    /// Observations and collocation points per step (default: `TrainConfig::data_batch`).
+    #[arg(long)]
+    pub batch: Option<usize>,
+    /// Initial learning rate (default: `TrainConfig::lr`).
+    #[arg(long)]
+    pub lr: Option<f64>,
+    /// Seed of weights, batches and collocation points (default: `TrainConfig::seed`).
+    #[arg(long)]
+    pub train_seed: Option<u64>,
+}
+
+impl TrainOptions {
+    /// The training configuration: the defaults with every option given laid over them.
+    pub fn config(&self) -> TrainConfig {
+        let mut model = PinnConfig::new();
+        if let Some(a) = self.activation {
+            model = model.with_activation(a);
+        }
+        if self.steady {
+            model = model.with_use_time(false);
+        }
+        if self.power_law_mean {
+            model = model.with_power_law_mean(true);
+        }
+        if let Some(v) = self.width {
+            model = model.with_width(v);
+        }
+        if let Some(v) = self.depth {
+            model = model.with_depth(v);
+        }
+        if let Some(v) = self.z_modes {
+            model = model.with_z_modes(v);
+        }
+        if let Some(v) = self.t_modes {
+            model = model.with_t_modes(v);
+        }
+        if let Some(v) = self.mean_width {
+            model = model.with_mean_width(v);
+        }
+        if let Some(v) = self.mean_degree {
+            model = model.with_mean_degree(v);
+        }
+        let mut loss = LossConfig::new();
+        for (v, f) in [
+            (
+                self.lambda_div,
+                LossConfig::with_lambda_div as fn(LossConfig, f64) -> LossConfig,
+            ),
+            (self.lambda_smooth, LossConfig::with_lambda_smooth),
+            (self.lambda_taylor, LossConfig::with_lambda_taylor),
+            (self.lambda_turbulence, LossConfig::with_lambda_turbulence),
+        ] {
+            if let Some(v) = v {
+                loss = f(loss, v);
+            }
+        }
+        let mut train = TrainConfig::new(model, loss);
+        if let Some(v) = self.steps {
+            train = train.with_steps(v);
+        }
+        if let Some(v) = self.batch {
+            train = train.with_data_batch(v).with_colloc_batch(v);
+        }
+        if let Some(v) = self.lr {
+            train = train.with_lr(v);
+        }
+        if let Some(v) = self.train_seed {
+            train = train.with_seed(v);
+        }
+        if let Some(v) = self.lbfgs_iters {
+            train = train.with_lbfgs_iters(v);
+        }
+        if let Some(v) = self.taylor_advection_height {
+            train = train.with_taylor_advection_height_m(v);
+        }
+        train
+    }
+}
+
+/// `--activation`'s values.
+fn parse_activation(s: &str) -> Result<Activation, String> {
+    match s {
+        "tanh" => Ok(Activation::Tanh),
+        "silu" | "swish" => Ok(Activation::Silu),
+        other => Err(format!("unknown {other:?}, expected tanh or silu")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_option_gives_the_configurations_defaults_and_each_one_lands() {
+        let none = TrainOptions::default().config();
+        let want = TrainConfig::new(PinnConfig::new(), LossConfig::new());
+        assert_eq!(none.to_string(), want.to_string());
+        let some = TrainOptions {
+            steps: Some(7),
+            width: Some(8),
+            lambda_turbulence: Some(0.5),
+            batch: Some(64),
+            activation: Some(parse_activation("silu").unwrap()),
+            steady: true,
+            ..TrainOptions::default()
+        }
+        .config();
+        assert_eq!((some.steps, some.model.width), (7, 8));
+        assert_eq!((some.data_batch, some.colloc_batch), (64, 64));
+        assert_eq!(some.loss.lambda_turbulence, 0.5);
+        assert_eq!(some.model.activation, Activation::Silu);
+        assert!(!some.model.use_time);
+        assert!(parse_activation("relu").unwrap_err().contains("relu"));
+    }
+}
