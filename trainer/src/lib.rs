@@ -6,6 +6,7 @@ pub mod data;
 pub mod export;
 pub mod figures;
 pub mod model;
+pub mod options;
 pub mod reference;
 pub mod report;
 pub mod training;

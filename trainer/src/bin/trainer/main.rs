@@ -3,11 +3,10 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use estimator_core::FeatureSet;
 use std::path::PathBuf;
-use trainer::data::{Split, best_residual_smoothing};
-use trainer::model::WindLstmConfig;
-use trainer::training::{TrainingConfig, device, train};
+use trainer::data::Split;
+use trainer::options::TrainOptions;
+use trainer::training::{device, train};
 
 #[derive(Parser)]
 #[command(version, about)]
@@ -29,51 +28,11 @@ enum Command {
         /// Run directory (config, statistics, model, checkpoint, loss curve).
         #[arg(long)]
         out: PathBuf,
-        /// Hidden size h of each LSTM direction.
-        #[arg(long, default_value_t = 16)]
-        hidden: usize,
-        /// Stacked bidirectional layers.
-        #[arg(long, default_value_t = 2)]
-        layers: usize,
-        /// Width of the head's hidden layer.
-        #[arg(long, default_value_t = 32)]
-        head: usize,
-        /// Epochs at most (early stopping may end sooner).
-        #[arg(long, default_value_t = 40)]
-        epochs: usize,
-        /// Windows per batch.
-        #[arg(long, default_value_t = 256)]
-        batch: usize,
-        /// Initial learning rate.
-        #[arg(long, default_value_t = 2e-3)]
-        lr: f64,
-        /// Frames between training windows.
-        #[arg(long, default_value_t = 10)]
-        stride: usize,
-        /// Training windows per epoch (a fresh random subset each epoch); all if omitted.
-        #[arg(long)]
-        windows_per_epoch: Option<usize>,
-        /// Turn off the rotation augmentation.
-        #[arg(long)]
-        no_rotation: bool,
-        /// Seed of initialisation, shuffling and augmentation.
-        #[arg(long, default_value_t = 42)]
-        seed: u64,
+        #[command(flatten)]
+        options: TrainOptions,
         /// Continue the run in --out from its checkpoint.
         #[arg(long)]
         resume: bool,
-        /// The hybrid: the network also reads the core's drag inversion (14 features) and
-        /// learns the correction to its causal moving average.
-        #[arg(long)]
-        hybrid: bool,
-        /// The hybrid's moving-average width, frames (default: the width whose average is
-        /// closest to the labels on the training split, up to the window).
-        #[arg(long, requires = "hybrid")]
-        smoothing: Option<usize>,
-        /// Wall-clock budget in minutes: no epoch starts once it is spent (on --resume, the
-        /// budget counts from the resume).
-        #[arg(long)]
-        max_minutes: Option<f64>,
     },
     /// Write a run's best model as the core's weight blob.
     Export {
@@ -106,54 +65,19 @@ fn main() -> Result<()> {
             data,
             val,
             out,
-            hidden,
-            layers,
-            head,
-            epochs,
-            batch,
-            lr,
-            stride,
-            windows_per_epoch,
-            no_rotation,
-            seed,
+            options,
             resume,
-            hybrid,
-            smoothing,
-            max_minutes,
         } => {
-            let inputs = if hybrid {
-                FeatureSet::PaperWithPhysics
-            } else {
-                FeatureSet::Paper
-            };
-            let model = WindLstmConfig::new()
-                .with_hidden(hidden)
-                .with_layers(layers)
-                .with_head_hidden(head)
-                .with_inputs(inputs.inputs());
             let train_split = Split::load(&data, true)?;
             let val_split = Split::load(&val, true)?;
-            let residual = match (hybrid, smoothing) {
-                (false, _) => None,
-                (true, Some(s)) => Some(s),
-                (true, None) => {
-                    let s = best_residual_smoothing(&train_split, model.window);
-                    println!(
-                        "hybrid: physics moving average of {s} frames (best on the training split)"
-                    );
-                    Some(s)
-                }
-            };
-            let config = TrainingConfig::new(model)
-                .with_epochs(epochs)
-                .with_batch_size(batch)
-                .with_lr(lr)
-                .with_stride(stride)
-                .with_windows_per_epoch(windows_per_epoch)
-                .with_augment_rotation(!no_rotation)
-                .with_seed(seed)
-                .with_residual_smoothing(residual)
-                .with_max_minutes(max_minutes);
+            let config = options.config(&train_split);
+            if let (true, None, Some(s)) =
+                (options.hybrid, options.smoothing, config.residual_smoothing)
+            {
+                println!(
+                    "hybrid: physics moving average of {s} frames (best on the training split)"
+                );
+            }
             let o = train(
                 &train_split,
                 &val_split,
