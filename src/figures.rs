@@ -5,7 +5,6 @@
 use std::path::Path;
 
 use pinn::reconstruct::Reconstruction;
-use pinn::scores::predict;
 use sim_host::atmosphere::{Atmosphere, WindNed};
 use sim_host::eval::replay::ReplayedSample;
 use sim_host::figure::{
@@ -120,10 +119,8 @@ fn slices(
             .into_iter()
             .map(horizontal_speed)
             .collect();
-        let rec: Vec<f64> = predict(&recon.model, &recon.scaling, &points)
-            .into_iter()
-            .map(horizontal_speed)
-            .collect();
+        let rec_wind = recon.field(&points);
+        let rec: Vec<f64> = rec_wind.iter().copied().map(horizontal_speed).collect();
         write_field_panels(
             &out_dir.join(p.file),
             &FieldImage {
@@ -141,7 +138,7 @@ fn slices(
                         ny: ys.len(),
                     },
                     FieldPanel {
-                        title: "PINN reconstruction",
+                        title: recon.label(),
                         values: &rec,
                         nx: xs.len(),
                         ny: ys.len(),
@@ -150,6 +147,48 @@ fn slices(
             },
         )?;
         files.push(p.file.to_string());
+        // Where the interpolation says it is sure: its posterior standard deviation of the
+        // speed beside the error it made, on one scale.
+        if let (Some(oi), "slice_xz.png") = (&recon.oi, p.file) {
+            let sd = oi.posterior.std(&points, oi.local_observations);
+            let speed_sd: Vec<f64> = rec_wind
+                .iter()
+                .zip(&sd)
+                .map(|(w, s)| {
+                    let v = w.to_array();
+                    let h = v[0].hypot(v[1]).max(1e-9);
+                    ((v[0] * s[0]).powi(2) + (v[1] * s[1]).powi(2)).sqrt() / h
+                })
+                .collect();
+            let err: Vec<f64> = truth.iter().zip(&rec).map(|(t, r)| (t - r).abs()).collect();
+            let file = "slice_xz_std.png";
+            write_field_panels(
+                &out_dir.join(file),
+                &FieldImage {
+                    title: &format!("{}: error and posterior standard deviation", p.title),
+                    x_label: p.x_label,
+                    y_label: p.y_label,
+                    x_range: (p.x[0], p.x[1]),
+                    y_range: (p.y[0], p.y[1]),
+                    colour_label: "speed [m/s]",
+                    panels: vec![
+                        FieldPanel {
+                            title: "|truth - reconstruction|",
+                            values: &err,
+                            nx: xs.len(),
+                            ny: ys.len(),
+                        },
+                        FieldPanel {
+                            title: "posterior std",
+                            values: &speed_sd,
+                            nx: xs.len(),
+                            ny: ys.len(),
+                        },
+                    ],
+                },
+            )?;
+            files.push(file.to_string());
+        }
     }
     Ok(files)
 }
@@ -184,7 +223,7 @@ fn profiles(
         winds.chunks(per_level).map(mean_wind).collect()
     };
     let truth = level_means(&truth_at(atmo, &points));
-    let rec = level_means(&predict(&recon.model, &recon.scaling, &points));
+    let rec = level_means(&recon.field(&points));
     let mean: Vec<WindNed<f64>> = heights
         .iter()
         .map(|&h| {
@@ -204,7 +243,7 @@ fn profiles(
     let fields = [
         ("truth (plane and time mean)", &truth),
         ("mean wind (turbulence-free)", &mean),
-        ("PINN reconstruction", &rec),
+        (recon.label(), &rec),
         ("profile of estimates", &p_est),
         ("profile of true wind at UAS", &p_true),
     ];

@@ -277,11 +277,23 @@ pub fn run(cfg: &PipelineConfig) -> anyhow::Result<PipelineReport> {
     stages.reconstruction_s = stage_done(
         started,
         &format!(
-            "reconstruction: PINN, {} steps on {} observations ({:.1} s training): {}",
-            recon.history.len(),
+            "reconstruction: {} on {} observations (PINN {} steps, {:.1} s training; OI {}): {} holds the {}",
+            cfg.pinn
+                .methods
+                .iter()
+                .map(|m| m.to_string())
+                .collect::<Vec<_>>()
+                .join(" and "),
             recon.report.n_observations,
+            recon.history.len(),
             recon.report.train_s,
-            recon_nc.display()
+            recon
+                .report
+                .oi
+                .as_ref()
+                .map_or("not run".into(), |o| format!("{:.1} s fit", o.fit_s)),
+            recon_nc.display(),
+            recon.label()
         ),
     );
 

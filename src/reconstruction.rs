@@ -8,6 +8,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use pinn::data::{ObservationSource, observations_of};
+use pinn::oi::OiConfig;
 use pinn::options::TrainOptions;
 use pinn::reconstruct::{ReconstructOptions, Reconstruction, reconstruct_on};
 use pinn::scores::GridSpec;
@@ -15,9 +16,18 @@ use pinn::training::TrainConfig;
 use sim_host::atmosphere::{Atmosphere, Regime};
 use sim_host::eval::replay::ReplayedSample;
 
-/// Size and physics of the PINN stage.
+/// Methods, size and physics of the reconstruction stage.
 #[derive(Clone, Debug, clap::Args)]
 pub struct PinnStageOptions {
+    /// Reconstruction methods, comma-separated (oi, pinn); the first is written to recon.nc
+    /// and drawn. Default: oi (which measures best on the reporting seeds, pinn/README.md),
+    /// with the PINN scored beside it.
+    #[arg(long = "method", value_delimiter = ',', default_value = "oi,pinn")]
+    pub methods: Vec<pinn::method::Method>,
+    /// Optimal interpolation: a prior periodic with the synthetic box (analysis only: it
+    /// folds the advected track into the box, which no campaign can do).
+    #[arg(long = "oi-periodic")]
+    pub oi_periodic: bool,
     /// PINN: Adam steps (default: pinn's).
     #[arg(long = "pinn-steps")]
     pub steps: Option<usize>,
@@ -148,6 +158,16 @@ pub fn reconstruct_estimates(
         regime: atmo.config().regime.unwrap_or(Regime::Moderate),
         seed: atmo.config().turbulence.seed,
         observations: ObservationSource::Core,
+        methods: o.methods.clone(),
+        oi: OiConfig {
+            periodic: o.oi_periodic.then(|| {
+                [
+                    atmo.config().grid.length_north,
+                    atmo.config().grid.length_east,
+                ]
+            }),
+            ..OiConfig::default()
+        },
         train: o.train_config(),
         grid: GridSpec::default(),
         stride: target.stride,

@@ -73,8 +73,8 @@ pub fn print_summary(r: &PipelineReport) {
 
     let c = &r.reconstruction.report;
     println!(
-        "reconstruction: PINN on {} core estimates, {:.1} s training; truth: {}",
-        c.n_observations, c.train_s, c.truth
+        "reconstruction ({} in recon.nc) from {} core estimates, PINN training {:.1} s; truth: {}",
+        c.default_method, c.n_observations, c.train_s, c.truth
     );
     println!(
         "  {:<40} {:>7} {:>7} {:>7}  {:>8}",
@@ -83,6 +83,9 @@ pub fn print_summary(r: &PipelineReport) {
     for (field, m) in c.fields() {
         recon_row(&format!("{field}, (a) at UAS samples"), &m.a_at_samples);
         recon_row(&format!("{field}, (b) vs full truth"), &m.b_full_truth);
+        if let Some(near) = &m.b_near_tracks {
+            recon_row(&format!("{field}, (b) near the tracks"), near);
+        }
         recon_row(&format!("{field}, (c) vs mean truth"), &m.c_mean_truth);
     }
     println!(
@@ -91,6 +94,20 @@ pub fn print_summary(r: &PipelineReport) {
     println!(
         "   mean-branch fit: the PINN's mean branch alone at its least-squares fit through the estimates, where training starts)"
     );
+    if let Some(oi) = &c.oi {
+        let k = &oi.calibration;
+        println!(
+            "  optimal interpolation: calibration (achieved / predicted std, N E D) grid {:.2} {:.2} {:.2}, near the tracks {:.2} {:.2} {:.2}; L {:.0} +- {:.0} m from the swarm",
+            k.grid[0],
+            k.grid[1],
+            k.grid[2],
+            k.near_tracks[0],
+            k.near_tracks[1],
+            k.near_tracks[2],
+            oi.estimated.params.length_scale,
+            oi.estimated.length_scale_sigma
+        );
+    }
     match &r.reconstruction.paper_table1 {
         Some(p) => println!(
             "  {:<40} {:>7.3} {:>7.3} {:>7.3}  {:>8.3} (overall, as printed)",

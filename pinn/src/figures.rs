@@ -12,7 +12,7 @@ use sim_host::figure::{
 use sim_host::ned::{direction_from_deg, horizontal_speed, mean_wind};
 
 use crate::reconstruct::Reconstruction;
-use crate::scores::{predict, profile_at, truth_at};
+use crate::scores::{profile_at, truth_at};
 
 const COMPONENTS: [&str; 3] = ["U_N", "U_E", "U_D"];
 /// Cells per slice axis.
@@ -97,7 +97,7 @@ pub fn write_figures(dir: &Path, atmo: &Atmosphere, r: &Reconstruction) -> anyho
     } in &slices
     {
         let truth = truth_at(atmo, pts).full;
-        let recon = predict(&r.model, &r.scaling, pts);
+        let recon = r.field(pts);
         for (c, name) in COMPONENTS.iter().enumerate() {
             let tv: Vec<f64> = truth.iter().map(|v| v.to_array()[c]).collect();
             let rv: Vec<f64> = recon.iter().map(|v| v.to_array()[c]).collect();
@@ -119,7 +119,7 @@ pub fn write_figures(dir: &Path, atmo: &Atmosphere, r: &Reconstruction) -> anyho
                             ny: CELLS,
                         },
                         FieldPanel {
-                            title: "PINN reconstruction",
+                            title: r.label(),
                             values: &rv,
                             nx: CELLS,
                             ny: CELLS,
@@ -137,11 +137,7 @@ pub fn write_figures(dir: &Path, atmo: &Atmosphere, r: &Reconstruction) -> anyho
     let mut columns = Vec::new();
     for &h in &SERIES_HEIGHTS {
         let pts: Vec<[f64; 4]> = ts.iter().map(|&t| [x0, y0, h, t]).collect();
-        columns.push((
-            h,
-            truth_at(atmo, &pts).full,
-            predict(&r.model, &r.scaling, &pts),
-        ));
+        columns.push((h, truth_at(atmo, &pts).full, r.field(&pts)));
     }
     for (c, name) in COMPONENTS.iter().enumerate() {
         let mut owned: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
@@ -153,7 +149,7 @@ pub fn write_figures(dir: &Path, atmo: &Atmosphere, r: &Reconstruction) -> anyho
                     .collect()
             };
             owned.push((format!("truth, z = {h:.0} m"), line(truth)));
-            owned.push((format!("PINN, z = {h:.0} m"), line(recon)));
+            owned.push((format!("{}, z = {h:.0} m", r.label()), line(recon)));
         }
         let title = format!("{name} at x = {x0:.0} m, y = {y0:.0} m");
         let y_label = format!("{name} [m/s]");
@@ -194,7 +190,7 @@ pub fn write_figures(dir: &Path, atmo: &Atmosphere, r: &Reconstruction) -> anyho
     let profiles: Vec<(&str, Profile)> = vec![
         ("truth", avg(&|p| truth_at(atmo, p).full)),
         ("mean truth", avg(&|p| truth_at(atmo, p).mean)),
-        ("PINN", avg(&|p| predict(&r.model, &r.scaling, p))),
+        (r.label(), avg(&|p| r.field(p))),
         (
             "profile of estimates",
             avg(&|p| profile_at(&r.profile_of_estimates, p)),

@@ -104,14 +104,16 @@ impl ReconGrid {
     }
 }
 
-/// Writes U_N, U_E, U_D (`winds`, in [`ReconGrid::points`] order) through sim-host's one wind
-/// file writer (CF-1.8, the truth file's coordinates and layout, no mean-wind variables),
-/// under a temporary name renamed when complete.
+/// Writes U_N, U_E, U_D (`winds`, in [`ReconGrid::points`] order) and, where the method gives
+/// one, their posterior standard deviation (`std`, as CF `standard_error` ancillary
+/// variables) through sim-host's one wind file writer (CF-1.8, the truth file's coordinates
+/// and layout, no mean-wind variables), under a temporary name renamed when complete.
 pub fn write_recon_netcdf(
     path: &Path,
     atmo: &Atmosphere,
     grid: &ReconGrid,
     winds: &[WindNed<f64>],
+    std: Option<&[[f64; 3]]>,
     note: &str,
 ) -> anyhow::Result<()> {
     let coords = WindCoordinates {
@@ -121,10 +123,11 @@ pub fn write_recon_netcdf(
         t: grid.t.clone(),
     };
     let info = WindFileInfo {
-        title: "windswarm PINN reconstruction of the wind field".into(),
+        title: "windswarm reconstruction of the wind field".into(),
         comment: note.into(),
         mission_start: atmo.config().mission_start.clone(),
         with_mean: false,
+        with_standard_error: std.is_some(),
         config_toml: None,
         text_attributes: Vec::new(),
         number_attributes: Vec::new(),
@@ -137,6 +140,15 @@ pub fn write_recon_netcdf(
         for (c, column) in out.wind.iter_mut().enumerate() {
             column.clear();
             column.extend(chunk.iter().map(|w| w.to_array()[c] as f32));
+        }
+        if let Some(sd) = std {
+            let chunk = sd
+                .get(rec * per_record..(rec + 1) * per_record)
+                .ok_or_else(|| format!("record {rec}: fewer standard errors than grid points"))?;
+            for (c, column) in out.standard_error.iter_mut().enumerate() {
+                column.clear();
+                column.extend(chunk.iter().map(|s| s[c] as f32));
+            }
         }
         Ok(())
     })?;

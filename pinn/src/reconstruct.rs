@@ -13,11 +13,16 @@ use crate::baseline::{HeightProfile, ProfileOf};
 use crate::data::{Observation, ObservationSource, Scaling, Window, read_observations};
 use crate::io::{ReconGrid, truth_atmosphere, write_recon_netcdf};
 use crate::loss::LossTerms;
+use crate::method::Method;
 use crate::model::WindPinn;
+use crate::oi::report::{OiReport, oi_report};
+use crate::oi::{Interpolation, OiConfig, interpolate};
 use crate::scores::{
-    GridSpec, Metrics, grid_points, metrics, plane_mean_of_truth, predict, profile_at, truth_at,
+    GridSpec, Metrics, NEAR_TRACKS_M, grid_points, metrics, near_tracks, plane_mean_of_truth,
+    predict, profile_at, truth_at,
 };
 use crate::training::{TrainConfig, train};
+use sim_host::atmosphere::WindNed;
 use sim_host::blob_choice::WeightsBlob;
 
 /// What to reconstruct and how.
@@ -36,6 +41,11 @@ pub struct ReconstructOptions {
     pub seed: u64,
     /// Observation source.
     pub observations: ObservationSource,
+    /// The methods to run; the first is the default, written to the output file.
+    pub methods: Vec<Method>,
+    /// The optimal interpolation's configuration; a `periodic` given is replaced by the truth
+    /// box's own periods.
+    pub oi: OiConfig,
     /// Training configuration.
     pub train: TrainConfig,
     /// Held-out grid of metrics (b) and (c).
@@ -56,6 +66,8 @@ pub struct ReconstructReport {
     /// The estimator blob behind `core` observations (none: the drag inversion alone, or
     /// `truth` observations): its name and identity ([`WeightsBlob::label`]).
     pub weights: Option<String>,
+    /// The method whose field the output file holds.
+    pub default_method: String,
     /// Observations trained on.
     pub n_observations: usize,
     /// Which truth the scores use.
@@ -64,14 +76,18 @@ pub struct ReconstructReport {
     pub scaling: Scaling,
     /// Training configuration (JSON).
     pub config: serde_json::Value,
-    /// Training wall time, s.
+    /// PINN training wall time, s (0 when the PINN did not run).
     pub train_s: f64,
     /// Whole-run wall time, s.
     pub wall_s: f64,
-    /// Loss terms at the last step.
+    /// Loss terms at the PINN's last step.
     pub final_loss: LossTerms,
-    /// PINN scores.
-    pub pinn: Metrics,
+    /// PINN scores (absent when the PINN did not run).
+    pub pinn: Option<Metrics>,
+    /// The optimal interpolation: scores, calibration, estimated prior and turbulence
+    /// statistics (absent when it did not run).
+    #[serde(default)]
+    pub oi: Option<OiReport>,
     /// Baseline 1: the swarm's average estimate per height, spread horizontally.
     pub profile_of_estimates: Metrics,
     /// Baseline 2: the same profile from the true wind at the vehicles.
@@ -85,13 +101,18 @@ pub struct ReconstructReport {
     pub mean_fit_of_estimates: Option<Metrics>,
 }
 
-/// A finished reconstruction: its report, the trained network and what it was scored with,
-/// for callers that sample or draw the field further (the study, the end-to-end pipeline).
+/// A finished reconstruction: its report, the trained network and the interpolation, and what
+/// they were scored with, for callers that sample or draw the field further (the study, the
+/// end-to-end pipeline).
 pub struct Reconstruction {
     /// The scores and run facts (also written as `<out>.json`).
     pub report: ReconstructReport,
-    /// The trained network, in inference mode.
-    pub model: WindPinn,
+    /// The method [`Reconstruction::field`] evaluates.
+    pub default: Method,
+    /// The trained network, in inference mode (when the PINN ran).
+    pub model: Option<WindPinn>,
+    /// The optimal interpolation (when it ran).
+    pub oi: Option<Interpolation>,
     /// The coordinate scaling it was trained with (its window is the scored area).
     pub scaling: Scaling,
     /// Loss terms per step.
@@ -145,49 +166,111 @@ pub fn reconstruct_on(
     let window = Window::new(area, [t0, t1]);
     let scaling = Scaling::new(window);
 
+    anyhow::ensure!(
+        !o.methods.is_empty(),
+        "no reconstruction method given (expected oi and/or pinn)"
+    );
     let stem = o.out.with_extension("");
-    let loss_csv = PathBuf::from(format!("{}.loss.csv", stem.display()));
-    let t_train = Instant::now();
-    let trained = train(obs, &scaling, &o.train, Some(&loss_csv), o.progress)?;
-    let train_s = t_train.elapsed().as_secs_f64();
-
-    let grid = truth_at(atmo, &grid_points(&window, &o.grid));
     let floor = window.height[0];
     let bin = o.train.profile_bin_m;
     let p_est = HeightProfile::new(obs, ProfileOf::Observed, floor, bin);
     let p_true = HeightProfile::new(obs, ProfileOf::Truth, floor, bin);
-    let pinn = metrics(|p| predict(&trained.model, &scaling, p), obs, &grid);
+    let mut grid = truth_at(atmo, &grid_points(&window, &o.grid));
+
+    // A periodic prior is periodic with the truth's own box (analysis only).
+    let g = &atmo.config().grid;
+    let oi_cfg = OiConfig {
+        periodic: o.oi.periodic.map(|_| [g.length_north, g.length_east]),
+        ..o.oi.clone()
+    };
+    let interp = match o.methods.contains(&Method::Oi) {
+        true => Some(interpolate(obs, &window, &oi_cfg)?),
+        false => None,
+    };
+    // Near and far from the tracks in the frame the turbulence moves with: the
+    // interpolation's advection, or the same estimate from the observations alone.
+    let advection = match &interp {
+        Some(i) => i.estimated.advection,
+        None => crate::oi::hyper::advection_estimate(obs, &window, &o.oi).unwrap_or([0.0, 0.0]),
+    };
+    let tracks: Vec<[f64; 4]> = crate::oi::hyper::thin(
+        &crate::oi::conditioning(obs, o.oi.default_noise),
+        o.oi.every_s,
+    )
+    .points;
+    grid.near = near_tracks(&grid.points, &tracks, advection, NEAR_TRACKS_M);
+
+    let (mut trained, mut train_s) = (None, 0.0);
+    if o.methods.contains(&Method::Pinn) {
+        let loss_csv = PathBuf::from(format!("{}.loss.csv", stem.display()));
+        let t_train = Instant::now();
+        trained = Some(train(obs, &scaling, &o.train, Some(&loss_csv), o.progress)?);
+        train_s = t_train.elapsed().as_secs_f64();
+    }
+    let pinn = trained
+        .as_ref()
+        .map(|t| metrics(|p| predict(&t.model, &scaling, p), obs, &grid));
+    let oi = interp
+        .as_ref()
+        .map(|i| oi_report(i, obs, &grid, &oi_cfg))
+        .transpose()?;
     let profile_of_estimates = metrics(|p| profile_at(&p_est, p), obs, &grid);
     let profile_of_true_wind = metrics(|p| profile_at(&p_true, p), obs, &grid);
-    let mean_fit = trained.mean_fit.as_ref().map(|fit| {
-        let at = |pts: &[[f64; 4]]| pts.iter().map(|p| fit.at(p[2])).collect::<Vec<_>>();
-        metrics(at, obs, &grid)
-    });
+    let mean_fit = trained
+        .as_ref()
+        .and_then(|t| t.mean_fit.as_ref())
+        .map(|fit| {
+            let at = |pts: &[[f64; 4]]| pts.iter().map(|p| fit.at(p[2])).collect::<Vec<_>>();
+            metrics(at, obs, &grid)
+        });
     let plane_mean = metrics(
         |p| plane_mean_of_truth(atmo, &window, &o.grid, p),
         obs,
         &grid,
     );
 
+    let default = o.methods[0];
     let rg = ReconGrid::of_truth(atmo, area, o.stride, o.t_step, t1);
-    let winds = predict(&trained.model, &scaling, &rg.points());
-    write_recon_netcdf(
-        &o.out,
-        atmo,
-        &rg,
-        &winds,
-        &format!(
-            "PINN trained on {} observations ({}) from {}",
-            obs.len(),
-            o.observations,
-            o.flight_log.display()
+    let points = rg.points();
+    let (winds, std, note) = match (default, &trained, &interp) {
+        (Method::Pinn, Some(t), _) => (
+            predict(&t.model, &scaling, &points),
+            None,
+            format!(
+                "PINN trained on {} observations ({}) from {}",
+                obs.len(),
+                o.observations,
+                o.flight_log.display()
+            ),
         ),
-    )?;
+        (Method::Oi, _, Some(i)) => (
+            i.posterior
+                .mean(&points)
+                .into_iter()
+                .map(WindNed::from_array)
+                .collect(),
+            Some(i.posterior.std(&points, oi_cfg.local_observations)),
+            format!(
+                "optimal interpolation ({} prior) of {} of {} observations ({}) from {}; \
+                 standard errors: the posterior standard deviation",
+                if oi_cfg.periodic.is_some() {
+                    "PERIODIC-box"
+                } else {
+                    "open-domain"
+                },
+                i.conditioned.points.len(),
+                obs.len(),
+                o.observations,
+                o.flight_log.display()
+            ),
+        ),
+        _ => anyhow::bail!("the default method {default} did not run"),
+    };
+    write_recon_netcdf(&o.out, atmo, &rg, &winds, std.as_deref(), &note)?;
 
     let last = trained
-        .history
-        .last()
-        .copied()
+        .as_ref()
+        .and_then(|t| t.history.last().copied())
         .unwrap_or(LossTerms::default());
     let report = ReconstructReport {
         observations: o.observations.to_string(),
@@ -195,6 +278,7 @@ pub fn reconstruct_on(
             ObservationSource::Core => o.weights.as_ref().map(WeightsBlob::label),
             ObservationSource::Truth => None,
         },
+        default_method: default.to_string(),
         n_observations: obs.len(),
         truth: truth.to_string(),
         scaling,
@@ -203,6 +287,7 @@ pub fn reconstruct_on(
         wall_s: started.elapsed().as_secs_f64(),
         final_loss: last,
         pinn,
+        oi,
         profile_of_estimates,
         profile_of_true_wind,
         plane_mean_of_truth: plane_mean,
@@ -212,11 +297,17 @@ pub fn reconstruct_on(
     let json = serde_json::to_string_pretty(&report)?;
     write_atomic(&json_path, json.as_bytes())
         .with_context(|| format!("cannot write {}", json_path.display()))?;
+    let (model, history) = match trained {
+        Some(t) => (Some(t.model), t.history),
+        None => (None, Vec::new()),
+    };
     Ok(Reconstruction {
         report,
-        model: trained.model,
+        default,
+        model,
+        oi: interp,
         scaling,
-        history: trained.history,
+        history,
         profile_of_estimates: p_est,
         profile_of_true_wind: p_true,
     })
@@ -226,16 +317,48 @@ pub fn reconstruct_on(
 /// of (a), (b), (c) it is: (c) is the comparable one (a smooth field against the smooth truth).
 pub const PAPER_5UAS: [f64; 4] = [0.114, 0.092, 0.064, 0.118];
 
+impl Reconstruction {
+    /// The default method's wind at `points`.
+    pub fn field(&self, points: &[[f64; 4]]) -> Vec<WindNed<f64>> {
+        match (self.default, &self.model, &self.oi) {
+            (Method::Pinn, Some(m), _) => predict(m, &self.scaling, points),
+            (_, _, Some(i)) => i
+                .posterior
+                .mean(points)
+                .into_iter()
+                .map(WindNed::from_array)
+                .collect(),
+            (_, Some(m), None) => predict(m, &self.scaling, points),
+            (_, None, None) => vec![WindNed::default(); points.len()],
+        }
+    }
+
+    /// The default method's label in figures.
+    pub fn label(&self) -> &'static str {
+        match self.default {
+            Method::Pinn => "PINN",
+            Method::Oi => "optimal interpolation",
+        }
+    }
+}
+
 impl ReconstructReport {
     /// The scored fields with their printed labels, in print order (the mean-branch fit where
     /// the report has one).
     pub fn fields(&self) -> Vec<(&'static str, &Metrics)> {
-        let mut f = vec![
-            ("PINN", &self.pinn),
+        let mut f = Vec::new();
+        if let Some(oi) = &self.oi {
+            f.push(("optimal interpolation", &oi.metrics));
+            f.push(("OI mean part", &oi.mean_part));
+        }
+        if let Some(p) = &self.pinn {
+            f.push(("PINN", p));
+        }
+        f.extend([
             ("profile of estimates", &self.profile_of_estimates),
             ("profile of true wind", &self.profile_of_true_wind),
             ("plane mean of truth", &self.plane_mean_of_truth),
-        ];
+        ]);
         if let Some(m) = &self.mean_fit_of_estimates {
             f.push(("mean-branch fit", m));
         }
@@ -262,16 +385,24 @@ pub fn print_report(r: &ReconstructReport) {
     );
     println!("RMSE m/s                          N       E       D     RMS(comp)");
     for (name, m) in r.fields() {
-        for (label, s) in [
+        let mut rows = vec![
             ("(a) at samples", &m.a_at_samples),
             ("(b) full truth", &m.b_full_truth),
-            ("(c) mean truth", &m.c_mean_truth),
-        ] {
+        ];
+        if let (Some(near), Some(far)) = (&m.b_near_tracks, &m.b_far_tracks) {
+            rows.push(("(b) near tracks", near));
+            rows.push(("(b) far", far));
+        }
+        rows.push(("(c) mean truth", &m.c_mean_truth));
+        for (label, s) in rows {
             println!(
                 "  {name:<21} {label:<15} {:>7.3} {:>7.3} {:>7.3}  {:>7.3}",
                 s.rmse.n, s.rmse.e, s.rmse.d, s.rms_over_components
             );
         }
+    }
+    if let Some(oi) = &r.oi {
+        crate::oi::report::print_oi(oi);
     }
     let p = PAPER_5UAS;
     println!(

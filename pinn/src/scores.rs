@@ -45,8 +45,86 @@ pub struct Metrics {
     pub a_at_samples: Scores,
     /// (b) on the held-out grid, against the full truth (mean + turbulence).
     pub b_full_truth: Scores,
+    /// (b) at the grid points near the tracks ([`NEAR_TRACKS_M`] of an observation in the
+    /// advected frame); absent in reports from before it.
+    #[serde(default)]
+    pub b_near_tracks: Option<Scores>,
+    /// (b) at the other grid points.
+    #[serde(default)]
+    pub b_far_tracks: Option<Scores>,
     /// (c) on the held-out grid, against the mean (turbulence-free) truth.
     pub c_mean_truth: Scores,
+}
+
+/// A grid point within this distance of an observation, in the frame advected with the
+/// frozen turbulence, is near the tracks, m.
+pub const NEAR_TRACKS_M: f64 = 30.0;
+
+/// Achieved RMSE over predicted standard deviation (root of the mean predicted variance), per
+/// component: 1 for a posterior that knows its error.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Calibration {
+    /// Over the whole grid (N, E, D).
+    pub grid: [f64; 3],
+    /// Near the tracks.
+    pub near_tracks: [f64; 3],
+    /// Far from them.
+    pub far_tracks: [f64; 3],
+    /// The predicted standard deviation over the grid (N, E, D), m/s.
+    pub predicted_grid: [f64; 3],
+}
+
+/// The calibration of a prediction `pred` with standard deviation `std` against the full
+/// truth on `grid`.
+pub fn calibration(pred: &[WindNed<f64>], std: &[[f64; 3]], grid: &TruthGrid) -> Calibration {
+    let ratio = |keep: &dyn Fn(usize) -> bool| {
+        let (mut e2, mut s2, mut n) = ([0.0; 3], [0.0; 3], 0.0);
+        for i in (0..pred.len()).filter(|&i| keep(i)) {
+            let (p, t) = (pred[i].to_array(), grid.full[i].to_array());
+            for c in 0..3 {
+                e2[c] += (p[c] - t[c]).powi(2);
+                s2[c] += std[i][c].powi(2);
+            }
+            n += 1.0;
+        }
+        let r: [f64; 3] = std::array::from_fn(|c| (e2[c] / s2[c].max(1e-300)).sqrt());
+        (r, s2.map(|v| (v / f64::max(n, 1.0)).sqrt()))
+    };
+    let near = |i: usize| grid.near.get(i).copied().unwrap_or(false);
+    let (g, predicted_grid) = ratio(&|_| true);
+    Calibration {
+        grid: g,
+        near_tracks: ratio(&near).0,
+        far_tracks: ratio(&|i| !near(i)).0,
+        predicted_grid,
+    }
+}
+
+/// Which of `points` lie within `radius` m of one of `tracks` (north, east, height, t) in the
+/// frame advected with `advection` (north, east, m/s).
+pub fn near_tracks(
+    points: &[[f64; 4]],
+    tracks: &[[f64; 4]],
+    advection: [f64; 2],
+    radius: f64,
+) -> Vec<bool> {
+    let adv = |p: &[f64; 4]| [p[0] - advection[0] * p[3], p[1] - advection[1] * p[3], p[2]];
+    let mut t: Vec<[f64; 3]> = tracks.iter().map(adv).collect();
+    t.sort_by(|a, b| a[2].total_cmp(&b[2]));
+    points
+        .iter()
+        .map(|p| {
+            let q = adv(p);
+            let lo = t.partition_point(|s| s[2] < q[2] - radius);
+            t[lo..]
+                .iter()
+                .take_while(|s| s[2] <= q[2] + radius)
+                .any(|s| {
+                    (s[0] - q[0]).powi(2) + (s[1] - q[1]).powi(2) + (s[2] - q[2]).powi(2)
+                        <= radius * radius
+                })
+        })
+        .collect()
 }
 
 /// The held-out grid and the truth on it.
@@ -57,6 +135,8 @@ pub struct TruthGrid {
     pub full: Vec<WindNed<f64>>,
     /// Mean (turbulence-free) truth at the points, m/s.
     pub mean: Vec<WindNed<f64>>,
+    /// Whether each point is near the tracks ([`near_tracks`]); empty: not known.
+    pub near: Vec<bool>,
 }
 
 /// How the held-out grid is laid out.
@@ -180,6 +260,7 @@ pub fn truth_at(atmo: &Atmosphere, points: &[[f64; 4]]) -> TruthGrid {
         points: points.to_vec(),
         full,
         mean,
+        near: Vec::new(),
     }
 }
 
@@ -215,9 +296,21 @@ pub fn metrics(
         .collect();
     let truth_obs: Vec<WindNed<f64>> = obs.iter().map(|o| o.truth).collect();
     let on_grid = field(&grid.points);
+    let part = |near: bool| {
+        let keep: Vec<usize> = (0..on_grid.len())
+            .filter(|&i| grid.near.get(i) == Some(&near))
+            .collect();
+        (!grid.near.is_empty()).then(|| {
+            let p: Vec<_> = keep.iter().map(|&i| on_grid[i]).collect();
+            let t: Vec<_> = keep.iter().map(|&i| grid.full[i]).collect();
+            score(&p, &t)
+        })
+    };
     Metrics {
         a_at_samples: score(&field(&at_obs), &truth_obs),
         b_full_truth: score(&on_grid, &grid.full),
+        b_near_tracks: part(true),
+        b_far_tracks: part(false),
         c_mean_truth: score(&on_grid, &grid.mean),
     }
 }

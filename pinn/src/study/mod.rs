@@ -171,8 +171,12 @@ pub struct CaseResult {
     pub train_s: f64,
     /// Whole case wall time, s.
     pub wall_s: f64,
-    /// PINN scores.
-    pub pinn: Metrics,
+    /// PINN scores (absent when the PINN did not run).
+    pub pinn: Option<Metrics>,
+    /// The optimal interpolation's scores, calibration, prior and turbulence statistics
+    /// (absent when it did not run, and in results from before it).
+    #[serde(default)]
+    pub oi: Option<crate::oi::report::OiReport>,
     /// Baseline 1: the swarm's average estimate per height.
     pub profile_of_estimates: Metrics,
     /// Baseline 2: the same profile from the true wind at the vehicles.
@@ -191,7 +195,15 @@ impl CaseResult {
     /// Whether this result was measured with `spec`'s settings (the ones a case name does not
     /// carry) and its `estimator` ([`estimator_label`]), so a rerun may keep it.
     pub fn matches(&self, spec: &RunSpec, estimator: &str) -> bool {
-        self.regime == spec.regime.to_string()
+        let has = |m: &crate::method::Method| match m {
+            crate::method::Method::Oi => self
+                .oi
+                .as_ref()
+                .is_some_and(|o| o.periodic == spec.reconstruct.oi.periodic.is_some()),
+            crate::method::Method::Pinn => self.pinn.is_some(),
+        };
+        spec.reconstruct.methods.iter().all(has)
+            && self.regime == spec.regime.to_string()
             && self.noise == spec.noise
             && self.observations == spec.reconstruct.observations.to_string()
             && self.estimator == estimator
@@ -263,6 +275,8 @@ pub fn run_case(dir: &Path, case: &Case, spec: &RunSpec) -> anyhow::Result<CaseR
         regime: spec.regime,
         seed: case.seed,
         observations: base.observations,
+        methods: base.methods.clone(),
+        oi: base.oi.clone(),
         train: base.train.clone(),
         grid: base.grid,
         stride: base.stride,
@@ -300,6 +314,7 @@ pub fn run_case(dir: &Path, case: &Case, spec: &RunSpec) -> anyhow::Result<CaseR
         train_s: r.report.train_s,
         wall_s: started.elapsed().as_secs_f64(),
         pinn: r.report.pinn,
+        oi: r.report.oi.clone(),
         profile_of_estimates: r.report.profile_of_estimates,
         profile_of_true_wind: r.report.profile_of_true_wind,
         plane_mean_of_truth: Some(r.report.plane_mean_of_truth),
@@ -357,15 +372,22 @@ pub fn run_study(
         }
         eprintln!("[{}/{}] {}", k + 1, mine.len(), c.name());
         let r = run_case(dir, c, spec).with_context(|| format!("case {}", c.name()))?;
+        let c = |m: &Metrics| {
+            let s = m.c_mean_truth.rmse;
+            format!("{:.3} / {:.3} / {:.3}", s.n, s.e, s.d)
+        };
+        let b = |m: &Metrics| {
+            let s = m.b_full_truth.rmse;
+            format!("{:.3} / {:.3} / {:.3}", s.n, s.e, s.d)
+        };
         eprintln!(
-            "  {:.0} s; (c) PINN {:.3} / {:.3} / {:.3}, true-wind profile {:.3} / {:.3} / {:.3} m/s",
+            "  {:.0} s; (c) OI mean part {}, PINN {}, true-wind profile {}; (b) OI {}, true-wind profile {} m/s",
             r.wall_s,
-            r.pinn.c_mean_truth.rmse.n,
-            r.pinn.c_mean_truth.rmse.e,
-            r.pinn.c_mean_truth.rmse.d,
-            r.profile_of_true_wind.c_mean_truth.rmse.n,
-            r.profile_of_true_wind.c_mean_truth.rmse.e,
-            r.profile_of_true_wind.c_mean_truth.rmse.d,
+            r.oi.as_ref().map_or("-".into(), |o| c(&o.mean_part)),
+            r.pinn.as_ref().map_or("-".into(), c),
+            c(&r.profile_of_true_wind),
+            r.oi.as_ref().map_or("-".into(), |o| b(&o.metrics)),
+            b(&r.profile_of_true_wind),
         );
         ran += 1;
     }

@@ -12,7 +12,7 @@ use sim_host::output::write_atomic;
 
 use super::CaseResult;
 use super::case::{BoxKind, MissionKind};
-use crate::scores::{Metrics, Scores};
+use crate::scores::{Calibration, Metrics, Scores};
 
 /// Reads every `<dir>/<case>/result.json` of `dirs`; a case found twice (the same case name in
 /// two shard directories) is an error unless both measured the same (timings aside).
@@ -71,11 +71,7 @@ pub struct Spread {
 }
 
 impl Spread {
-    fn of(scores: &[Scores]) -> Self {
-        let v: Vec<[f64; 4]> = scores
-            .iter()
-            .map(|s| [s.rmse.n, s.rmse.e, s.rmse.d, s.rms_over_components])
-            .collect();
+    fn of(v: &[[f64; 4]]) -> Self {
         let n = v.len().max(1) as f64;
         let mean: [f64; 4] = std::array::from_fn(|c| v.iter().map(|x| x[c]).sum::<f64>() / n);
         let std = std::array::from_fn(|c| {
@@ -109,36 +105,57 @@ pub struct SummaryRow {
     pub repeat_period_s: f64,
     /// Paper Table 1 (N, E, D, overall), m/s, where it has this size; compares to (c).
     pub paper: Option<[f64; 4]>,
-    /// (field, metric, spread): fields `pinn`, `profile_of_estimates`, `profile_of_true_wind`
-    /// and, where every seed has it, `plane_mean_of_truth` and `mean_fit_of_estimates`; metrics `a_at_samples`, `b_full_truth`, `c_mean_truth`.
+    /// (field, metric, spread): fields `oi`, `oi_mean_part`, `pinn`, `profile_of_estimates`,
+    /// `profile_of_true_wind`, `plane_mean_of_truth`, `mean_fit_of_estimates`; metrics
+    /// `a_at_samples`, `b_full_truth`, `b_near_tracks`, `b_far_tracks`, `c_mean_truth` and the
+    /// interpolation's `calibration_grid`, `calibration_near`, `calibration_far` (achieved over
+    /// predicted; the fourth value their mean); each where every seed has it.
     pub scores: Vec<(String, String, Spread)>,
 }
 
-/// The fields and metrics of a result, in print order; the plane-mean reference where the
-/// result has it.
-fn fields(r: &CaseResult) -> Vec<(&'static str, &Metrics)> {
-    let mut f = vec![
-        ("pinn", &r.pinn),
-        ("profile_of_estimates", &r.profile_of_estimates),
-        ("profile_of_true_wind", &r.profile_of_true_wind),
-    ];
+/// The fields and metrics of a result, in print order; the references where the result
+/// has them.
+fn fields(r: &CaseResult) -> Vec<(&'static str, &Metrics, Option<&Calibration>)> {
+    let mut f = Vec::new();
+    if let Some(oi) = &r.oi {
+        f.push(("oi", &oi.metrics, Some(&oi.calibration)));
+        f.push(("oi_mean_part", &oi.mean_part, None));
+    }
+    if let Some(p) = &r.pinn {
+        f.push(("pinn", p, None));
+    }
+    f.push(("profile_of_estimates", &r.profile_of_estimates, None));
+    f.push(("profile_of_true_wind", &r.profile_of_true_wind, None));
     if let Some(m) = &r.plane_mean_of_truth {
-        f.push(("plane_mean_of_truth", m));
-        // After the plane mean only: a cell keeps the fields every seed has, in this order.
-        if let Some(m) = &r.mean_fit_of_estimates {
-            f.push(("mean_fit_of_estimates", m));
-        }
+        f.push(("plane_mean_of_truth", m, None));
+    }
+    if let Some(m) = &r.mean_fit_of_estimates {
+        f.push(("mean_fit_of_estimates", m, None));
     }
     f
 }
 
-/// One of the three scores of a field's metrics.
-type ScoreOf = fn(&Metrics) -> Scores;
+/// One score of a field (N, E, D, RMS over components; for a calibration, the ratios and
+/// their mean), where the result has it.
+type ScoreOf = fn(&Metrics, Option<&Calibration>) -> Option<[f64; 4]>;
 
-const METRICS: [(&str, ScoreOf); 3] = [
-    ("a_at_samples", |m| m.a_at_samples),
-    ("b_full_truth", |m| m.b_full_truth),
-    ("c_mean_truth", |m| m.c_mean_truth),
+fn four(s: &Scores) -> [f64; 4] {
+    [s.rmse.n, s.rmse.e, s.rmse.d, s.rms_over_components]
+}
+
+fn ratios(r: [f64; 3]) -> [f64; 4] {
+    [r[0], r[1], r[2], (r[0] + r[1] + r[2]) / 3.0]
+}
+
+const METRICS: [(&str, ScoreOf); 8] = [
+    ("a_at_samples", |m, _| Some(four(&m.a_at_samples))),
+    ("b_full_truth", |m, _| Some(four(&m.b_full_truth))),
+    ("b_near_tracks", |m, _| m.b_near_tracks.as_ref().map(four)),
+    ("b_far_tracks", |m, _| m.b_far_tracks.as_ref().map(four)),
+    ("c_mean_truth", |m, _| Some(four(&m.c_mean_truth))),
+    ("calibration_grid", |_, c| c.map(|c| ratios(c.grid))),
+    ("calibration_near", |_, c| c.map(|c| ratios(c.near_tracks))),
+    ("calibration_far", |_, c| c.map(|c| ratios(c.far_tracks))),
 ];
 
 /// Groups sorted results (as [`collect`] returns them) into summary rows.
@@ -148,12 +165,21 @@ pub fn summarize(results: &[CaseResult]) -> Vec<SummaryRow> {
         let Some(first) = group.first() else { continue };
         let n = group.len() as f64;
         let mut scores = Vec::new();
-        // A field enters a cell only when every seed has it.
-        let shared = group.iter().map(|r| fields(r).len()).min().unwrap_or(0);
-        for (k, (field, _)) in fields(first).iter().take(shared).enumerate() {
+        // A field's metric enters a cell only when every seed has it.
+        for (field, _, _) in fields(first) {
             for (metric, get) in METRICS {
-                let s: Vec<Scores> = group.iter().map(|r| get(fields(r)[k].1)).collect();
-                scores.push((field.to_string(), metric.to_string(), Spread::of(&s)));
+                let s: Option<Vec<[f64; 4]>> = group
+                    .iter()
+                    .map(|r| {
+                        fields(r)
+                            .into_iter()
+                            .find(|f| f.0 == field)
+                            .and_then(|f| get(f.1, f.2))
+                    })
+                    .collect();
+                if let Some(s) = s {
+                    scores.push((field.to_string(), metric.to_string(), Spread::of(&s)));
+                }
             }
         }
         rows.push(SummaryRow {
@@ -289,10 +315,10 @@ mod tests {
             rms_over_components: v,
             samples: 1,
         };
-        let sp = Spread::of(&[s(1.0), s(3.0)]);
+        let sp = Spread::of(&[four(&s(1.0)), four(&s(3.0))]);
         assert_eq!(sp.mean, [2.0, 4.0, 0.0, 2.0]);
         assert!((sp.std[0] - 2f64.sqrt()).abs() < 1e-12);
         assert!((sp.std[1] - 2.0 * 2f64.sqrt()).abs() < 1e-12);
-        assert_eq!(Spread::of(&[s(1.0)]).std, [0.0; 4]);
+        assert_eq!(Spread::of(&[four(&s(1.0))]).std, [0.0; 4]);
     }
 }

@@ -104,6 +104,10 @@ pub struct WindFileInfo {
     pub mission_start: String,
     /// Whether the file stores the mean-wind profiles U_N_mean, U_E_mean, U_D_mean on (t, z).
     pub with_mean: bool,
+    /// Whether the file stores each wind variable's standard error (U_N_standard_error, ...,
+    /// on the same grid), linked as CF `ancillary_variables`: a reconstruction's posterior
+    /// standard deviation.
+    pub with_standard_error: bool,
     /// The TOML wind config of the atmosphere, stored as `windswarm_config`.
     pub config_toml: Option<String>,
     /// Further global attributes, strings.
@@ -112,14 +116,21 @@ pub struct WindFileInfo {
     pub number_attributes: Vec<(String, f64)>,
 }
 
-/// One time record: U_N, U_E, U_D on (z, y, x), x fastest, and the mean-wind profiles on z
-/// (left empty when the file has none).
+/// One time record: U_N, U_E, U_D on (z, y, x), x fastest, the mean-wind profiles on z and
+/// the standard errors on (z, y, x) (each left empty when the file has none).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct WindRecord {
     /// (U_N, U_E, U_D), each of [`WindCoordinates::record_len`] values, m/s.
     pub wind: [Vec<f32>; 3],
     /// (U_N_mean, U_E_mean, U_D_mean), each one value per height, m/s.
     pub mean: [Vec<f32>; 3],
+    /// (U_N_standard_error, ...), each of [`WindCoordinates::record_len`] values, m/s.
+    pub standard_error: [Vec<f32>; 3],
+}
+
+/// Name of a wind variable's standard-error variable.
+pub fn standard_error_name(var: &str) -> String {
+    format!("{var}_standard_error")
 }
 
 /// The wind variables: name, long name, CF standard name (empty: none in the CF table).
@@ -249,6 +260,29 @@ fn header(c: &WindCoordinates, info: &WindFileInfo) -> Result<DataSet, String> {
         }
         ds.add_var_attr_string(name, "grid_mapping", GRID_MAPPING)
             .map_err(e)?;
+        if info.with_standard_error {
+            let se = standard_error_name(name);
+            ds.add_var_attr_string(name, "ancillary_variables", &se)
+                .map_err(e)?;
+            ds.add_var_f32(&se, &["t", "z", "y", "x"]).map_err(e)?;
+            ds.add_var_attr_string(&se, "units", "m s-1").map_err(e)?;
+            ds.add_var_attr_string(
+                &se,
+                "long_name",
+                format!("{long_name}, standard error (posterior standard deviation)"),
+            )
+            .map_err(e)?;
+            if !standard_name.is_empty() {
+                ds.add_var_attr_string(
+                    &se,
+                    "standard_name",
+                    format!("{standard_name} standard_error"),
+                )
+                .map_err(e)?;
+            }
+            ds.add_var_attr_string(&se, "grid_mapping", GRID_MAPPING)
+                .map_err(e)?;
+        }
         if info.with_mean {
             let mean_name = format!("{name}_mean");
             ds.add_var_f32(&mean_name, &["t", "z"]).map_err(e)?;
@@ -320,8 +354,14 @@ pub fn write_wind_netcdf(
         FileWriter::open_seek_write(&name, Box::new(shared.clone())).map_err(|e| err(&e))?;
     w.set_def(&ds, Version::Offset64Bit, 0)
         .map_err(|e| err(&e))?;
-    write_records(&mut w, coords, info.with_mean, &mut fill)
-        .map_err(|e| AtmosphereError::output(path, e))?;
+    write_records(
+        &mut w,
+        coords,
+        info.with_mean,
+        info.with_standard_error,
+        &mut fill,
+    )
+    .map_err(|e| AtmosphereError::output(path, e))?;
     w.close().map_err(|e| err(&e))?;
     // The NetCDF writer has dropped its handle: commit (flush, sync, rename) explicitly so
     // a failed write is reported, not lost in a destructor.
@@ -335,6 +375,7 @@ fn write_records(
     w: &mut FileWriter<'_>,
     c: &WindCoordinates,
     with_mean: bool,
+    with_se: bool,
     fill: &mut impl FnMut(usize, f64, &mut WindRecord) -> Result<(), String>,
 ) -> Result<(), String> {
     let err = |e: &dyn std::fmt::Debug| format!("{e:?}");
@@ -343,20 +384,30 @@ fn write_records(
     }
     w.write_var_i32(GRID_MAPPING, &[0]).map_err(|e| err(&e))?;
     let n_mean = if with_mean { c.z.len() } else { 0 };
+    let n_se = if with_se { c.record_len() } else { 0 };
     let mut rec = WindRecord {
         wind: std::array::from_fn(|_| vec![0.0; c.record_len()]),
         mean: std::array::from_fn(|_| vec![0.0; n_mean]),
+        standard_error: std::array::from_fn(|_| vec![0.0; n_se]),
     };
     for (i, &t) in c.t.iter().enumerate() {
         fill(i, t, &mut rec)?;
         for (k, (name, _, _)) in WIND_VARS.into_iter().enumerate() {
-            if rec.wind[k].len() != c.record_len() || rec.mean[k].len() != n_mean {
+            if rec.wind[k].len() != c.record_len()
+                || rec.mean[k].len() != n_mean
+                || rec.standard_error[k].len() != n_se
+            {
                 return Err(format!(
-                    "record {i} of {name} has {} values and {} mean values: expected {} and {n_mean}",
+                    "record {i} of {name} has {} values, {} mean values and {} standard errors: expected {}, {n_mean} and {n_se}",
                     rec.wind[k].len(),
                     rec.mean[k].len(),
+                    rec.standard_error[k].len(),
                     c.record_len()
                 ));
+            }
+            if with_se {
+                w.write_record_f32(&standard_error_name(name), i, &rec.standard_error[k])
+                    .map_err(|e| err(&e))?;
             }
             w.write_record_f32(name, i, &rec.wind[k])
                 .map_err(|e| err(&e))?;
@@ -422,6 +473,7 @@ impl Atmosphere {
             ),
             mission_start: cfg.mission_start.clone(),
             with_mean: true,
+            with_standard_error: false,
             config_toml: Some(cfg.to_toml_string()),
             text_attributes,
             number_attributes,

@@ -4,6 +4,8 @@ use std::path::{Path, PathBuf};
 
 use clap::{Parser, Subcommand};
 use pinn::data::ObservationSource;
+use pinn::method::Method;
+use pinn::oi::OiConfig;
 use pinn::options::TrainOptions;
 use pinn::reconstruct::{ReconstructOptions, print_report, reconstruct};
 use pinn::scores::GridSpec;
@@ -90,9 +92,17 @@ struct StudyArgs {
     quiet: bool,
 }
 
-/// Options every reconstruction shares: observations, network, loss, training, outputs.
+/// Options every reconstruction shares: methods, observations, network, loss, training, outputs.
 #[derive(clap::Args)]
 struct TrainArgs {
+    /// Reconstruction methods, comma-separated: oi (optimal interpolation, with its standard
+    /// deviation) and/or pinn; the first is written to the output file.
+    #[arg(long = "method", value_delimiter = ',', default_value = "oi")]
+    methods: Vec<Method>,
+    /// Optimal interpolation: a prior periodic with the truth box (analysis only: it folds
+    /// the advected track into the box, which no campaign can do; labelled in every output).
+    #[arg(long)]
+    periodic: bool,
     /// Observations: `core` (the estimator replayed over the log) or `truth` (the logged wind).
     #[arg(long, default_value = "core")]
     observations: ObservationSource,
@@ -230,6 +240,12 @@ impl TrainArgs {
             regime: Regime::Moderate,
             seed: 0,
             observations: self.observations,
+            methods: self.methods.clone(),
+            // The period is the truth box's, filled in where the truth is known.
+            oi: OiConfig {
+                periodic: self.periodic.then_some([0.0, 0.0]),
+                ..OiConfig::default()
+            },
             train: self.options.config(),
             grid: GridSpec::default(),
             stride: self.stride,

@@ -1,0 +1,488 @@
+//! The posterior of the optimal interpolation: the prior of [`super::prior`] plus a mean
+//! branch in height with a flat prior (universal kriging), conditioned on the observations by
+//! one dense Cholesky factorisation; the posterior mean anywhere, its mean part, and its
+//! standard deviation from local neighbourhoods.
+
+use rayon::prelude::*;
+
+use super::dense::{Cholesky, NotPositiveDefinite};
+use super::prior::{Parts, Prior, PriorPoint};
+use crate::model::legendre_values;
+
+/// The mean branch: a Legendre polynomial of `degree` in height per component, over `height`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeanBasis {
+    /// Polynomial degree (3: the cubic the PINN's default mean branch uses).
+    pub degree: usize,
+    /// Height range the polynomial's argument spans [-1, 1] over, m.
+    pub height: [f64; 2],
+}
+
+impl MeanBasis {
+    /// Coefficients per component.
+    pub fn per_component(&self) -> usize {
+        self.degree + 1
+    }
+
+    /// Coefficients in all.
+    pub fn len(&self) -> usize {
+        3 * self.per_component()
+    }
+
+    /// Always false: a basis has at least the constant.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// The polynomial values at `height`.
+    pub fn values(&self, height: f64) -> Vec<f64> {
+        let [lo, hi] = self.height;
+        let zeta = 2.0 * (height - lo) / (hi - lo).max(1e-9) - 1.0;
+        legendre_values(zeta, self.degree)
+    }
+}
+
+/// What the interpolation conditions on: points (north, east, height, t), the observed wind
+/// (U_N, U_E, U_D) there and each component's noise standard deviation, m/s.
+#[derive(Clone, Debug, Default)]
+pub struct Conditioning {
+    /// Points.
+    pub points: Vec<[f64; 4]>,
+    /// Observed wind.
+    pub wind: Vec<[f64; 3]>,
+    /// Noise 1-sigma (the estimator's own, before the prior's noise scale).
+    pub noise: Vec<[f64; 3]>,
+}
+
+/// The prior conditioned on observations.
+pub struct Posterior {
+    /// The prior.
+    pub prior: Prior,
+    /// The mean branch.
+    pub basis: MeanBasis,
+    obs: Vec<PriorPoint>,
+    heights: Vec<f64>,
+    noise_var: Vec<f64>,
+    /// K^-1 (y - H beta), 3 per observation.
+    alpha: Vec<f64>,
+    /// Mean-branch coefficients, component-major.
+    pub beta: Vec<f64>,
+    /// Their covariance (H^T K^-1 H)^-1, column-major.
+    beta_cov: Vec<f64>,
+    /// The restricted log likelihood of the observations under the prior.
+    pub reml: f64,
+}
+
+/// The design row block of one observation: 3 rows (components) by `basis.len()` columns.
+fn design(basis: &MeanBasis, height: f64) -> Vec<f64> {
+    basis.values(height)
+}
+
+/// Fills the 3n x 3n column-major covariance of `pts` (prior plus the diagonal noise).
+fn covariance(prior: &Prior, pts: &[PriorPoint], noise_var: &[f64], parallel: bool) -> Vec<f64> {
+    let n = 3 * pts.len();
+    let mut k = vec![0.0; n * n];
+    let fill = |(col_obs, cols): (usize, &mut [f64])| {
+        let q = &pts[col_obs];
+        for (row_obs, p) in pts.iter().enumerate() {
+            let b = prior.block(p, q, Parts::All);
+            for (jb, col) in cols.chunks_exact_mut(n).enumerate() {
+                for (ia, row) in b.iter().enumerate() {
+                    col[3 * row_obs + ia] = row[jb];
+                }
+            }
+        }
+        for jb in 0..3 {
+            cols[jb * n + 3 * col_obs + jb] += noise_var[3 * col_obs + jb];
+        }
+    };
+    if parallel {
+        k.par_chunks_mut(3 * n).enumerate().for_each(fill);
+    } else {
+        k.chunks_mut(3 * n).enumerate().for_each(fill);
+    }
+    k
+}
+
+impl Posterior {
+    /// Conditions `prior` with mean branch `basis` on `data`.
+    pub fn new(
+        prior: Prior,
+        basis: MeanBasis,
+        data: &Conditioning,
+    ) -> Result<Self, NotPositiveDefinite> {
+        let obs: Vec<PriorPoint> = data.points.iter().map(|&p| prior.point(p)).collect();
+        let heights: Vec<f64> = data.points.iter().map(|p| p[2]).collect();
+        let nu = prior.params.noise_scale;
+        let noise_var: Vec<f64> = data
+            .noise
+            .iter()
+            .flat_map(|s| s.map(|v| (nu * v).powi(2)))
+            .collect();
+        let n = 3 * obs.len();
+        let k = covariance(&prior, &obs, &noise_var, true);
+        let chol = Cholesky::new(&k, n)?;
+        drop(k);
+        let np = basis.len();
+        let m = basis.per_component();
+        // Z = L^-1 H, b = L^-1 y.
+        let mut z = vec![0.0; n * np];
+        for (j, &h) in heights.iter().enumerate() {
+            let v = design(&basis, h);
+            for c in 0..3 {
+                for (a, &val) in v.iter().enumerate() {
+                    z[(c * m + a) * n + 3 * j + c] = val;
+                }
+            }
+        }
+        chol.solve_lower(&mut z);
+        let mut b: Vec<f64> = data.wind.iter().flatten().copied().collect();
+        chol.solve_lower(&mut b);
+        // G = Z^T Z, beta = G^-1 Z^T b.
+        let col = |k: usize| &z[k * n..(k + 1) * n];
+        let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+        let mut g = vec![0.0; np * np];
+        for i in 0..np {
+            for j in 0..=i {
+                let v = dot(col(i), col(j));
+                g[j * np + i] = v;
+                g[i * np + j] = v;
+            }
+        }
+        let gchol = Cholesky::new(&g, np)?;
+        let mut beta: Vec<f64> = (0..np).map(|i| dot(col(i), &b)).collect();
+        gchol.solve(&mut beta);
+        let mut beta_cov = vec![0.0; np * np];
+        for i in 0..np {
+            beta_cov[i * np + i] = 1.0;
+        }
+        gchol.solve(&mut beta_cov);
+        let mut r = b;
+        for (k, &bk) in beta.iter().enumerate() {
+            for (ri, zi) in r.iter_mut().zip(col(k)) {
+                *ri -= bk * zi;
+            }
+        }
+        let quad = dot(&r, &r);
+        let reml = -0.5
+            * (quad
+                + chol.log_det()
+                + gchol.log_det()
+                + (n - np) as f64 * (2.0 * std::f64::consts::PI).ln());
+        let mut alpha = r;
+        chol.solve_upper(&mut alpha);
+        Ok(Self {
+            prior,
+            basis,
+            obs,
+            heights,
+            noise_var,
+            alpha,
+            beta,
+            beta_cov,
+            reml,
+        })
+    }
+
+    /// Observations conditioned on.
+    pub fn len(&self) -> usize {
+        self.obs.len()
+    }
+
+    /// True when conditioned on nothing.
+    pub fn is_empty(&self) -> bool {
+        self.obs.is_empty()
+    }
+
+    /// The mean branch at `height` (U_N, U_E, U_D).
+    pub fn mean_branch(&self, height: f64) -> [f64; 3] {
+        let v = self.basis.values(height);
+        let m = self.basis.per_component();
+        std::array::from_fn(|c| {
+            v.iter()
+                .enumerate()
+                .map(|(a, x)| x * self.beta[c * m + a])
+                .sum()
+        })
+    }
+
+    /// The posterior mean at `p` of the prior `parts` plus the mean branch.
+    fn mean_with(&self, p: [f64; 4], parts: Parts) -> [f64; 3] {
+        let pp = self.prior.point(p);
+        let mut out = self.mean_branch(p[2]);
+        for (q, a) in self.obs.iter().zip(self.alpha.chunks_exact(3)) {
+            let b = self.prior.block(&pp, q, parts);
+            for (c, row) in b.iter().enumerate() {
+                out[c] += row[0] * a[0] + row[1] * a[1] + row[2] * a[2];
+            }
+        }
+        out
+    }
+
+    /// The posterior mean of the full field at `points`.
+    pub fn mean(&self, points: &[[f64; 4]]) -> Vec<[f64; 3]> {
+        points
+            .par_iter()
+            .map(|&p| self.mean_with(p, Parts::All))
+            .collect()
+    }
+
+    /// The posterior mean of the mean part (mean branch plus gust) at `points`: what score (c)
+    /// compares with the turbulence-free truth.
+    pub fn mean_part(&self, points: &[[f64; 4]]) -> Vec<[f64; 3]> {
+        points
+            .par_iter()
+            .map(|&p| self.mean_with(p, Parts::Gust))
+            .collect()
+    }
+
+    /// The posterior standard deviation of the full field at `points`, m/s, each from the
+    /// `local` observations of largest prior covariance with its block of points (consecutive
+    /// points of one height and time share one). Conditioning on a subset can only widen the
+    /// posterior, so this is an upper bound on the exact one, equal to it when `local` covers
+    /// every observation.
+    pub fn std(&self, points: &[[f64; 4]], local: usize) -> Vec<[f64; 3]> {
+        let mut blocks: Vec<(usize, usize)> = Vec::new();
+        let mut start = 0;
+        for i in 1..=points.len() {
+            let cut = i == points.len()
+                || points[i][2] != points[start][2]
+                || points[i][3] != points[start][3]
+                || i - start >= 512;
+            if cut {
+                blocks.push((start, i));
+                start = i;
+            }
+        }
+        let parts: Vec<Vec<[f64; 3]>> = blocks
+            .par_iter()
+            .map(|&(a, b)| self.std_block(&points[a..b], local))
+            .collect();
+        parts.into_iter().flatten().collect()
+    }
+
+    fn std_block(&self, points: &[[f64; 4]], local: usize) -> Vec<[f64; 3]> {
+        let centre = {
+            let n = points.len() as f64;
+            let s = points.iter().fold([0.0; 4], |mut s, p| {
+                (0..4).for_each(|k| s[k] += p[k] / n);
+                s
+            });
+            self.prior.point(s)
+        };
+        // The observations that matter most to the block: largest prior covariance with its
+        // centre (trace of the 3 x 3 block).
+        let mut rank: Vec<(f64, usize)> = self
+            .obs
+            .iter()
+            .enumerate()
+            .map(|(j, q)| {
+                let b = self.prior.block(&centre, q, Parts::All);
+                (b[0][0] + b[1][1] + b[2][2], j)
+            })
+            .collect();
+        let m = local.min(rank.len()).max(1).min(rank.len());
+        if m < rank.len() {
+            rank.select_nth_unstable_by(m - 1, |a, b| b.0.total_cmp(&a.0));
+        }
+        let mut idx: Vec<usize> = rank[..m].iter().map(|r| r.1).collect();
+        idx.sort_unstable();
+        let pts: Vec<PriorPoint> = idx.iter().map(|&j| self.obs[j]).collect();
+        let nv: Vec<f64> = idx
+            .iter()
+            .flat_map(|&j| self.noise_var[3 * j..3 * j + 3].to_vec())
+            .collect();
+        let n = 3 * pts.len();
+        let k = covariance(&self.prior, &pts, &nv, false);
+        let Ok(chol) = Cholesky::new_sequential(&k, n) else {
+            return vec![[f64::NAN; 3]; points.len()];
+        };
+        let np = self.basis.len();
+        let mc = self.basis.per_component();
+        points
+            .iter()
+            .map(|&p| {
+                let pp = self.prior.point(p);
+                // k_p: n x 3, column-major.
+                let mut kp = vec![0.0; 3 * n];
+                for (j, q) in pts.iter().enumerate() {
+                    let b = self.prior.block(q, &pp, Parts::All);
+                    for (c, col) in kp.chunks_exact_mut(n).enumerate() {
+                        for a in 0..3 {
+                            col[3 * j + a] = b[a][c];
+                        }
+                    }
+                }
+                let own = self.prior.block(&pp, &pp, Parts::All);
+                let mut v = kp.clone();
+                chol.solve_lower(&mut v);
+                let mut w = v.clone();
+                chol.solve_upper(&mut w);
+                let hp = self.basis.values(p[2]);
+                std::array::from_fn(|c| {
+                    let vc = &v[c * n..(c + 1) * n];
+                    let reduced = own[c][c] - vc.iter().map(|x| x * x).sum::<f64>();
+                    // R = h_p - H_loc^T K_loc^-1 k_p, the mean branch's share.
+                    let wc = &w[c * n..(c + 1) * n];
+                    let mut r = vec![0.0; np];
+                    for (a, &h) in hp.iter().enumerate() {
+                        r[c * mc + a] += h;
+                    }
+                    for (j, &jj) in idx.iter().enumerate() {
+                        let hv = self.basis.values(self.heights[jj]);
+                        for cc in 0..3 {
+                            let wv = wc[3 * j + cc];
+                            for (a, &h) in hv.iter().enumerate() {
+                                r[cc * mc + a] -= h * wv;
+                            }
+                        }
+                    }
+                    let mut extra = 0.0;
+                    for i in 0..np {
+                        for jx in 0..np {
+                            extra += r[i] * self.beta_cov[jx * np + i] * r[jx];
+                        }
+                    }
+                    (reduced + extra).max(0.0).sqrt()
+                })
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::prior::{PriorParams, SigmaProfile};
+    use super::*;
+
+    fn prior() -> Prior {
+        Prior::new(
+            PriorParams {
+                length_scale: 80.0,
+                sigma_scale: 1.0,
+                layer_fraction: 0.3,
+                gust_sigma: 0.1,
+                gust_time_scale: 60.0,
+                noise_scale: 1.0,
+            },
+            SigmaProfile {
+                heights: vec![0.0, 1000.0],
+                horizontal: vec![0.6, 0.4],
+                vertical: vec![0.3, 0.3],
+            },
+            [3.0, 1.0],
+            None,
+        )
+    }
+
+    fn track(n: usize) -> Conditioning {
+        let mut c = Conditioning::default();
+        for i in 0..n {
+            let t = i as f64;
+            c.points
+                .push([20.0 * (t / 7.0).sin(), 0.0, 5.0 + 2.5 * t, t]);
+            let h = 5.0 + 2.5 * t;
+            c.wind.push([
+                1.0 + 0.002 * h + 0.3 * (t / 9.0).sin(),
+                -0.5,
+                0.05 * (t / 5.0).cos(),
+            ]);
+            c.noise.push([0.05, 0.05, 0.08]);
+        }
+        c
+    }
+
+    fn basis() -> MeanBasis {
+        MeanBasis {
+            degree: 3,
+            height: [0.0, 1000.0],
+        }
+    }
+
+    #[test]
+    fn local_std_equals_the_exact_one_with_every_observation_and_widens_with_fewer() {
+        let data = track(60);
+        let post = Posterior::new(prior(), basis(), &data).unwrap();
+        let pts = [[10.0, 5.0, 60.0, 20.0], [-40.0, 30.0, 60.0, 20.0]];
+        let all = post.std(&pts, usize::MAX);
+        // The exact posterior variance, by brute force on the joint prior (dense).
+        let exact = exact_var(&post, &data, &pts);
+        for (a, e) in all.iter().zip(&exact) {
+            for c in 0..3 {
+                assert!((a[c] - e[c].sqrt()).abs() < 1e-6, "{a:?} vs {e:?}");
+            }
+        }
+        let few = post.std(&pts, 10);
+        for (f, a) in few.iter().zip(&all) {
+            for c in 0..3 {
+                assert!(f[c] >= a[c] - 1e-9, "{f:?} < {a:?}");
+            }
+        }
+    }
+
+    /// Universal-kriging variance with every observation, written out independently with the
+    /// joint prior plus a wide Gaussian prior on the mean coefficients (which tends to the
+    /// flat-prior answer as its width grows).
+    fn exact_var(post: &Posterior, data: &Conditioning, pts: &[[f64; 4]]) -> Vec<[f64; 3]> {
+        let pr = &post.prior;
+        let obs: Vec<PriorPoint> = data.points.iter().map(|&p| pr.point(p)).collect();
+        let n = 3 * obs.len();
+        let wide = 1e6;
+        let bas = post.basis;
+        let m = bas.per_component();
+        let hrow = |h: f64, c: usize| {
+            let mut r = vec![0.0; bas.len()];
+            for (a, v) in bas.values(h).iter().enumerate() {
+                r[c * m + a] = *v;
+            }
+            r
+        };
+        let cov = |p: &PriorPoint, hp: f64, a: usize, q: &PriorPoint, hq: f64, b: usize| {
+            let x: f64 = hrow(hp, a)
+                .iter()
+                .zip(hrow(hq, b))
+                .map(|(u, v)| u * v)
+                .sum();
+            pr.block(p, q, Parts::All)[a][b] + wide * x
+        };
+        let mut k = vec![0.0; n * n];
+        for (j, q) in obs.iter().enumerate() {
+            for b in 0..3 {
+                for (i, p) in obs.iter().enumerate() {
+                    for a in 0..3 {
+                        k[(3 * j + b) * n + 3 * i + a] =
+                            cov(p, data.points[i][2], a, q, data.points[j][2], b);
+                    }
+                }
+                k[(3 * j + b) * n + 3 * j + b] += data.noise[j][b].powi(2);
+            }
+        }
+        let chol = Cholesky::new(&k, n).unwrap();
+        pts.iter()
+            .map(|&p| {
+                let pp = pr.point(p);
+                std::array::from_fn(|c| {
+                    let mut kp: Vec<f64> = (0..n)
+                        .map(|r| cov(&obs[r / 3], data.points[r / 3][2], r % 3, &pp, p[2], c))
+                        .collect();
+                    let own = cov(&pp, p[2], c, &pp, p[2], c);
+                    chol.solve_lower(&mut kp);
+                    own - kp.iter().map(|x| x * x).sum::<f64>()
+                })
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_posterior_mean_reproduces_precise_observations() {
+        let mut data = track(40);
+        data.noise.iter_mut().for_each(|s| *s = [1e-3; 3]);
+        let post = Posterior::new(prior(), basis(), &data).unwrap();
+        let at = post.mean(&data.points);
+        for (m, w) in at.iter().zip(&data.wind) {
+            for c in 0..3 {
+                assert!((m[c] - w[c]).abs() < 5e-3, "{m:?} vs {w:?}");
+            }
+        }
+    }
+}

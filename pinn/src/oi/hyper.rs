@@ -1,0 +1,360 @@
+//! The prior estimated from the observations alone: the advection velocity from a
+//! least-squares mean, the sigma profile from the residuals' variance per height band, and
+//! the length scale, sigma scale, layer and gust amplitudes and noise scale by restricted
+//! maximum likelihood on a thinned subset.
+
+use serde::{Deserialize, Serialize};
+
+use super::OiConfig;
+use super::fit::{Conditioning, MeanBasis, Posterior};
+use super::prior::{Prior, PriorParams, SigmaProfile};
+use crate::model::weighted_least_squares;
+
+/// What the estimation found, with the 1-sigma of the length scale from the likelihood's
+/// curvature.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Estimated {
+    /// The constants.
+    pub params: PriorParams,
+    /// 1-sigma of the length scale, m.
+    pub length_scale_sigma: f64,
+    /// The sigma profile from the residuals.
+    pub sigma: SigmaProfile,
+    /// Advection velocity (north, east), m/s.
+    pub advection: [f64; 2],
+    /// Observations the likelihood was evaluated on.
+    pub n_likelihood: usize,
+    /// Restricted log likelihood at the estimate.
+    pub reml: f64,
+}
+
+/// Every `every_s`-th second of the observations: those within half a log period of a
+/// multiple of `every_s` (all vehicles of a synchronised log at once).
+pub fn thin(data: &Conditioning, every_s: f64) -> Conditioning {
+    let mut ts: Vec<f64> = data.points.iter().map(|p| p[3]).collect();
+    ts.sort_by(f64::total_cmp);
+    ts.dedup();
+    let period = ts
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|d| *d > 1e-9)
+        .fold(f64::INFINITY, f64::min);
+    let tol = if period.is_finite() {
+        0.5 * period
+    } else {
+        0.5
+    };
+    let mut out = Conditioning::default();
+    for i in 0..data.points.len() {
+        let t = data.points[i][3];
+        if (t - every_s * (t / every_s).round()).abs() < tol.min(0.5 * every_s) {
+            out.points.push(data.points[i]);
+            out.wind.push(data.wind[i]);
+            out.noise.push(data.noise[i]);
+        }
+    }
+    out
+}
+
+/// The mean branch fitted by weighted least squares (each observation at its noise), per
+/// component; None with too few distinct heights.
+fn least_squares_mean(data: &Conditioning, basis: &MeanBasis) -> Option<Vec<f64>> {
+    let m = basis.per_component();
+    let rows: Vec<Vec<f64>> = data.points.iter().map(|p| basis.values(p[2])).collect();
+    let mut beta = Vec::with_capacity(basis.len());
+    for c in 0..3 {
+        let it = rows
+            .iter()
+            .zip(&data.wind)
+            .zip(&data.noise)
+            .map(|((r, w), s)| (r.as_slice(), w[c], 1.0 / s[c].max(1e-3).powi(2)));
+        beta.extend(weighted_least_squares(it, m)?);
+    }
+    Some(beta)
+}
+
+fn eval_mean(basis: &MeanBasis, beta: &[f64], height: f64) -> [f64; 3] {
+    let v = basis.values(height);
+    let m = basis.per_component();
+    std::array::from_fn(|c| v.iter().enumerate().map(|(a, x)| x * beta[c * m + a]).sum())
+}
+
+/// The horizontal mean wind of the least-squares mean, averaged over the observed heights:
+/// what carries the frozen turbulence (for the truth's power law it equals the wind at the
+/// height where the speed equals its column mean).
+fn advection_of(basis: &MeanBasis, beta: &[f64], heights: [f64; 2]) -> [f64; 2] {
+    let n = 64;
+    let mut s = [0.0; 2];
+    for i in 0..n {
+        let h = heights[0] + (heights[1] - heights[0]) * (i as f64 + 0.5) / n as f64;
+        let w = eval_mean(basis, beta, h);
+        s[0] += w[0] / n as f64;
+        s[1] += w[1] / n as f64;
+    }
+    s
+}
+
+/// The residuals' standard deviation per height band, less the noise variance: horizontal
+/// (U_N and U_E pooled) and vertical. Bands with fewer than 10 observations join the next.
+pub fn sigma_profile(
+    data: &Conditioning,
+    basis: &MeanBasis,
+    beta: &[f64],
+    band_m: f64,
+) -> SigmaProfile {
+    let floor = data
+        .points
+        .iter()
+        .map(|p| p[2])
+        .fold(f64::INFINITY, f64::min);
+    let mut bands: Vec<[f64; 5]> = Vec::new(); // sum h, sum excess_h, sum excess_w, n, _
+    for ((p, w), s) in data.points.iter().zip(&data.wind).zip(&data.noise) {
+        let k = ((p[2] - floor) / band_m).floor().max(0.0) as usize;
+        if bands.len() <= k {
+            bands.resize(k + 1, [0.0; 5]);
+        }
+        let m = eval_mean(basis, beta, p[2]);
+        let r: [f64; 3] = std::array::from_fn(|c| w[c] - m[c]);
+        let b = &mut bands[k];
+        b[0] += p[2];
+        b[1] += 0.5 * (r[0] * r[0] - s[0] * s[0] + r[1] * r[1] - s[1] * s[1]);
+        b[2] += r[2] * r[2] - s[2] * s[2];
+        b[3] += 1.0;
+    }
+    let mut out = SigmaProfile {
+        heights: Vec::new(),
+        horizontal: Vec::new(),
+        vertical: Vec::new(),
+    };
+    let mut acc = [0.0; 5];
+    let n_bands = bands.len();
+    for (i, b) in bands.into_iter().enumerate() {
+        (0..4).for_each(|k| acc[k] += b[k]);
+        if acc[3] >= 10.0 || (i + 1 == n_bands && acc[3] > 0.0) {
+            let n = acc[3];
+            out.heights.push(acc[0] / n);
+            // A band whose residuals are within the noise gets a small floor, not zero.
+            out.horizontal.push((acc[1] / n).max(1e-4).sqrt());
+            out.vertical.push((acc[2] / n).max(1e-4).sqrt());
+            acc = [0.0; 5];
+        }
+    }
+    out
+}
+
+/// Maximises `f` over `lo..=hi` on a log (or, with `lo` = 0, linear) grid of `n` points, then
+/// by golden section between the best point's neighbours.
+fn maximise(f: &mut impl FnMut(f64) -> f64, lo: f64, hi: f64, n: usize, refine: usize) -> f64 {
+    let log = lo > 0.0;
+    let to = |u: f64| if log { u.exp() } else { u };
+    let (a, b) = if log { (lo.ln(), hi.ln()) } else { (lo, hi) };
+    let grid: Vec<f64> = (0..n)
+        .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+        .collect();
+    let vals: Vec<f64> = grid.iter().map(|&u| f(to(u))).collect();
+    let best = (0..n)
+        .max_by(|&i, &j| vals[i].total_cmp(&vals[j]))
+        .unwrap_or(0);
+    let (mut l, mut r) = (grid[best.saturating_sub(1)], grid[(best + 1).min(n - 1)]);
+    let phi = 0.618_033_988_75;
+    let (mut x1, mut x2) = (r - phi * (r - l), l + phi * (r - l));
+    let (mut f1, mut f2) = (f(to(x1)), f(to(x2)));
+    for _ in 0..refine {
+        if f1 > f2 {
+            r = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = r - phi * (r - l);
+            f1 = f(to(x1));
+        } else {
+            l = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = l + phi * (r - l);
+            f2 = f(to(x2));
+        }
+    }
+    let cands = [(vals[best], grid[best]), (f1, x1), (f2, x2)];
+    let top = cands
+        .iter()
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|c| c.1)
+        .unwrap_or(grid[best]);
+    to(top)
+}
+
+/// The advection velocity alone (cheap: the least-squares mean), for scoring near and far
+/// from the tracks when the interpolation does not run.
+pub fn advection_estimate(
+    obs: &[crate::data::Observation],
+    window: &crate::data::Window,
+    cfg: &OiConfig,
+) -> Option<[f64; 2]> {
+    let data = thin(&super::conditioning(obs, cfg.default_noise), cfg.every_s);
+    let basis = MeanBasis {
+        degree: cfg.degree,
+        height: window.height,
+    };
+    let beta = least_squares_mean(&data, &basis)?;
+    let hs = data.points.iter().map(|p| p[2]);
+    let heights = [
+        hs.clone().fold(f64::INFINITY, f64::min),
+        hs.fold(f64::NEG_INFINITY, f64::max),
+    ];
+    Some(advection_of(&basis, &beta, heights))
+}
+
+/// Estimates the prior from `data` (the observations at the interpolation's rate).
+pub fn estimate(data: &Conditioning, basis: &MeanBasis, cfg: &OiConfig) -> Option<Estimated> {
+    let beta = least_squares_mean(data, basis)?;
+    let hs = data.points.iter().map(|p| p[2]);
+    let heights = [
+        hs.clone().fold(f64::INFINITY, f64::min),
+        hs.fold(f64::NEG_INFINITY, f64::max),
+    ];
+    let advection = advection_of(basis, &beta, heights);
+    let sigma = sigma_profile(data, basis, &beta, cfg.band_m);
+    let sub = thin(data, cfg.likelihood_every_s);
+    let mut params = PriorParams {
+        length_scale: 50.0,
+        sigma_scale: 1.0,
+        layer_fraction: 0.3,
+        gust_sigma: 0.1,
+        gust_time_scale: cfg.gust_time_scale_s,
+        noise_scale: 1.0,
+    };
+    let period = cfg.periodic;
+    let reml = |p: PriorParams| -> f64 {
+        let prior = Prior::new(p, sigma.clone(), advection, period);
+        Posterior::new(prior, *basis, &sub)
+            .map(|post| post.reml)
+            .unwrap_or(f64::NEG_INFINITY)
+    };
+    for sweep in 0..cfg.likelihood_sweeps {
+        let (n, refine) = if sweep == 0 { (7, 5) } else { (5, 4) };
+        params.length_scale = maximise(
+            &mut |v| {
+                reml(PriorParams {
+                    length_scale: v,
+                    ..params
+                })
+            },
+            15.0,
+            600.0,
+            n,
+            refine,
+        );
+        params.sigma_scale = maximise(
+            &mut |v| {
+                reml(PriorParams {
+                    sigma_scale: v,
+                    ..params
+                })
+            },
+            0.3,
+            3.0,
+            n,
+            refine,
+        );
+        params.noise_scale = maximise(
+            &mut |v| {
+                reml(PriorParams {
+                    noise_scale: v,
+                    ..params
+                })
+            },
+            0.05,
+            5.0,
+            n,
+            refine,
+        );
+        params.layer_fraction = maximise(
+            &mut |v| {
+                reml(PriorParams {
+                    layer_fraction: v,
+                    ..params
+                })
+            },
+            0.0,
+            1.5,
+            n,
+            refine,
+        );
+        params.gust_sigma = maximise(
+            &mut |v| {
+                reml(PriorParams {
+                    gust_sigma: v,
+                    ..params
+                })
+            },
+            0.0,
+            1.0,
+            n,
+            refine,
+        );
+    }
+    // 1-sigma of L from the curvature of the likelihood in log L.
+    let best = reml(params);
+    let h: f64 = 0.1;
+    let up = reml(PriorParams {
+        length_scale: params.length_scale * h.exp(),
+        ..params
+    });
+    let down = reml(PriorParams {
+        length_scale: params.length_scale * (-h).exp(),
+        ..params
+    });
+    let curv = (up - 2.0 * best + down) / (h * h);
+    let length_scale_sigma = if curv < 0.0 {
+        params.length_scale / (-curv).sqrt()
+    } else {
+        f64::NAN
+    };
+    Some(Estimated {
+        params,
+        length_scale_sigma,
+        sigma,
+        advection,
+        n_likelihood: sub.points.len(),
+        reml: best,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn maximise_finds_the_peak_of_a_smooth_function_on_a_log_range() {
+        let mut calls = 0;
+        let x = maximise(
+            &mut |v: f64| {
+                calls += 1;
+                -(v.ln() - 80f64.ln()).powi(2)
+            },
+            15.0,
+            600.0,
+            7,
+            8,
+        );
+        assert!((x / 80.0 - 1.0).abs() < 0.03, "{x}");
+        assert_eq!(calls, 7 + 2 + 8);
+        let y = maximise(&mut |v: f64| -(v - 0.4).powi(2), 0.0, 1.5, 7, 8);
+        assert!((y - 0.4).abs() < 0.02, "{y}");
+    }
+
+    #[test]
+    fn thinning_keeps_whole_seconds_of_a_10_hz_log() {
+        let mut d = Conditioning::default();
+        for k in 0..100 {
+            for v in 0..3 {
+                d.points.push([v as f64, 0.0, 10.0, 4.0 + 0.1 * k as f64]);
+                d.wind.push([0.0; 3]);
+                d.noise.push([0.1; 3]);
+            }
+        }
+        let s = thin(&d, 1.0);
+        assert_eq!(s.points.len(), 3 * 10);
+        assert!(s.points.iter().all(|p| (p[3] - p[3].round()).abs() < 1e-6));
+    }
+}

@@ -1,0 +1,140 @@
+//! Bayesian optimal interpolation of the wind field: the posterior mean and standard
+//! deviation of a Gaussian prior (mean branch, von Karman turbulence frozen in the advected
+//! frame, layers, gust) given the swarm's estimates, every prior constant estimated from those
+//! estimates. The reference the PINN is held against (pinn/docs/oi.md).
+
+pub mod dense;
+pub mod fit;
+pub mod hyper;
+pub mod prior;
+pub mod report;
+pub mod stats;
+pub mod vonkarman;
+
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::data::{Observation, Window};
+use fit::{Conditioning, MeanBasis, Posterior};
+use hyper::Estimated;
+use prior::Prior;
+
+/// How the interpolation runs. Defaults are documented per field.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OiConfig {
+    /// Degree of the mean branch's Legendre polynomial in height. Default 3 (the cubic of the
+    /// PINN's default mean branch).
+    pub degree: usize,
+    /// Observations conditioned on: one every `every_s` s of each vehicle's estimates. Default
+    /// 1 s: a 10 Hz estimate is strongly correlated with its neighbours.
+    pub every_s: f64,
+    /// The likelihood of the prior constants is evaluated on one observation every
+    /// `likelihood_every_s` s. Default 4.
+    pub likelihood_every_s: f64,
+    /// Coordinate-ascent sweeps over the constants. Default 2.
+    pub likelihood_sweeps: usize,
+    /// Height bands of the sigma profile and the turbulence statistics, m. Default 100.
+    pub band_m: f64,
+    /// Time scale of the gust's correlation, s. Default 60 (the truth's gust periods are
+    /// 60-300 s; a sinusoid's correlation over a sixth of a period stays above 0.5).
+    pub gust_time_scale_s: f64,
+    /// Observations each block of output points takes its standard deviation from. Default 250.
+    pub local_observations: usize,
+    /// Noise 1-sigma of observations that carry none (`--observations truth`), m/s. Default 0.02.
+    pub default_noise: f64,
+    /// Periods (north, east) of a periodic prior, m: the synthetic box's, for analysis only;
+    /// None (default) for the open domain a campaign has.
+    pub periodic: Option<[f64; 2]>,
+}
+
+impl Default for OiConfig {
+    fn default() -> Self {
+        Self {
+            degree: 3,
+            every_s: 1.0,
+            likelihood_every_s: 4.0,
+            likelihood_sweeps: 2,
+            band_m: 100.0,
+            gust_time_scale_s: 60.0,
+            local_observations: 250,
+            default_noise: 0.02,
+            periodic: None,
+        }
+    }
+}
+
+/// A finished interpolation.
+pub struct Interpolation {
+    /// The conditioned posterior.
+    pub posterior: Posterior,
+    /// The estimated prior.
+    pub estimated: Estimated,
+    /// The observations it was conditioned on.
+    pub conditioned: Conditioning,
+    /// Seconds between the conditioned observations of one vehicle.
+    pub every_s: f64,
+    /// Observations each block's standard deviation is taken from ([`OiConfig`]).
+    pub local_observations: usize,
+    /// Wall time of estimation and conditioning, s.
+    pub fit_s: f64,
+}
+
+/// The observations as the interpolation reads them.
+pub fn conditioning(obs: &[Observation], default_noise: f64) -> Conditioning {
+    Conditioning {
+        points: obs
+            .iter()
+            .map(|o| [o.north, o.east, o.height, o.t])
+            .collect(),
+        wind: obs.iter().map(|o| o.wind.to_array()).collect(),
+        noise: obs
+            .iter()
+            .map(|o| o.sigma.map_or([default_noise; 3], |s| s.to_array()))
+            .collect(),
+    }
+}
+
+/// Estimates the prior from `obs` and conditions it on them, over `window`.
+pub fn interpolate(
+    obs: &[Observation],
+    window: &Window,
+    cfg: &OiConfig,
+) -> anyhow::Result<Interpolation> {
+    let started = Instant::now();
+    let all = conditioning(obs, cfg.default_noise);
+    let data = hyper::thin(&all, cfg.every_s);
+    anyhow::ensure!(
+        data.points.len() >= 3 * (cfg.degree + 1),
+        "optimal interpolation: {} observations at one per {} s, fewer than the mean branch's {} coefficients",
+        data.points.len(),
+        cfg.every_s,
+        3 * (cfg.degree + 1)
+    );
+    let basis = MeanBasis {
+        degree: cfg.degree,
+        height: window.height,
+    };
+    let estimated = hyper::estimate(&data, &basis, cfg).ok_or_else(|| {
+        anyhow::anyhow!(
+            "optimal interpolation: the mean branch cannot be fitted (fewer than {} distinct heights)",
+            cfg.degree + 1
+        )
+    })?;
+    let prior = Prior::new(
+        estimated.params,
+        estimated.sigma.clone(),
+        estimated.advection,
+        cfg.periodic,
+    );
+    let posterior = Posterior::new(prior, basis, &data)
+        .map_err(|e| anyhow::anyhow!("optimal interpolation: {e}"))?;
+    Ok(Interpolation {
+        posterior,
+        estimated,
+        conditioned: data,
+        every_s: cfg.every_s,
+        local_observations: cfg.local_observations,
+        fit_s: started.elapsed().as_secs_f64(),
+    })
+}

@@ -1,0 +1,252 @@
+//! The Gaussian prior of the optimal interpolation, as a covariance between two points of
+//! space and time: von Karman turbulence frozen in the advected frame (the incompressible
+//! isotropic tensor, scaled per component by the swarm's sigma profile), horizontally uniform
+//! height-correlated layers (eddies larger than the patch), and a uniform gust in time.
+//!
+//! The mean branch (a polynomial in height) is not in the covariance: it is estimated by
+//! generalised least squares alongside ([`super::fit`]).
+
+use serde::{Deserialize, Serialize};
+
+use super::vonkarman::VonKarmanTable;
+
+/// The prior's free constants, estimated from the observations by restricted maximum
+/// likelihood ([`super::hyper`]); none is read from the truth's configuration.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PriorParams {
+    /// L of the von Karman spectrum, m (longitudinal integral scale 0.747 L).
+    pub length_scale: f64,
+    /// Multiplies the sigma profile measured from the residuals.
+    pub sigma_scale: f64,
+    /// Standard deviation of the horizontally uniform layers, as a fraction of the local
+    /// horizontal turbulence sigma; their height correlation is exp(-|dz| / L).
+    pub layer_fraction: f64,
+    /// Standard deviation of the uniform gust on U_N and U_E, m/s.
+    pub gust_sigma: f64,
+    /// Time scale of the gust's squared-exponential correlation, s.
+    pub gust_time_scale: f64,
+    /// Multiplies the estimator's own 1-sigma of every observation.
+    pub noise_scale: f64,
+}
+
+/// The turbulence's standard deviation against height, horizontal (U_N, U_E) and vertical,
+/// linear between band centres and constant beyond the ends.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SigmaProfile {
+    /// Band-centre heights, m, increasing.
+    pub heights: Vec<f64>,
+    /// Horizontal sigma per band, m/s.
+    pub horizontal: Vec<f64>,
+    /// Vertical sigma per band, m/s.
+    pub vertical: Vec<f64>,
+}
+
+impl SigmaProfile {
+    /// (sigma_N, sigma_E, sigma_D) at `height`, m/s.
+    pub fn at(&self, height: f64) -> [f64; 3] {
+        let h = &self.heights;
+        let lerp = |v: &[f64]| match h.len() {
+            0 => 0.0,
+            _ if height <= h[0] => v[0],
+            n if height >= h[n - 1] => v[n - 1],
+            _ => {
+                let i = h.partition_point(|&z| z <= height);
+                let f = (height - h[i - 1]) / (h[i] - h[i - 1]);
+                v[i - 1] + f * (v[i] - v[i - 1])
+            }
+        };
+        let (sh, sw) = (lerp(&self.horizontal), lerp(&self.vertical));
+        [sh, sh, sw]
+    }
+}
+
+/// A point as the covariance sees it: its position in the advected frame, its time and the
+/// prior sigma there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PriorPoint {
+    /// North, east of the point minus the advection displacement at its time, m.
+    pub advected: [f64; 2],
+    /// Height above ground, m.
+    pub height: f64,
+    /// Time, s.
+    pub t: f64,
+    /// Turbulence sigma (N, E, D) at the height, sigma scale applied, m/s.
+    pub sigma: [f64; 3],
+}
+
+/// Which parts of the covariance a block holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Parts {
+    /// Turbulence, layers and gust: the prior of the full field.
+    All,
+    /// The gust alone: the part of the field the mean score (c) counts with the mean branch.
+    Gust,
+}
+
+/// The prior covariance: constants, sigma profile and the frozen-turbulence advection.
+#[derive(Clone, Debug)]
+pub struct Prior {
+    /// The estimated constants.
+    pub params: PriorParams,
+    /// The turbulence sigma profile (before `params.sigma_scale`).
+    pub sigma: SigmaProfile,
+    /// The advection velocity of the frozen turbulence (north, east), m/s.
+    pub advection: [f64; 2],
+    /// Periods (north, east) of a periodic box, m; None for the open domain, which is what a
+    /// campaign has (a periodic prior folds the advected track into the box: see the docs).
+    pub period: Option<[f64; 2]>,
+    table: &'static VonKarmanTable,
+}
+
+/// Image boxes summed on each side in a periodic prior: images beyond 2 periods are below
+/// 1e-3 of the variance for L up to the box size.
+const IMAGES: i32 = 2;
+
+impl Prior {
+    /// A prior from its parts.
+    pub fn new(
+        params: PriorParams,
+        sigma: SigmaProfile,
+        advection: [f64; 2],
+        period: Option<[f64; 2]>,
+    ) -> Self {
+        Self {
+            params,
+            sigma,
+            advection,
+            period,
+            table: VonKarmanTable::get(),
+        }
+    }
+
+    /// The point (north, east, height, t) as the covariance sees it.
+    pub fn point(&self, p: [f64; 4]) -> PriorPoint {
+        let s = self.sigma.at(p[2]).map(|v| v * self.params.sigma_scale);
+        PriorPoint {
+            advected: [
+                p[0] - self.advection[0] * p[3],
+                p[1] - self.advection[1] * p[3],
+            ],
+            height: p[2],
+            t: p[3],
+            sigma: s,
+        }
+    }
+
+    /// The 3 x 3 covariance of the wind (U_N, U_E, U_D) at `p` with the wind at `q`.
+    #[inline]
+    pub fn block(&self, p: &PriorPoint, q: &PriorPoint, parts: Parts) -> [[f64; 3]; 3] {
+        let mut c = [[0.0; 3]; 3];
+        let pr = &self.params;
+        let dt = p.t - q.t;
+        let gust = pr.gust_sigma
+            * pr.gust_sigma
+            * (-0.5 * dt * dt / (pr.gust_time_scale * pr.gust_time_scale)).exp();
+        if parts == Parts::Gust {
+            c[0][0] = gust;
+            c[1][1] = gust;
+            return c;
+        }
+        let dn = p.advected[0] - q.advected[0];
+        let de = p.advected[1] - q.advected[1];
+        // NED displacement: down is minus height.
+        let dd = q.height - p.height;
+        let mut r = [[0.0; 3]; 3];
+        match self.period {
+            None => self.add_tensor(&mut r, [dn, de, dd]),
+            Some([pn, pe]) => {
+                let (dn, de) = (dn - pn * (dn / pn).round(), de - pe * (de / pe).round());
+                for i in -IMAGES..=IMAGES {
+                    for j in -IMAGES..=IMAGES {
+                        self.add_tensor(&mut r, [dn + i as f64 * pn, de + j as f64 * pe, dd]);
+                    }
+                }
+            }
+        }
+        let layer = pr.layer_fraction * pr.layer_fraction * (-dd.abs() / pr.length_scale).exp();
+        for (i, row) in c.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = p.sigma[i] * q.sigma[j] * r[i][j];
+            }
+        }
+        for k in 0..2 {
+            c[k][k] += layer * p.sigma[k] * q.sigma[k] + gust;
+        }
+        c
+    }
+
+    /// Adds the isotropic correlation tensor R_ij(r) = (f - g) r_i r_j / r^2 + g delta_ij.
+    #[inline]
+    fn add_tensor(&self, r: &mut [[f64; 3]; 3], d: [f64; 3]) {
+        let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        let dist = r2.sqrt();
+        let (f, g) = self.table.at(dist / self.params.length_scale);
+        if f == 0.0 && g == 0.0 {
+            return;
+        }
+        let fg = if r2 > 0.0 { (f - g) / r2 } else { 0.0 };
+        for i in 0..3 {
+            for j in 0..3 {
+                r[i][j] += fg * d[i] * d[j];
+            }
+            r[i][i] += g;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn prior(period: Option<[f64; 2]>) -> Prior {
+        Prior::new(
+            PriorParams {
+                length_scale: 100.0,
+                sigma_scale: 1.0,
+                layer_fraction: 0.0,
+                gust_sigma: 0.0,
+                gust_time_scale: 60.0,
+                noise_scale: 1.0,
+            },
+            SigmaProfile {
+                heights: vec![0.0, 1000.0],
+                horizontal: vec![1.0, 1.0],
+                vertical: vec![1.0, 1.0],
+            },
+            [2.0, 0.0],
+            period,
+        )
+    }
+
+    #[test]
+    fn the_block_is_longitudinal_along_the_separation_and_transverse_across() {
+        let pr = prior(None);
+        let t = VonKarmanTable::get();
+        let p = pr.point([0.0, 0.0, 500.0, 0.0]);
+        let q = pr.point([50.0, 0.0, 500.0, 0.0]);
+        let c = pr.block(&p, &q, Parts::All);
+        let (f, g) = t.at(0.5);
+        assert!((c[0][0] - f).abs() < 1e-12 && (c[1][1] - g).abs() < 1e-12);
+        assert!((c[2][2] - g).abs() < 1e-12 && c[0][1].abs() < 1e-12);
+        // Frozen advection: the same air 25 s later, 50 m further north, is the same air.
+        let later = pr.point([50.0, 0.0, 500.0, 25.0]);
+        let same = pr.block(&p, &later, Parts::All);
+        assert!((same[0][0] - 1.0).abs() < 1e-12, "{same:?}");
+    }
+
+    #[test]
+    fn the_periodic_prior_repeats_with_the_box() {
+        let pr = prior(Some([210.0, 210.0]));
+        let p = pr.point([0.0, 0.0, 500.0, 0.0]);
+        let q = pr.point([30.0, 10.0, 480.0, 0.0]);
+        let q2 = pr.point([30.0 + 210.0, 10.0 - 420.0, 480.0, 0.0]);
+        let (a, b) = (pr.block(&p, &q, Parts::All), pr.block(&p, &q2, Parts::All));
+        for i in 0..3 {
+            for j in 0..3 {
+                assert!((a[i][j] - b[i][j]).abs() < 1e-12);
+            }
+        }
+        let open = prior(None).block(&p, &q2, Parts::All);
+        assert!(open[0][0] < 0.1 * a[0][0], "{open:?} {a:?}");
+    }
+}

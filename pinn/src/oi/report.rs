@@ -1,0 +1,131 @@
+//! What an optimal interpolation measured: its scores (the full posterior mean and its mean
+//! part), its calibration, the prior it estimated and the turbulence statistics, as the
+//! reconstruction report carries them.
+
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+use sim_host::atmosphere::WindNed;
+
+use super::hyper::Estimated;
+use super::stats::{TurbulenceStats, turbulence_stats};
+use super::{Interpolation, OiConfig};
+use crate::data::Observation;
+use crate::scores::{Calibration, Metrics, TruthGrid, calibration, metrics};
+
+/// The interpolation's part of a reconstruction report.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OiReport {
+    /// Scores of the posterior mean (the full field: mean part plus reconstructed turbulence).
+    pub metrics: Metrics,
+    /// Scores of its mean part (mean branch plus gust): the field score (c) compares.
+    pub mean_part: Metrics,
+    /// Achieved error over predicted standard deviation, against the full truth.
+    pub calibration: Calibration,
+    /// The prior estimated from the observations.
+    pub estimated: Estimated,
+    /// What the swarm measured about the turbulence, beside the truth.
+    pub turbulence: TurbulenceStats,
+    /// Observations conditioned on.
+    pub n_conditioned: usize,
+    /// Whether the prior was periodic with the synthetic box (analysis only, never a
+    /// campaign's answer).
+    pub periodic: bool,
+    /// Estimation and conditioning wall time, s.
+    pub fit_s: f64,
+    /// Prediction and standard deviation on the scoring grid, s.
+    pub predict_s: f64,
+}
+
+fn winds(v: Vec<[f64; 3]>) -> Vec<WindNed<f64>> {
+    v.into_iter().map(WindNed::from_array).collect()
+}
+
+/// Scores `oi` on `grid` and at the observations.
+pub fn oi_report(
+    oi: &Interpolation,
+    obs: &[Observation],
+    grid: &TruthGrid,
+    cfg: &OiConfig,
+) -> anyhow::Result<OiReport> {
+    let started = Instant::now();
+    let post = &oi.posterior;
+    let full = metrics(|p| winds(post.mean(p)), obs, grid);
+    let mean_part = metrics(|p| winds(post.mean_part(p)), obs, grid);
+    let on_grid = winds(post.mean(&grid.points));
+    let std = post.std(&grid.points, cfg.local_observations);
+    anyhow::ensure!(
+        std.iter().flatten().all(|s| s.is_finite()),
+        "optimal interpolation: a local covariance was not positive definite"
+    );
+    let cal = calibration(&on_grid, &std, grid);
+    Ok(OiReport {
+        metrics: full,
+        mean_part,
+        calibration: cal,
+        estimated: oi.estimated.clone(),
+        turbulence: turbulence_stats(oi, grid, 2.0 * cfg.band_m),
+        n_conditioned: oi.conditioned.points.len(),
+        periodic: cfg.periodic.is_some(),
+        fit_s: oi.fit_s,
+        predict_s: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// Prints the interpolation's prior, calibration and turbulence statistics.
+pub fn print_oi(r: &OiReport) {
+    let p = &r.estimated.params;
+    println!(
+        "optimal interpolation ({} prior): {} observations conditioned, fit {:.1} s, scoring {:.1} s",
+        if r.periodic {
+            "PERIODIC-box"
+        } else {
+            "open-domain"
+        },
+        r.n_conditioned,
+        r.fit_s,
+        r.predict_s
+    );
+    println!(
+        "  prior from the observations: L {:.0} +- {:.0} m, sigma scale {:.2}, layers {:.2}, gust {:.2} m/s, noise scale {:.2}, advection ({:.2}, {:.2}) m/s",
+        p.length_scale,
+        r.estimated.length_scale_sigma,
+        p.sigma_scale,
+        p.layer_fraction,
+        p.gust_sigma,
+        p.noise_scale,
+        r.estimated.advection[0],
+        r.estimated.advection[1]
+    );
+    let c = &r.calibration;
+    println!(
+        "  calibration (achieved RMSE / predicted std, N E D): grid {:.2} {:.2} {:.2}, near tracks {:.2} {:.2} {:.2}, far {:.2} {:.2} {:.2}",
+        c.grid[0],
+        c.grid[1],
+        c.grid[2],
+        c.near_tracks[0],
+        c.near_tracks[1],
+        c.near_tracks[2],
+        c.far_tracks[0],
+        c.far_tracks[1],
+        c.far_tracks[2]
+    );
+    println!("  turbulence per height band (swarm +- 1-sigma | truth), m/s:");
+    println!("    band m       sigma_u              sigma_v              sigma_w");
+    for b in &r.turbulence.bands {
+        let cell = |k: usize| {
+            format!(
+                "{:.2}+-{:.2}|{:.2}",
+                b.swarm[k], b.swarm_sigma[k], b.truth[k]
+            )
+        };
+        println!(
+            "    {:>4.0}-{:<4.0}  {:<20} {:<20} {:<20}",
+            b.height[0],
+            b.height[1],
+            cell(0),
+            cell(1),
+            cell(2)
+        );
+    }
+}
