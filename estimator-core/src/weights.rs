@@ -2,6 +2,8 @@
 //!
 //! Both storages run the same summation order, so borrowed and copied models give the same bits.
 
+#[cfg(mprofile_fpu)]
+mod mprofile;
 #[cfg(target_arch = "x86_64")]
 mod sse;
 
@@ -27,6 +29,10 @@ pub trait WeightSlice: Copy {
     /// The values as little-endian bytes (x86_64 is little-endian), for the SSE kernel.
     #[cfg(target_arch = "x86_64")]
     fn le_bytes(&self) -> &[u8];
+    /// The values as a word-aligned `&[f32]` when they are stored so, for the Cortex-M
+    /// kernel (its multi-register loads need word alignment); `None` otherwise.
+    #[cfg(mprofile_fpu)]
+    fn aligned(&self) -> Option<&[f32]>;
 }
 
 /// f32 values stored as little-endian bytes at any alignment (a blob borrowed in place).
@@ -182,6 +188,12 @@ impl WeightSlice for LeF32<'_> {
     fn le_bytes(&self) -> &[u8] {
         self.0
     }
+    #[cfg(mprofile_fpu)]
+    #[inline]
+    fn aligned(&self) -> Option<&[f32]> {
+        // The M-profile targets are little-endian: the bytes are the values.
+        bytemuck::try_cast_slice(self.0).ok()
+    }
 }
 
 impl WeightSlice for &[f32] {
@@ -218,6 +230,11 @@ impl WeightSlice for &[f32] {
         // inlined here: an extra call per matrix.)
         unsafe { core::slice::from_raw_parts(self.as_ptr().cast::<u8>(), size_of_val(*self)) }
     }
+    #[cfg(mprofile_fpu)]
+    #[inline]
+    fn aligned(&self) -> Option<&[f32]> {
+        Some(self)
+    }
 }
 
 /// Dot product over the common length: four interleaved partial sums (lane `k` takes
@@ -239,6 +256,8 @@ pub fn dot_f32(w: &[f32], x: &[f32]) -> f32 {
 pub(crate) fn affine<W: WeightSlice>(w: W, b: W, x: &[f32], out: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
     let (w, b, out) = sse_groups(sse::Apply::Store, w, b, x, out);
+    #[cfg(mprofile_fpu)]
+    let (w, b, out) = mprofile_rows(false, w, b, x, out);
     rows_apply(w, b, x, out, |o, v| *o = v);
 }
 
@@ -247,6 +266,8 @@ pub(crate) fn affine<W: WeightSlice>(w: W, b: W, x: &[f32], out: &mut [f32]) {
 pub(crate) fn affine_add<W: WeightSlice>(w: W, b: W, x: &[f32], out: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
     let (w, b, out) = sse_groups(sse::Apply::Add, w, b, x, out);
+    #[cfg(mprofile_fpu)]
+    let (w, b, out) = mprofile_rows(true, w, b, x, out);
     rows_apply(w, b, x, out, |o, v| *o += v);
 }
 
@@ -262,6 +283,30 @@ fn sse_groups<'o, W: WeightSlice>(
     out: &'o mut [f32],
 ) -> (W, W, &'o mut [f32]) {
     let done = sse::affine_groups(apply, w.le_bytes(), b.le_bytes(), x, out);
+    let rest = |v: W, at: usize| v.split_at(at).map_or(v, |(_, r)| r);
+    (
+        rest(w, done * x.len()),
+        rest(b, done),
+        out.get_mut(done..).unwrap_or(&mut []),
+    )
+}
+
+/// Runs the Cortex-M kernel over every row when the weights and biases are word-aligned
+/// `f32` (aligned blobs, copied weights); otherwise (bytes at an odd address, rows of fewer
+/// than 4 values) everything is left to the portable code, in the same order.
+#[cfg(mprofile_fpu)]
+#[inline(always)]
+fn mprofile_rows<'o, W: WeightSlice>(
+    add: bool,
+    w: W,
+    b: W,
+    x: &[f32],
+    out: &'o mut [f32],
+) -> (W, W, &'o mut [f32]) {
+    let done = match (w.aligned(), b.aligned()) {
+        (Some(wf), Some(bf)) => mprofile::affine_rows(add, wf, bf, x, out),
+        _ => 0,
+    };
     let rest = |v: W, at: usize| v.split_at(at).map_or(v, |(_, r)| r);
     (
         rest(w, done * x.len()),

@@ -64,8 +64,12 @@ pub struct Aligned {
 fn replay_flight(
     log: &sim_host::formats::flight_log::FlightLog,
     model: Option<estimator_core::BiLstmModel<&[f32]>>,
+    network_every: u16,
 ) -> Result<(Vec<ReplayedSample>, Vec<ReplayedSample>)> {
-    let params = EstimatorParams::DEFAULT;
+    let params = EstimatorParams {
+        network_every,
+        ..EstimatorParams::DEFAULT
+    };
     let physics = replay(log, SAMPLE_PERIOD_S, || {
         Box::new(Estimator::physics_only(&params))
     });
@@ -197,12 +201,13 @@ fn run_split(
     flights: &[FlightInfo],
     model: Option<estimator_core::BiLstmModel<&[f32]>>,
     window: usize,
+    network_every: u16,
 ) -> Result<Vec<FlightResult>> {
     flights
         .par_iter()
         .map(|info| {
             let log = read_flight_log(&info.file)?;
-            let (net, phys) = replay_flight(&log, model)?;
+            let (net, phys) = replay_flight(&log, model, network_every)?;
             Ok(FlightResult {
                 info: info.clone(),
                 vehicles: align(&net, &phys, window),
@@ -260,6 +265,8 @@ pub struct EvalReport {
     pub test_seeds: String,
     /// Where the validation seeds stand.
     pub val_seeds: String,
+    /// The network ran on every `network_every`-th frame (1: every frame).
+    pub network_every: u16,
 }
 
 /// `trainer eval`: scores the blob at `weights` on the dataset `data` through the core, the
@@ -267,6 +274,22 @@ pub struct EvalReport {
 /// `metrics_per_realization.csv`, `summary.txt` and the figures ([`crate::figures`]) into
 /// `out`.
 pub fn evaluate(weights: &Path, data: &Path, val: &Path, out: &Path) -> Result<EvalReport> {
+    evaluate_every(weights, data, val, out, 1)
+}
+
+/// [`evaluate`] with the network run on every `network_every`-th frame only
+/// (`EstimatorParams::network_every`; the frames between get the drag inversion, scored as
+/// the `bilstm` estimator's answer, as it flies). 1 is [`evaluate`].
+pub fn evaluate_every(
+    weights: &Path,
+    data: &Path,
+    val: &Path,
+    out: &Path,
+    network_every: u16,
+) -> Result<EvalReport> {
+    if network_every == 0 {
+        bail!("network_every = 0: expected >= 1");
+    }
     let weights = WeightsBlob::read(weights)?;
     let blob = weights.blob();
     let arch = *blob.arch();
@@ -280,7 +303,7 @@ pub fn evaluate(weights: &Path, data: &Path, val: &Path, out: &Path) -> Result<E
         .into_iter()
         .filter(|f| !f.left_domain)
         .collect();
-    let val_results = run_split(&val_flights, None, window)?;
+    let val_results = run_split(&val_flights, None, window, network_every)?;
     let val_vehicles: Vec<Aligned> = val_results.into_iter().flat_map(|f| f.vehicles).collect();
     let smoother = best_smoother(&val_vehicles);
 
@@ -296,7 +319,7 @@ pub fn evaluate(weights: &Path, data: &Path, val: &Path, out: &Path) -> Result<E
             data.display()
         );
     }
-    let results = run_split(&test, Some(model), window)?;
+    let results = run_split(&test, Some(model), window, network_every)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
 
     let mut regimes: BTreeMap<String, Scores> = BTreeMap::new();
@@ -369,6 +392,7 @@ pub fn evaluate(weights: &Path, data: &Path, val: &Path, out: &Path) -> Result<E
         weights: weights.label(),
         test_seeds: seed_standing(&test),
         val_seeds: seed_standing(&val_flights),
+        network_every,
     };
     let shown: Vec<(&str, &[Aligned])> = results
         .iter()
@@ -431,6 +455,13 @@ pub fn summary(report: &EvalReport, data: &Path, val: &Path) -> String {
     let mut s = String::new();
     let [n, e, d] = report.smoother;
     let _ = writeln!(s, "weights {}", report.weights);
+    if report.network_every > 1 {
+        let _ = writeln!(
+            s,
+            "network on every {}th frame only (EstimatorParams::network_every), the drag inversion between",
+            report.network_every
+        );
+    }
     let _ = writeln!(s, "test {}: {}", data.display(), report.test_seeds);
     let _ = writeln!(s, "validation {}: {}", val.display(), report.val_seeds);
     let _ = writeln!(

@@ -56,6 +56,10 @@ enum Command {
         /// Report directory.
         #[arg(long)]
         out: PathBuf,
+        /// Run the network on every N-th frame only, the drag inversion between
+        /// (`EstimatorParams::network_every`).
+        #[arg(long, default_value_t = 1)]
+        network_every: u16,
     },
 }
 
@@ -107,6 +111,7 @@ fn main() -> Result<()> {
             data,
             val,
             out,
+            network_every,
         } => {
             let val = match val {
                 Some(v) => v,
@@ -114,7 +119,7 @@ fn main() -> Result<()> {
                     anyhow::anyhow!("give --val: {} has no parent", data.display())
                 })?,
             };
-            let r = trainer::report::evaluate(&weights, &data, &val, &out)?;
+            let r = trainer::report::evaluate_every(&weights, &data, &val, &out, network_every)?;
             print!("{}", trainer::report::summary(&r, &data, &val));
         }
     }

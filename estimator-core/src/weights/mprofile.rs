@@ -1,0 +1,318 @@
+//! The Cortex-M (FPv4/FPv5, s0-s31) matrix kernel: the scalar summation order of [`super`],
+//! with the input in registers and each row's weights fetched by multi-register loads.
+//!
+//! Every row's sum is `((a0 + a1) + (a2 + a3)) + tail`, then `+ bias` (and `out + that` for the
+//! accumulating form), lane `k` taking elements `k, k + 4, ...` in order, exactly as the
+//! portable code. `VMLA.F32` is the unfused multiply-accumulate (the product is rounded, then
+//! the sum), so it has the bits of `acc + w * x`. The lane accumulators start from the first
+//! products instead of `0 + p`; that changes only the sign of a zero lane sum, which the tail
+//! (starting at `+0.0`, so never `-0.0`) then absorbs, as in the SSE kernel.
+//!
+//! Registers: `x` in s16-s31, sixteen values (a *chunk* of four blocks) at a time; the lane
+//! accumulators in s0-s3; a row's weights of one chunk in s4-s15 (`VLDM`, up to 12 at a
+//! time). A row longer than one chunk (more than 16 + 3 values) keeps its lane sums on the
+//! stack between chunks, for groups of up to 16 rows. Every loop is straight-line code per
+//! (blocks in the chunk, first chunk, last chunk, tail length): 34 loops from the assembler
+//! macros below, picked once per chunk by a table branch.
+
+/// The kernel's arguments, read with one `LDM` (the field order is the assembly's).
+#[repr(C)]
+struct Job {
+    w: *const f32,
+    x: *const f32,
+    b: *const f32,
+    out: *mut f32,
+    rows: usize,
+    n: usize,
+    add: usize,
+}
+
+/// `out[r] = dot(w_r, x) + b[r]` (or `out[r] += ...` when `add`) for the rows that `out`,
+/// `b` and `w` (row-major, `x.len()` values a row) all cover; returns that row count. Rows of
+/// fewer than 4 values are left to the portable code (returns 0).
+#[inline(always)]
+pub(super) fn affine_rows(add: bool, w: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) -> usize {
+    let n = x.len();
+    if n < 4 {
+        return 0;
+    }
+    let rows = out.len().min(b.len()).min(w.len() / n);
+    if rows == 0 {
+        return 0;
+    }
+    let job = Job {
+        w: w.as_ptr(),
+        x: x.as_ptr(),
+        b: b.as_ptr(),
+        out: out.as_mut_ptr(),
+        rows,
+        n,
+        add: usize::from(add),
+    };
+    // SAFETY: the kernel reads `rows * n` values of `w`, `rows` of `b` and `n` of `x`, and
+    // reads and writes `rows` of `out`, all within the slices (`rows` is bounded by each),
+    // through word-aligned pointers (f32 slices). It follows the AAPCS-VFP calling
+    // convention (r4-r11 and s16-s31 saved and restored) and keeps its stack frame (388
+    // bytes) balanced.
+    unsafe { affine_kernel(&job) };
+    rows
+}
+
+/// The kernel (see the module docs). Stack frame: 256 bytes of lane sums (16 rows x 4), then
+/// at `sp + 256`: x, the group's first row, rows left, whole blocks per row `nb`, tail length,
+/// 64 x chunks (the end of the chunk offsets), the tail's x.
+///
+/// In the row loops: r2 the lane-sum walker, r3 the bias, r4 the output, r5 `add`, r6 the row
+/// stride (bytes), r8 zero, r9 the chunk's byte offset in a row, r10 the rows of the group,
+/// r11 rows left in the group, r12 the weights walker, lr the row start.
+#[unsafe(naked)]
+unsafe extern "C" fn affine_kernel(job: *const Job) {
+    core::arch::naked_asm!(
+        // The FPU for the assembler (a naked function's text is assembled apart from the
+        // target's features); single-precision VFPv4 is common to the M4F, M7 and M33.
+        ".fpu fpv4-sp-d16",
+        // Four lanes of one block: the first block of a row multiplies, the others accumulate.
+        r"
+        .macro ws_mac4 first, w0, w1, w2, w3, x0, x1, x2, x3
+        .if \first
+        vmul.f32 s0, \w0, \x0
+        vmul.f32 s1, \w1, \x1
+        vmul.f32 s2, \w2, \x2
+        vmul.f32 s3, \w3, \x3
+        .else
+        vmla.f32 s0, \w0, \x0
+        vmla.f32 s1, \w1, \x1
+        vmla.f32 s2, \w2, \x2
+        vmla.f32 s3, \w3, \x3
+        .endif
+        .endm
+        ",
+        // One row's `nbk` blocks of the chunk, weights in order from r12.
+        r"
+        .macro ws_blocks nbk, first
+        .if \nbk == 1
+        vldmia r12!, {{s4-s7}}
+        ws_mac4 \first, s4, s5, s6, s7, s16, s17, s18, s19
+        .elseif \nbk == 2
+        vldmia r12!, {{s4-s11}}
+        ws_mac4 \first, s4, s5, s6, s7, s16, s17, s18, s19
+        ws_mac4 0, s8, s9, s10, s11, s20, s21, s22, s23
+        .else
+        vldmia r12!, {{s4-s15}}
+        ws_mac4 \first, s4, s5, s6, s7, s16, s17, s18, s19
+        ws_mac4 0, s8, s9, s10, s11, s20, s21, s22, s23
+        ws_mac4 0, s12, s13, s14, s15, s24, s25, s26, s27
+        .if \nbk == 4
+        vldmia r12!, {{s4-s7}}
+        ws_mac4 0, s4, s5, s6, s7, s28, s29, s30, s31
+        .endif
+        .endif
+        .endm
+        ",
+        // The end of a row: the fixed combine, the tail (`+0.0`, then one product per tail
+        // value, x from xt0.. or, with xtmem, from memory), the bias, the store or add.
+        r"
+        .macro ws_finish rem, xt0, xt1, xt2, xtmem
+        vadd.f32 s0, s0, s1
+        vadd.f32 s2, s2, s3
+        vadd.f32 s0, s0, s2
+        vmov s8, r8
+        .if \rem
+        .if \xtmem
+        ldr r0, [sp, #280]
+        .if \rem == 1
+        vldmia r0, {{s12}}
+        .elseif \rem == 2
+        vldmia r0, {{s12-s13}}
+        .else
+        vldmia r0, {{s12-s14}}
+        .endif
+        .endif
+        .if \rem == 1
+        vldmia r12, {{s4}}
+        .elseif \rem == 2
+        vldmia r12, {{s4-s5}}
+        .else
+        vldmia r12, {{s4-s6}}
+        .endif
+        vmla.f32 s8, s4, \xt0
+        .if \rem > 1
+        vmla.f32 s8, s5, \xt1
+        .endif
+        .if \rem > 2
+        vmla.f32 s8, s6, \xt2
+        .endif
+        .endif
+        vadd.f32 s0, s0, s8
+        vldmia r3!, {{s9}}
+        vadd.f32 s0, s0, s9
+        cbz r5, 2f
+        vldr s10, [r4]
+        vadd.f32 s0, s10, s0
+        2:
+        vstmia r4!, {{s0}}
+        .endm
+        ",
+        // One chunk over the group's rows: x (and, in a last chunk of at most 3 blocks, the
+        // tail's x right after it) up to register xend, then the row loop.
+        r"
+        .macro ws_chunk nbk, first, last, rem, xend, xt0, xt1, xt2, xtmem
+        ldr r0, [sp, #256]
+        add r0, r0, r9
+        vldmia r0, {{s16-\xend}}
+        1:
+        add r12, lr, r9
+        .if \first == 0
+        vldmia r2!, {{s0-s3}}
+        .endif
+        ws_blocks \nbk, \first
+        .if \last
+        ws_finish \rem, \xt0, \xt1, \xt2, \xtmem
+        .else
+        vstmia r2!, {{s0-s3}}
+        .endif
+        add lr, lr, r6
+        subs r11, r11, #1
+        bne 1b
+        b .Lws_chunk_next
+        .endm
+        ",
+        // Entry: save, read the job, derive nb, the tail, the chunk count.
+        r"
+        push {{r4-r11, lr}}
+        vpush {{s16-s31}}
+        sub sp, sp, #288
+        ldm r0, {{r1-r7}}
+        str r2, [sp, #256]
+        str r1, [sp, #260]
+        str r5, [sp, #264]
+        lsrs r0, r6, #2
+        str r0, [sp, #268]
+        add r1, r2, r0, lsl #4
+        str r1, [sp, #280]
+        and r1, r6, #3
+        str r1, [sp, #272]
+        adds r0, r0, #3
+        lsrs r0, r0, #2
+        lsls r0, r0, #6
+        str r0, [sp, #276]
+        mov r5, r7
+        lsls r6, r6, #2
+        movs r8, #0
+        ",
+        // Groups of up to 16 rows; per group, the chunks in order.
+        r"
+        .Lws_group:
+        ldr r0, [sp, #264]
+        cmp r0, #0
+        beq .Lws_done
+        mov r10, r0
+        cmp r10, #16
+        it hi
+        movhi r10, #16
+        subs r0, r0, r10
+        str r0, [sp, #264]
+        movs r9, #0
+        .Lws_chunk:
+        ldr lr, [sp, #260]
+        mov r2, sp
+        mov r11, r10
+        ldr r0, [sp, #276]
+        subs r0, r0, #64
+        cmp r9, r0
+        bne .Lws_not_last
+        ldr r0, [sp, #268]
+        sub r0, r0, r9, lsr #4
+        subs r0, r0, #1
+        ldr r1, [sp, #272]
+        add r0, r1, r0, lsl #2
+        adds r0, r0, #2
+        cmp r9, #0
+        it eq
+        addeq r0, r0, #16
+        b .Lws_dispatch
+        .Lws_not_last:
+        movs r0, #1
+        cmp r9, #0
+        it eq
+        moveq r0, #0
+        .Lws_dispatch:
+        tbh [pc, r0, lsl #1]
+        .Lws_table:
+        .hword (.Lws_c0 - .Lws_table) / 2, (.Lws_c1 - .Lws_table) / 2
+        .hword (.Lws_c2 - .Lws_table) / 2, (.Lws_c3 - .Lws_table) / 2
+        .hword (.Lws_c4 - .Lws_table) / 2, (.Lws_c5 - .Lws_table) / 2
+        .hword (.Lws_c6 - .Lws_table) / 2, (.Lws_c7 - .Lws_table) / 2
+        .hword (.Lws_c8 - .Lws_table) / 2, (.Lws_c9 - .Lws_table) / 2
+        .hword (.Lws_c10 - .Lws_table) / 2, (.Lws_c11 - .Lws_table) / 2
+        .hword (.Lws_c12 - .Lws_table) / 2, (.Lws_c13 - .Lws_table) / 2
+        .hword (.Lws_c14 - .Lws_table) / 2, (.Lws_c15 - .Lws_table) / 2
+        .hword (.Lws_c16 - .Lws_table) / 2, (.Lws_c17 - .Lws_table) / 2
+        .hword (.Lws_c18 - .Lws_table) / 2, (.Lws_c19 - .Lws_table) / 2
+        .hword (.Lws_c20 - .Lws_table) / 2, (.Lws_c21 - .Lws_table) / 2
+        .hword (.Lws_c22 - .Lws_table) / 2, (.Lws_c23 - .Lws_table) / 2
+        .hword (.Lws_c24 - .Lws_table) / 2, (.Lws_c25 - .Lws_table) / 2
+        .hword (.Lws_c26 - .Lws_table) / 2, (.Lws_c27 - .Lws_table) / 2
+        .hword (.Lws_c28 - .Lws_table) / 2, (.Lws_c29 - .Lws_table) / 2
+        .hword (.Lws_c30 - .Lws_table) / 2, (.Lws_c31 - .Lws_table) / 2
+        .hword (.Lws_c32 - .Lws_table) / 2, (.Lws_c33 - .Lws_table) / 2
+        ",
+        // Table order: 0, 1 the full chunks before the last (first, later); then the last
+        // chunk at 2 + 16 first + 4 (blocks - 1) + tail length.
+        r"
+        .Lws_c0: ws_chunk 4, 1, 0, 0, s31, s12, s13, s14, 0
+        .Lws_c1: ws_chunk 4, 0, 0, 0, s31, s12, s13, s14, 0
+        .Lws_c2: ws_chunk 1, 0, 1, 0, s19, s12, s13, s14, 0
+        .Lws_c3: ws_chunk 1, 0, 1, 1, s20, s20, s21, s22, 0
+        .Lws_c4: ws_chunk 1, 0, 1, 2, s21, s20, s21, s22, 0
+        .Lws_c5: ws_chunk 1, 0, 1, 3, s22, s20, s21, s22, 0
+        .Lws_c6: ws_chunk 2, 0, 1, 0, s23, s12, s13, s14, 0
+        .Lws_c7: ws_chunk 2, 0, 1, 1, s24, s24, s25, s26, 0
+        .Lws_c8: ws_chunk 2, 0, 1, 2, s25, s24, s25, s26, 0
+        .Lws_c9: ws_chunk 2, 0, 1, 3, s26, s24, s25, s26, 0
+        .Lws_c10: ws_chunk 3, 0, 1, 0, s27, s12, s13, s14, 0
+        .Lws_c11: ws_chunk 3, 0, 1, 1, s28, s28, s29, s30, 0
+        .Lws_c12: ws_chunk 3, 0, 1, 2, s29, s28, s29, s30, 0
+        .Lws_c13: ws_chunk 3, 0, 1, 3, s30, s28, s29, s30, 0
+        .Lws_c14: ws_chunk 4, 0, 1, 0, s31, s12, s13, s14, 0
+        .Lws_c15: ws_chunk 4, 0, 1, 1, s31, s12, s13, s14, 1
+        .Lws_c16: ws_chunk 4, 0, 1, 2, s31, s12, s13, s14, 1
+        .Lws_c17: ws_chunk 4, 0, 1, 3, s31, s12, s13, s14, 1
+        .Lws_c18: ws_chunk 1, 1, 1, 0, s19, s12, s13, s14, 0
+        .Lws_c19: ws_chunk 1, 1, 1, 1, s20, s20, s21, s22, 0
+        .Lws_c20: ws_chunk 1, 1, 1, 2, s21, s20, s21, s22, 0
+        .Lws_c21: ws_chunk 1, 1, 1, 3, s22, s20, s21, s22, 0
+        .Lws_c22: ws_chunk 2, 1, 1, 0, s23, s12, s13, s14, 0
+        .Lws_c23: ws_chunk 2, 1, 1, 1, s24, s24, s25, s26, 0
+        .Lws_c24: ws_chunk 2, 1, 1, 2, s25, s24, s25, s26, 0
+        .Lws_c25: ws_chunk 2, 1, 1, 3, s26, s24, s25, s26, 0
+        .Lws_c26: ws_chunk 3, 1, 1, 0, s27, s12, s13, s14, 0
+        .Lws_c27: ws_chunk 3, 1, 1, 1, s28, s28, s29, s30, 0
+        .Lws_c28: ws_chunk 3, 1, 1, 2, s29, s28, s29, s30, 0
+        .Lws_c29: ws_chunk 3, 1, 1, 3, s30, s28, s29, s30, 0
+        .Lws_c30: ws_chunk 4, 1, 1, 0, s31, s12, s13, s14, 0
+        .Lws_c31: ws_chunk 4, 1, 1, 1, s31, s12, s13, s14, 1
+        .Lws_c32: ws_chunk 4, 1, 1, 2, s31, s12, s13, s14, 1
+        .Lws_c33: ws_chunk 4, 1, 1, 3, s31, s12, s13, s14, 1
+        ",
+        // After a chunk: the next one, or (the last done) the next group, whose first row is
+        // where this group's last chunk left lr.
+        r"
+        .Lws_chunk_next:
+        add r9, r9, #64
+        ldr r0, [sp, #276]
+        cmp r9, r0
+        blo .Lws_chunk
+        str lr, [sp, #260]
+        b .Lws_group
+        .Lws_done:
+        add sp, sp, #288
+        vpop {{s16-s31}}
+        pop {{r4-r11, pc}}
+        .purgem ws_mac4
+        .purgem ws_blocks
+        .purgem ws_finish
+        .purgem ws_chunk
+        ",
+    )
+}
