@@ -38,6 +38,8 @@ impl Activation {
     }
 }
 
+#[cfg(mprofile_fpu)]
+mod mprofile;
 #[cfg(target_arch = "x86_64")]
 mod sse;
 
@@ -56,6 +58,13 @@ pub(crate) trait ActivationFns {
     #[inline(always)]
     fn tanh4(x: Lanes4) -> Lanes4 {
         sse::per_lane(x, Self::tanh)
+    }
+    /// The cell update of the first units in the Cortex-M kernel, with this implementation's
+    /// bits; returns the units done (none: the portable loop does them all).
+    #[cfg(mprofile_fpu)]
+    #[inline(always)]
+    fn cell_units(_gates: [&[f32]; 4], _c: &mut [f32], _h_new: &mut [f32]) -> usize {
+        0
     }
 }
 
@@ -100,6 +109,11 @@ impl ActivationFns for FastAct {
     #[inline(always)]
     fn tanh4(x: Lanes4) -> Lanes4 {
         sse::tanh4(x)
+    }
+    #[cfg(mprofile_fpu)]
+    #[inline(always)]
+    fn cell_units(gates: [&[f32]; 4], c: &mut [f32], h_new: &mut [f32]) -> usize {
+        mprofile::fast_units(gates, c, h_new)
     }
 }
 

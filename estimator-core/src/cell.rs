@@ -3,21 +3,32 @@
 //! For each unit: `i, f, o = sigmoid(g_i, g_f, g_o)`, `c = f * c + i * tanh(g_c)`,
 //! `h = o * tanh(c)` (burn's gate order: input, forget, output, cell). On x86_64 four units go
 //! through SSE at a time with the activations' four-lane forms, whose lanes have the scalar
-//! bits, and the same multiplies and adds; the remaining units (and other targets) run the
-//! portable loop.
+//! bits, and the same multiplies and adds; on the Cortex-M FPU targets the fast activations'
+//! cell runs in one assembly kernel (`activation/mprofile.rs`); the remaining units (and other
+//! targets) run the portable loop.
 
 use crate::activation::ActivationFns;
 
 /// Updates `c` and writes `h_new` from `gates` (`4h` values: the input, forget, output and
 /// cell gates' pre-activations, `h` each), `h = c.len()`.
 #[inline(always)]
-pub(crate) fn update<A: ActivationFns>(gates: &[f32], c: &mut [f32], h_new: &mut [f32]) {
+pub(crate) fn update<'g, A: ActivationFns>(gates: &'g [f32], c: &mut [f32], h_new: &mut [f32]) {
     let h = c.len();
     let (gi, rest) = gates.split_at(h.min(gates.len()));
     let (gf, rest) = rest.split_at(h.min(rest.len()));
     let (go, gc) = rest.split_at(h.min(rest.len()));
     #[cfg(target_arch = "x86_64")]
     let ([gi, gf, go, gc], c, h_new) = sse_units::<A>([gi, gf, go, gc], c, h_new);
+    #[cfg(mprofile_fpu)]
+    let ([gi, gf, go, gc], c, h_new) = {
+        let done = A::cell_units([gi, gf, go, gc], c, h_new);
+        let rest = |g: &'g [f32]| g.get(done..).unwrap_or(&[]);
+        (
+            [rest(gi), rest(gf), rest(go), rest(gc)],
+            c.get_mut(done..).unwrap_or(&mut []),
+            h_new.get_mut(done..).unwrap_or(&mut []),
+        )
+    };
     let cells = c.iter_mut().zip(h_new.iter_mut());
     for ((((i, f), o), g), (c, hn)) in gi.iter().zip(gf).zip(go).zip(gc).zip(cells) {
         let (i, f, o, g) = (A::sigmoid(*i), A::sigmoid(*f), A::sigmoid(*o), A::tanh(*g));

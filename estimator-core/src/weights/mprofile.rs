@@ -129,11 +129,11 @@ unsafe extern "C" fn affine_kernel(job: *const Job) {
         .endif
         .endif
         .if \rem == 1
-        vldmia r12, {{s4}}
+        vldmia r12!, {{s4}}
         .elseif \rem == 2
-        vldmia r12, {{s4-s5}}
+        vldmia r12!, {{s4-s5}}
         .else
-        vldmia r12, {{s4-s6}}
+        vldmia r12!, {{s4-s6}}
         .endif
         vmla.f32 s8, s4, \xt0
         .if \rem > 1
@@ -154,14 +154,20 @@ unsafe extern "C" fn affine_kernel(job: *const Job) {
         .endm
         ",
         // One chunk over the group's rows: x (and, in a last chunk of at most 3 blocks, the
-        // tail's x right after it) up to register xend, then the row loop.
+        // tail's x right after it) up to register xend, then the row loop. A row of one
+        // chunk ends where the next begins, so r12 just runs on.
         r"
         .macro ws_chunk nbk, first, last, rem, xend, xt0, xt1, xt2, xtmem
         ldr r0, [sp, #256]
         add r0, r0, r9
         vldmia r0, {{s16-\xend}}
+        .if (\first + \last) == 2
+        mov r12, lr
+        .endif
         1:
+        .if (\first + \last) != 2
         add r12, lr, r9
+        .endif
         .if \first == 0
         vldmia r2!, {{s0-s3}}
         .endif
@@ -171,9 +177,14 @@ unsafe extern "C" fn affine_kernel(job: *const Job) {
         .else
         vstmia r2!, {{s0-s3}}
         .endif
+        .if (\first + \last) != 2
         add lr, lr, r6
+        .endif
         subs r11, r11, #1
         bne 1b
+        .if (\first + \last) == 2
+        mov lr, r12
+        .endif
         b .Lws_chunk_next
         .endm
         ",
