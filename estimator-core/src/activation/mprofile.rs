@@ -86,49 +86,65 @@ pub(crate) fn fast_units(gates: [&[f32]; 4], c: &mut [f32], h_new: &mut [f32]) -
 unsafe extern "C" fn cell_kernel(job: *const Job) {
     core::arch::naked_asm!(
         ".fpu fpv4-sp-d16",
-        // One activation of `src` (clobbered) into `dst`: sigmoid, or tanh when `tanh`.
+        // The clamp to [-lim, lim], skipped when |src| <= lim (and for NaN: `LE` holds for an
+        // unordered compare), where it is the identity. Then Horner's rule on r in s0 (`mul`
+        // VNMUL when s0 holds -r: every product changes sign exactly, round to nearest being
+        // symmetric). Then one activation of `src` (clobbered) into `dst`: sigmoid, or tanh
+        // when `tanh`; the sigmoid's -x never exists: its products with -x are VNMULs by x
+        // and its subtractions of k ln 2 additions to x, so s0 holds -r.
         r"
+        .macro ws_horner mul
+        \mul s4, s0, s24
+        vadd.f32 s4, s4, s25
+        \mul s4, s4, s0
+        vadd.f32 s4, s4, s26
+        \mul s4, s4, s0
+        vadd.f32 s4, s4, s27
+        \mul s4, s4, s0
+        vadd.f32 s4, s4, s28
+        \mul s4, s4, s0
+        vadd.f32 s4, s4, s29
+        \mul s4, s4, s0
+        vadd.f32 s4, s4, s29
+        .endm
+        .macro ws_clamp src, lim, neglim
+        vabs.f32 s0, \src
+        vcmp.f32 s0, \lim
+        vmrs APSR_nzcv, fpscr
+        ble 3f
+        vcmp.f32 \src, \neglim
+        vmrs APSR_nzcv, fpscr
+        it mi
+        vmovmi.f32 \src, \neglim
+        vcmp.f32 \src, \lim
+        vmrs APSR_nzcv, fpscr
+        it gt
+        vmovgt.f32 \src, \lim
+        3:
+        .endm
         .macro ws_act dst, src, tanh
         .if \tanh
-        vcmp.f32 \src, s19
-        vmrs APSR_nzcv, fpscr
-        it mi
-        vmovmi.f32 \src, s19
-        vcmp.f32 \src, s18
-        vmrs APSR_nzcv, fpscr
-        it gt
-        vmovgt.f32 \src, s18
+        ws_clamp \src, s18, s19
         vadd.f32 s0, \src, \src
-        .else
-        vcmp.f32 \src, s17
-        vmrs APSR_nzcv, fpscr
-        it mi
-        vmovmi.f32 \src, s17
-        vcmp.f32 \src, s16
-        vmrs APSR_nzcv, fpscr
-        it gt
-        vmovgt.f32 \src, s16
-        vneg.f32 s0, \src
-        .endif
         vmul.f32 s1, s0, s20
+        .else
+        ws_clamp \src, s16, s17
+        vnmul.f32 s1, \src, s20
+        .endif
         vadd.f32 s1, s1, s21
         vsub.f32 s2, s1, s21
         vmul.f32 s3, s2, s22
+        .if \tanh
         vsub.f32 s0, s0, s3
         vmul.f32 s3, s2, s23
         vsub.f32 s0, s0, s3
-        vmul.f32 s4, s0, s24
-        vadd.f32 s4, s4, s25
-        vmul.f32 s4, s4, s0
-        vadd.f32 s4, s4, s26
-        vmul.f32 s4, s4, s0
-        vadd.f32 s4, s4, s27
-        vmul.f32 s4, s4, s0
-        vadd.f32 s4, s4, s28
-        vmul.f32 s4, s4, s0
-        vadd.f32 s4, s4, s29
-        vmul.f32 s4, s4, s0
-        vadd.f32 s4, s4, s29
+        ws_horner vmul.f32
+        .else
+        vadd.f32 s0, \src, s3
+        vmul.f32 s3, s2, s23
+        vadd.f32 s0, s0, s3
+        ws_horner vnmul.f32
+        .endif
         vmov r0, s1
         subs r0, r0, r12
         lsls r0, r0, #23
@@ -178,6 +194,8 @@ unsafe extern "C" fn cell_kernel(job: *const Job) {
         vpop {{s16-s31}}
         pop {{r4-r8, pc}}
         .purgem ws_act
+        .purgem ws_horner
+        .purgem ws_clamp
         ",
     )
 }

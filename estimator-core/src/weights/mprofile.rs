@@ -12,8 +12,8 @@
 //! accumulators in s0-s3; a row's weights of one chunk in s4-s15 (`VLDM`, up to 12 at a
 //! time). A row longer than one chunk (more than 16 + 3 values) keeps its lane sums on the
 //! stack between chunks, for groups of up to 16 rows. Every loop is straight-line code per
-//! (blocks in the chunk, first chunk, last chunk, tail length): 34 loops from the assembler
-//! macros below, picked once per chunk by a table branch.
+//! (blocks in the chunk, first chunk, last chunk, tail length, store or add): 68 loops from
+//! the assembler macros below, picked once per chunk by a table branch.
 
 /// The kernel's arguments, read with one `LDM` (the field order is the assembly's).
 #[repr(C)]
@@ -112,7 +112,7 @@ unsafe extern "C" fn affine_kernel(job: *const Job) {
         // The end of a row: the fixed combine, the tail (`+0.0`, then one product per tail
         // value, x from xt0.. or, with xtmem, from memory), the bias, the store or add.
         r"
-        .macro ws_finish rem, xt0, xt1, xt2, xtmem
+        .macro ws_finish rem, xt0, xt1, xt2, xtmem, add
         vadd.f32 s0, s0, s1
         vadd.f32 s2, s2, s3
         vadd.f32 s0, s0, s2
@@ -146,10 +146,10 @@ unsafe extern "C" fn affine_kernel(job: *const Job) {
         vadd.f32 s0, s0, s8
         vldmia r3!, {{s9}}
         vadd.f32 s0, s0, s9
-        cbz r5, 2f
+        .if \add
         vldr s10, [r4]
         vadd.f32 s0, s10, s0
-        2:
+        .endif
         vstmia r4!, {{s0}}
         .endm
         ",
@@ -157,7 +157,7 @@ unsafe extern "C" fn affine_kernel(job: *const Job) {
         // tail's x right after it) up to register xend, then the row loop. A row of one
         // chunk ends where the next begins, so r12 just runs on.
         r"
-        .macro ws_chunk nbk, first, last, rem, xend, xt0, xt1, xt2, xtmem
+        .macro ws_chunk nbk, first, last, rem, xend, xt0, xt1, xt2, xtmem, add
         ldr r0, [sp, #256]
         add r0, r0, r9
         vldmia r0, {{s16-\xend}}
@@ -173,7 +173,7 @@ unsafe extern "C" fn affine_kernel(job: *const Job) {
         .endif
         ws_blocks \nbk, \first
         .if \last
-        ws_finish \rem, \xt0, \xt1, \xt2, \xtmem
+        ws_finish \rem, \xt0, \xt1, \xt2, \xtmem, \add
         .else
         vstmia r2!, {{s0-s3}}
         .endif
@@ -186,6 +186,66 @@ unsafe extern "C" fn affine_kernel(job: *const Job) {
         mov lr, r12
         .endif
         b .Lws_chunk_next
+        .endm
+        ",
+        // The table's entries and the loops, once per form: `add` 0 stores, 1 accumulates
+        // (34 further on). Order: 0, 1 the full chunks before the last (first, later); then
+        // the last chunk at 2 + 16 first + 4 (blocks - 1) + tail length.
+        r"
+        .macro ws_entries add
+        .hword (.Lws_c0_\add - .Lws_table) / 2, (.Lws_c1_\add - .Lws_table) / 2
+        .hword (.Lws_c2_\add - .Lws_table) / 2, (.Lws_c3_\add - .Lws_table) / 2
+        .hword (.Lws_c4_\add - .Lws_table) / 2, (.Lws_c5_\add - .Lws_table) / 2
+        .hword (.Lws_c6_\add - .Lws_table) / 2, (.Lws_c7_\add - .Lws_table) / 2
+        .hword (.Lws_c8_\add - .Lws_table) / 2, (.Lws_c9_\add - .Lws_table) / 2
+        .hword (.Lws_c10_\add - .Lws_table) / 2, (.Lws_c11_\add - .Lws_table) / 2
+        .hword (.Lws_c12_\add - .Lws_table) / 2, (.Lws_c13_\add - .Lws_table) / 2
+        .hword (.Lws_c14_\add - .Lws_table) / 2, (.Lws_c15_\add - .Lws_table) / 2
+        .hword (.Lws_c16_\add - .Lws_table) / 2, (.Lws_c17_\add - .Lws_table) / 2
+        .hword (.Lws_c18_\add - .Lws_table) / 2, (.Lws_c19_\add - .Lws_table) / 2
+        .hword (.Lws_c20_\add - .Lws_table) / 2, (.Lws_c21_\add - .Lws_table) / 2
+        .hword (.Lws_c22_\add - .Lws_table) / 2, (.Lws_c23_\add - .Lws_table) / 2
+        .hword (.Lws_c24_\add - .Lws_table) / 2, (.Lws_c25_\add - .Lws_table) / 2
+        .hword (.Lws_c26_\add - .Lws_table) / 2, (.Lws_c27_\add - .Lws_table) / 2
+        .hword (.Lws_c28_\add - .Lws_table) / 2, (.Lws_c29_\add - .Lws_table) / 2
+        .hword (.Lws_c30_\add - .Lws_table) / 2, (.Lws_c31_\add - .Lws_table) / 2
+        .hword (.Lws_c32_\add - .Lws_table) / 2, (.Lws_c33_\add - .Lws_table) / 2
+        .endm
+        .macro ws_loops add
+                .Lws_c0_\add: ws_chunk 4, 1, 0, 0, s31, s12, s13, s14, 0, \add
+                .Lws_c1_\add: ws_chunk 4, 0, 0, 0, s31, s12, s13, s14, 0, \add
+                .Lws_c2_\add: ws_chunk 1, 0, 1, 0, s19, s12, s13, s14, 0, \add
+                .Lws_c3_\add: ws_chunk 1, 0, 1, 1, s20, s20, s21, s22, 0, \add
+                .Lws_c4_\add: ws_chunk 1, 0, 1, 2, s21, s20, s21, s22, 0, \add
+                .Lws_c5_\add: ws_chunk 1, 0, 1, 3, s22, s20, s21, s22, 0, \add
+                .Lws_c6_\add: ws_chunk 2, 0, 1, 0, s23, s12, s13, s14, 0, \add
+                .Lws_c7_\add: ws_chunk 2, 0, 1, 1, s24, s24, s25, s26, 0, \add
+                .Lws_c8_\add: ws_chunk 2, 0, 1, 2, s25, s24, s25, s26, 0, \add
+                .Lws_c9_\add: ws_chunk 2, 0, 1, 3, s26, s24, s25, s26, 0, \add
+                .Lws_c10_\add: ws_chunk 3, 0, 1, 0, s27, s12, s13, s14, 0, \add
+                .Lws_c11_\add: ws_chunk 3, 0, 1, 1, s28, s28, s29, s30, 0, \add
+                .Lws_c12_\add: ws_chunk 3, 0, 1, 2, s29, s28, s29, s30, 0, \add
+                .Lws_c13_\add: ws_chunk 3, 0, 1, 3, s30, s28, s29, s30, 0, \add
+                .Lws_c14_\add: ws_chunk 4, 0, 1, 0, s31, s12, s13, s14, 0, \add
+                .Lws_c15_\add: ws_chunk 4, 0, 1, 1, s31, s12, s13, s14, 1, \add
+                .Lws_c16_\add: ws_chunk 4, 0, 1, 2, s31, s12, s13, s14, 1, \add
+                .Lws_c17_\add: ws_chunk 4, 0, 1, 3, s31, s12, s13, s14, 1, \add
+                .Lws_c18_\add: ws_chunk 1, 1, 1, 0, s19, s12, s13, s14, 0, \add
+                .Lws_c19_\add: ws_chunk 1, 1, 1, 1, s20, s20, s21, s22, 0, \add
+                .Lws_c20_\add: ws_chunk 1, 1, 1, 2, s21, s20, s21, s22, 0, \add
+                .Lws_c21_\add: ws_chunk 1, 1, 1, 3, s22, s20, s21, s22, 0, \add
+                .Lws_c22_\add: ws_chunk 2, 1, 1, 0, s23, s12, s13, s14, 0, \add
+                .Lws_c23_\add: ws_chunk 2, 1, 1, 1, s24, s24, s25, s26, 0, \add
+                .Lws_c24_\add: ws_chunk 2, 1, 1, 2, s25, s24, s25, s26, 0, \add
+                .Lws_c25_\add: ws_chunk 2, 1, 1, 3, s26, s24, s25, s26, 0, \add
+                .Lws_c26_\add: ws_chunk 3, 1, 1, 0, s27, s12, s13, s14, 0, \add
+                .Lws_c27_\add: ws_chunk 3, 1, 1, 1, s28, s28, s29, s30, 0, \add
+                .Lws_c28_\add: ws_chunk 3, 1, 1, 2, s29, s28, s29, s30, 0, \add
+                .Lws_c29_\add: ws_chunk 3, 1, 1, 3, s30, s28, s29, s30, 0, \add
+                .Lws_c30_\add: ws_chunk 4, 1, 1, 0, s31, s12, s13, s14, 0, \add
+                .Lws_c31_\add: ws_chunk 4, 1, 1, 1, s31, s12, s13, s14, 1, \add
+                .Lws_c32_\add: ws_chunk 4, 1, 1, 2, s31, s12, s13, s14, 1, \add
+                .Lws_c33_\add: ws_chunk 4, 1, 1, 3, s31, s12, s13, s14, 1, \add
         .endm
         ",
         // Entry: save, read the job, derive nb, the tail, the chunk count.
@@ -248,63 +308,17 @@ unsafe extern "C" fn affine_kernel(job: *const Job) {
         it eq
         moveq r0, #0
         .Lws_dispatch:
+        cmp r5, #0
+        it ne
+        addne r0, r0, #34
         tbh [pc, r0, lsl #1]
         .Lws_table:
-        .hword (.Lws_c0 - .Lws_table) / 2, (.Lws_c1 - .Lws_table) / 2
-        .hword (.Lws_c2 - .Lws_table) / 2, (.Lws_c3 - .Lws_table) / 2
-        .hword (.Lws_c4 - .Lws_table) / 2, (.Lws_c5 - .Lws_table) / 2
-        .hword (.Lws_c6 - .Lws_table) / 2, (.Lws_c7 - .Lws_table) / 2
-        .hword (.Lws_c8 - .Lws_table) / 2, (.Lws_c9 - .Lws_table) / 2
-        .hword (.Lws_c10 - .Lws_table) / 2, (.Lws_c11 - .Lws_table) / 2
-        .hword (.Lws_c12 - .Lws_table) / 2, (.Lws_c13 - .Lws_table) / 2
-        .hword (.Lws_c14 - .Lws_table) / 2, (.Lws_c15 - .Lws_table) / 2
-        .hword (.Lws_c16 - .Lws_table) / 2, (.Lws_c17 - .Lws_table) / 2
-        .hword (.Lws_c18 - .Lws_table) / 2, (.Lws_c19 - .Lws_table) / 2
-        .hword (.Lws_c20 - .Lws_table) / 2, (.Lws_c21 - .Lws_table) / 2
-        .hword (.Lws_c22 - .Lws_table) / 2, (.Lws_c23 - .Lws_table) / 2
-        .hword (.Lws_c24 - .Lws_table) / 2, (.Lws_c25 - .Lws_table) / 2
-        .hword (.Lws_c26 - .Lws_table) / 2, (.Lws_c27 - .Lws_table) / 2
-        .hword (.Lws_c28 - .Lws_table) / 2, (.Lws_c29 - .Lws_table) / 2
-        .hword (.Lws_c30 - .Lws_table) / 2, (.Lws_c31 - .Lws_table) / 2
-        .hword (.Lws_c32 - .Lws_table) / 2, (.Lws_c33 - .Lws_table) / 2
+        ws_entries 0
+        ws_entries 1
         ",
-        // Table order: 0, 1 the full chunks before the last (first, later); then the last
-        // chunk at 2 + 16 first + 4 (blocks - 1) + tail length.
         r"
-        .Lws_c0: ws_chunk 4, 1, 0, 0, s31, s12, s13, s14, 0
-        .Lws_c1: ws_chunk 4, 0, 0, 0, s31, s12, s13, s14, 0
-        .Lws_c2: ws_chunk 1, 0, 1, 0, s19, s12, s13, s14, 0
-        .Lws_c3: ws_chunk 1, 0, 1, 1, s20, s20, s21, s22, 0
-        .Lws_c4: ws_chunk 1, 0, 1, 2, s21, s20, s21, s22, 0
-        .Lws_c5: ws_chunk 1, 0, 1, 3, s22, s20, s21, s22, 0
-        .Lws_c6: ws_chunk 2, 0, 1, 0, s23, s12, s13, s14, 0
-        .Lws_c7: ws_chunk 2, 0, 1, 1, s24, s24, s25, s26, 0
-        .Lws_c8: ws_chunk 2, 0, 1, 2, s25, s24, s25, s26, 0
-        .Lws_c9: ws_chunk 2, 0, 1, 3, s26, s24, s25, s26, 0
-        .Lws_c10: ws_chunk 3, 0, 1, 0, s27, s12, s13, s14, 0
-        .Lws_c11: ws_chunk 3, 0, 1, 1, s28, s28, s29, s30, 0
-        .Lws_c12: ws_chunk 3, 0, 1, 2, s29, s28, s29, s30, 0
-        .Lws_c13: ws_chunk 3, 0, 1, 3, s30, s28, s29, s30, 0
-        .Lws_c14: ws_chunk 4, 0, 1, 0, s31, s12, s13, s14, 0
-        .Lws_c15: ws_chunk 4, 0, 1, 1, s31, s12, s13, s14, 1
-        .Lws_c16: ws_chunk 4, 0, 1, 2, s31, s12, s13, s14, 1
-        .Lws_c17: ws_chunk 4, 0, 1, 3, s31, s12, s13, s14, 1
-        .Lws_c18: ws_chunk 1, 1, 1, 0, s19, s12, s13, s14, 0
-        .Lws_c19: ws_chunk 1, 1, 1, 1, s20, s20, s21, s22, 0
-        .Lws_c20: ws_chunk 1, 1, 1, 2, s21, s20, s21, s22, 0
-        .Lws_c21: ws_chunk 1, 1, 1, 3, s22, s20, s21, s22, 0
-        .Lws_c22: ws_chunk 2, 1, 1, 0, s23, s12, s13, s14, 0
-        .Lws_c23: ws_chunk 2, 1, 1, 1, s24, s24, s25, s26, 0
-        .Lws_c24: ws_chunk 2, 1, 1, 2, s25, s24, s25, s26, 0
-        .Lws_c25: ws_chunk 2, 1, 1, 3, s26, s24, s25, s26, 0
-        .Lws_c26: ws_chunk 3, 1, 1, 0, s27, s12, s13, s14, 0
-        .Lws_c27: ws_chunk 3, 1, 1, 1, s28, s28, s29, s30, 0
-        .Lws_c28: ws_chunk 3, 1, 1, 2, s29, s28, s29, s30, 0
-        .Lws_c29: ws_chunk 3, 1, 1, 3, s30, s28, s29, s30, 0
-        .Lws_c30: ws_chunk 4, 1, 1, 0, s31, s12, s13, s14, 0
-        .Lws_c31: ws_chunk 4, 1, 1, 1, s31, s12, s13, s14, 1
-        .Lws_c32: ws_chunk 4, 1, 1, 2, s31, s12, s13, s14, 1
-        .Lws_c33: ws_chunk 4, 1, 1, 3, s31, s12, s13, s14, 1
+        ws_loops 0
+        ws_loops 1
         ",
         // After a chunk: the next one, or (the last done) the next group, whose first row is
         // where this group's last chunk left lr.
@@ -324,6 +338,8 @@ unsafe extern "C" fn affine_kernel(job: *const Job) {
         .purgem ws_blocks
         .purgem ws_finish
         .purgem ws_chunk
+        .purgem ws_entries
+        .purgem ws_loops
         ",
     )
 }
