@@ -271,16 +271,21 @@ unsafe extern "C" fn affine_kernel(job: *const Job) {
         lsls r6, r6, #2
         movs r8, #0
         ",
-        // Groups of up to 16 rows; per group, the chunks in order.
+        // Groups of up to 16 rows (rows of one chunk keep no lane sums: one group of all);
+        // per group, the chunks in order.
         r"
         .Lws_group:
         ldr r0, [sp, #264]
         cmp r0, #0
         beq .Lws_done
         mov r10, r0
+        ldr r1, [sp, #276]
+        cmp r1, #64
+        bls .Lws_group_set
         cmp r10, #16
         it hi
         movhi r10, #16
+        .Lws_group_set:
         subs r0, r0, r10
         str r0, [sp, #264]
         movs r9, #0
