@@ -168,18 +168,21 @@ host_instructions() {
 # At least one M4F instruction per multiply-add of the default model
 # (Arch::DEFAULT.macs_per_inference() = 261 216): a count below it means the counting broke.
 MIN_PLAUSIBLE_INSNS=261216
+# The budget: the golden model's count with the Cortex-M kernels (issue 21: 899 477) and an
+# 11 % margin; it was 2 000 000 for the portable code (1 517 695).
+MAX_INSNS=1000000
 
 # The budget gate on a count-instructions.sh output: fails on a missing, zero or implausibly
 # small instruction count (a plugin that prints nothing), and on any budget exceeded.
 budget_gate() { # counts-file
-    awk -v min="$MIN_PLAUSIBLE_INSNS" '
+    awk -v min="$MIN_PLAUSIBLE_INSNS" -v max="$MAX_INSNS" '
         $1 == "infer-fast" { insns = $2 }
         $1 == ".data" { ram += $2 } $1 == ".bss" { ram += $2 } $1 == ".uninit" { ram += $2 }
         $1 == "STACK" { ram += $2 }
         END {
             ok = 1
             if (insns == "" || insns + 0 < min) { print "no plausible instruction count (\"" insns "\" < " min "): the counting plugin printed nothing?"; ok = 0 }
-            else if (insns + 0 > 2000000) { print "default model: " insns " M4F instructions per inference > 2,000,000"; ok = 0 }
+            else if (insns + 0 > max) { print "default model: " insns " M4F instructions per inference > " max; ok = 0 }
             if (ram == 0 || ram > 32768) { print "RAM " ram " bytes > 32 KiB (or not measured)"; ok = 0 }
             printf "default model: %.0f instructions per inference, RAM %d bytes (.data+.bss+stack)\n", insns, ram
             exit !ok
@@ -191,8 +194,11 @@ gate_refuses_empty_counts() {
     printf 'infer-fast            0.0\n.data 9568\n.bss 12\nSTACK 2120 bytes used of 20000\n' >"$OUT/fake0.txt"
     # And a run where the line is missing altogether.
     printf '.data 9568\n.bss 12\nSTACK 2120 bytes used of 20000\n' >"$OUT/fake1.txt"
-    printf 'infer-fast      1526768.0\n.data 9568\n.bss 12\nSTACK 2120 bytes used of 20000\n' >"$OUT/real.txt"
-    ! budget_gate "$OUT/fake0.txt" && ! budget_gate "$OUT/fake1.txt" && budget_gate "$OUT/real.txt"
+    # The portable code's count, over the budget now.
+    printf 'infer-fast      1517695.0\n.data 9568\n.bss 12\nSTACK 2120 bytes used of 20000\n' >"$OUT/over.txt"
+    printf 'infer-fast       899477.2\n.data 9568\n.bss 12\nSTACK 2120 bytes used of 20000\n' >"$OUT/real.txt"
+    ! budget_gate "$OUT/fake0.txt" && ! budget_gate "$OUT/fake1.txt" && ! budget_gate "$OUT/over.txt" &&
+        budget_gate "$OUT/real.txt"
 }
 
 m4f_budgets() {
@@ -238,7 +244,7 @@ step "Rust firmware for the M7 (mps2-an500): same bits" firmware_m7_golden
 step "C interface: header current, tests, gcc + arm-none-eabi-gcc programs give the same bits" c_interface
 step "host tests + firmware bits == host bits" host_tests
 step "host instructions per inference <= 2x the multiply-adds (callgrind)" host_instructions
-step "budget gate refuses a zero or missing instruction count" gate_refuses_empty_counts
+step "budget gate refuses a zero, missing or over-budget instruction count" gate_refuses_empty_counts
 step "M4F budgets (instructions, RAM, weights)" m4f_budgets
 step "M7 instructions and estimated cycles" m7_counts
 step "fuzz blob_load, push_frames, capi_entry and link_decode (${FUZZ_SECONDS} s each)" fuzz

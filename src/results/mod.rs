@@ -1,14 +1,16 @@
 //! `windswarm results`: the result tables of the READMEs, generated from the committed result
 //! files.
 //!
-//! [`generate`] reads the files named in [`ESTIMATOR_REPORTS`] and [`STUDY_DIR`] and returns
-//! one markdown table per [`Table`]; [`write`] puts each into `docs/results/<name>.md` and into
-//! every README block `<!-- results:<name> -->` ... `<!-- /results -->`; [`check`] compares
-//! both with what [`generate`] gives and lists every difference. A number that changes is
-//! committed with the change that changed it: CI runs the check.
+//! [`generate`] reads the files named in [`ESTIMATOR_REPORTS`], [`network_every::inputs`] and
+//! [`STUDY_DIR`] and returns one markdown table per [`Table`]; [`write`] puts each into
+//! `docs/results/<name>.md` and into every README block `<!-- results:<name> -->` ...
+//! `<!-- /results -->`; [`check`] compares both with what [`generate`] gives and lists every
+//! difference. A number that changes is committed with the change that changed it: CI runs the
+//! check.
 
 mod blocks;
 mod estimation;
+pub mod network_every;
 mod study;
 
 use std::fmt;
@@ -81,6 +83,8 @@ pub fn generate(root: &Path) -> anyhow::Result<Vec<Table>> {
     }
     let mut tables = vec![estimation::headline(&reports)];
     tables.extend(reports.iter().map(|(r, m)| estimation::per_blob(r, m)));
+    let own: Vec<_> = reports.iter().map(|(_, m)| *m).collect();
+    tables.push(network_every::table(root, &own)?);
     let summary = format!("{STUDY_DIR}/summary.csv");
     let path = root.join(&summary);
     if path.exists() {
@@ -100,6 +104,7 @@ pub fn inputs(root: &Path) -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = ESTIMATOR_REPORTS
         .iter()
         .map(|r| PathBuf::from(r.metrics))
+        .chain(network_every::inputs().into_iter().map(PathBuf::from))
         .chain([PathBuf::from(STUDY_DIR).join("summary.csv")])
         .chain(READMES.iter().map(PathBuf::from))
         .collect();

@@ -458,7 +458,7 @@ pub fn summary(report: &EvalReport, data: &Path, val: &Path) -> String {
     if report.network_every > 1 {
         let _ = writeln!(
             s,
-            "network on every {}th frame only (EstimatorParams::network_every), the drag inversion between",
+            "network_every = {}: the network on one frame in that many, the drag inversion between",
             report.network_every
         );
     }

@@ -193,3 +193,49 @@ fn eval_table_matches_an_independent_replay() {
         }
     }
 }
+
+/// `network_every = 3`: the same samples are scored, two in three of them answered by the
+/// drag inversion (`physics_other`), and the summary says so; 0 is refused.
+#[test]
+fn eval_network_every_answers_with_the_drag_inversion_between() {
+    let dir = tempfile::tempdir().unwrap();
+    let (test, val) = (dir.path().join("test"), dir.path().join("val"));
+    common::tiny_dataset(&test, 900, 3);
+    common::tiny_dataset(&val, 500, 3);
+    let arch = Arch {
+        hidden: 4,
+        head_hidden: 8,
+        window: L as u16,
+        ..Arch::DEFAULT
+    };
+    let dev = device();
+    dev.seed(5);
+    let model = WindLstmConfig::from_arch(&arch).init(&dev);
+    let bytes = encode_blob(
+        &arch,
+        &ModelMeta::paper(arch.window),
+        &NormStats::IDENTITY,
+        &flatten(&model, &arch).unwrap(),
+    )
+    .unwrap();
+    let weights = dir.path().join("weights.bin");
+    std::fs::write(&weights, &bytes).unwrap();
+
+    let every = trainer::report::evaluate_every(&weights, &test, &val, &dir.path().join("e1"), 1);
+    let every = every.unwrap();
+    let third = trainer::report::evaluate_every(&weights, &test, &val, &dir.path().join("e3"), 3);
+    let third = third.unwrap();
+    assert_eq!(every.samples, third.samples);
+    let extra = third.physics_other - every.physics_other;
+    let network = every.samples - every.physics_other - every.outside_envelope;
+    // One frame in three still gets the network (per vehicle, from its first full window:
+    // within one per vehicle series, 5 vehicles x 3 realizations).
+    assert!(
+        extra.abs_diff(2 * network / 3) <= 5 * 3 + 1,
+        "{extra} more drag-inversion answers of {network} network answers"
+    );
+    let summary = std::fs::read_to_string(dir.path().join("e3/summary.txt")).unwrap();
+    assert!(summary.contains("network_every = 3"), "{summary}");
+    let zero = trainer::report::evaluate_every(&weights, &test, &val, &dir.path().join("e0"), 0);
+    assert!(zero.unwrap_err().to_string().contains("network_every = 0"));
+}
