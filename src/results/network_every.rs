@@ -63,3 +63,17 @@ pub(super) fn table(root: &Path, own: &[Rmse]) -> anyhow::Result<Table> {
         ),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn report_paths_sit_beside_each_blobs_own_report() {
+        assert_eq!(
+            metrics_path("weights/reports/typical/metrics.csv", 5),
+            "weights/reports/network-every/typical-5/metrics.csv"
+        );
+        assert_eq!(inputs().len(), ESTIMATOR_REPORTS.len() * EVERY.len());
+    }
+}

@@ -237,5 +237,6 @@ fn eval_network_every_answers_with_the_drag_inversion_between() {
     let summary = std::fs::read_to_string(dir.path().join("e3/summary.txt")).unwrap();
     assert!(summary.contains("network_every = 3"), "{summary}");
     let zero = trainer::report::evaluate_every(&weights, &test, &val, &dir.path().join("e0"), 0);
-    assert!(zero.unwrap_err().to_string().contains("network_every = 0"));
+    let err = zero.err().map(|e| e.to_string()).unwrap_or_default();
+    assert!(err.contains("network_every = 0"), "{err}");
 }
