@@ -12,7 +12,7 @@ use crate::activation::ActivationFns;
 /// Updates `c` and writes `h_new` from `gates` (`4h` values: the input, forget, output and
 /// cell gates' pre-activations, `h` each), `h = c.len()`.
 #[inline(always)]
-pub(crate) fn update<'g, A: ActivationFns>(gates: &'g [f32], c: &mut [f32], h_new: &mut [f32]) {
+pub(crate) fn update<A: ActivationFns>(gates: &[f32], c: &mut [f32], h_new: &mut [f32]) {
     let h = c.len();
     let (gi, rest) = gates.split_at(h.min(gates.len()));
     let (gf, rest) = rest.split_at(h.min(rest.len()));
@@ -22,9 +22,8 @@ pub(crate) fn update<'g, A: ActivationFns>(gates: &'g [f32], c: &mut [f32], h_ne
     #[cfg(mprofile_fpu)]
     let ([gi, gf, go, gc], c, h_new) = {
         let done = A::cell_units([gi, gf, go, gc], c, h_new);
-        let rest = |g: &'g [f32]| g.get(done..).unwrap_or(&[]);
         (
-            [rest(gi), rest(gf), rest(go), rest(gc)],
+            [gi, gf, go, gc].map(|g| g.get(done..).unwrap_or(&[])),
             c.get_mut(done..).unwrap_or(&mut []),
             h_new.get_mut(done..).unwrap_or(&mut []),
         )
