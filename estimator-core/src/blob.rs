@@ -9,17 +9,19 @@ use crate::crc::crc32;
 use crate::error::{BlobError, Field, ValueLocation};
 use crate::lstm::BiLstmModel;
 pub use crate::meta::{FeatureSet, Label, ModelMeta, Target, TrainingEnvelope};
+pub use crate::trained_for::TrainedFor;
 use crate::norm::NormStats;
 use crate::weights::{LeF32, WeightSlice};
 
 /// First 8 bytes of every blob.
 pub const MAGIC: [u8; 8] = *b"WSWINDNN";
-/// The format version this core reads and writes (2: feature names, target, label and
-/// training envelope in the header).
-pub const FORMAT_VERSION: u16 = 2;
+/// The format version this core reads and writes (3: feature names, target, label, training
+/// envelope and the airframe and log rate trained for in the header). Older versions are
+/// refused with [`BlobError::UnsupportedVersion`].
+pub const FORMAT_VERSION: u16 = 3;
 /// Upper bound of the encoded header length (fixed-size fields, maximal varints, the
 /// longest feature list).
-pub const MAX_HEADER_LEN: usize = 512;
+pub const MAX_HEADER_LEN: usize = 768;
 
 /// Blob header, postcard-encoded at the start of the blob.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -41,8 +43,18 @@ pub struct Header<'a> {
     pub norm: NormStats,
     /// Training range of each feature after normalisation.
     pub envelope: TrainingEnvelope,
+    /// The airframe and log rate the model was trained for.
+    pub trained_for: TrainedFor,
     /// Number of f32 tensor values; must equal `arch.param_count()`.
     pub param_count: u32,
+}
+
+/// The fields every format version starts with.
+#[derive(serde::Deserialize)]
+struct Prefix {
+    #[allow(dead_code)] // Read past, checked above.
+    magic: [u8; 8],
+    version: u16,
 }
 
 /// A validated weight blob borrowed in place (e.g. from `&'static [u8]` in flash).
@@ -83,7 +95,7 @@ fn layout(header_len: usize, param_count: usize) -> Layout {
 
 impl<'a> Blob<'a> {
     /// Parses and validates a blob: magic, header, version, shapes and format limits, feature
-    /// list, label, envelope and target, length, padding, CRC, then finiteness and positive
+    /// list, label, envelope, trained-for airframe and target, length, padding, CRC, then finiteness and positive
     /// deviations of every value.
     pub fn new_checked(bytes: &'a [u8]) -> Result<Self, BlobError> {
         let magic = bytes.first_chunk::<8>().ok_or(BlobError::Truncated {
@@ -92,6 +104,15 @@ impl<'a> Blob<'a> {
         })?;
         if *magic != MAGIC {
             return Err(BlobError::BadMagic);
+        }
+        // The version first: an older header has other fields after it.
+        if let Ok((prefix, _)) = postcard::take_from_bytes::<Prefix>(bytes) {
+            if prefix.version != FORMAT_VERSION {
+                return Err(BlobError::UnsupportedVersion {
+                    found: prefix.version,
+                    supported: FORMAT_VERSION,
+                });
+            }
         }
         let (header, rest) = match postcard::take_from_bytes::<Header>(bytes) {
             Ok(v) => v,
@@ -123,6 +144,7 @@ impl<'a> Blob<'a> {
             target: header.target,
             label: header.label,
             envelope: header.envelope,
+            trained_for: header.trained_for,
         };
         meta.check(header.arch.window)?;
         let params = header.arch.param_count();
@@ -313,6 +335,7 @@ fn make_header(arch: &Arch, meta: &ModelMeta, norm: &NormStats) -> Header<'stati
         label: meta.label,
         norm: *norm,
         envelope: meta.envelope,
+        trained_for: meta.trained_for,
         param_count: arch.param_count() as u32,
     }
 }

@@ -104,6 +104,12 @@ pub enum BlobError {
         /// Value expected.
         expected: u32,
     },
+    /// A constant of the airframe the model was trained for ([`crate::TrainedFor`]) is one the
+    /// drag inversion could not use (not finite, or not positive where it must be).
+    BadTrainedFor {
+        /// The constant, e.g. `airframe.cd_xy` or `sample_period`.
+        field: &'static str,
+    },
     /// A training-envelope bound is not finite, or a minimum exceeds its maximum.
     BadEnvelope {
         /// Feature index.
@@ -193,11 +199,24 @@ impl core::fmt::Display for BlobError {
                 "weight blob {} is {found}, this core's label needs {expected}",
                 field.name()
             ),
+            Self::BadTrainedFor { field } => write!(
+                f,
+                "weight blob trained_for.{field} is not a value the drag inversion can use"
+            ),
             Self::BadEnvelope { index } => write!(
                 f,
                 "training envelope of feature {index} is not finite or has min > max"
             ),
             Self::MalformedHeader => write!(f, "weight blob header cannot be decoded"),
+            Self::UnsupportedVersion {
+                found: 2,
+                supported,
+            } => write!(
+                f,
+                "weight blob format version 2, this core reads {supported}: a v2 blob does not \
+                 record the airframe it was trained for; convert it with `sim-host upgrade-blob \
+                 --blob OLD --out NEW [--config flight.toml]` (the weights are kept bit for bit)"
+            ),
             Self::UnsupportedVersion { found, supported } => {
                 write!(
                     f,

@@ -15,6 +15,7 @@ use crate::lstm::BiLstmModel;
 use crate::meta::{MAX_INPUTS, Target};
 use crate::physics::{DragInversion, FrameRejection, PhysicsParams};
 use crate::status::{Estimate, Source, Status};
+use crate::trained_for::{AirframeMismatch, DEFAULT_AIRFRAME_TOLERANCE};
 use crate::weights::{LeF32, WeightSlice};
 use crate::window::{Taint, Window};
 
@@ -31,20 +32,40 @@ pub struct EstimatorParams {
     /// The first frame on which the network can run (after warm-up, a reset or a window
     /// that was not clean) runs it; the count starts again from there. Must be at least 1.
     pub network_every: u16,
+    /// Largest relative difference, per constant, between `physics`' airframe (and sample
+    /// period) and the one the blob was trained for before every estimate carries
+    /// [`Status::AIRFRAME_MISMATCH`] ([`crate::TrainedFor::mismatch`]; default
+    /// [`DEFAULT_AIRFRAME_TOLERANCE`], 5 %).
+    pub airframe_tolerance: f32,
 }
 
 impl EstimatorParams {
     /// The paper's vehicle at 10 Hz, fast activations.
-    pub const DEFAULT: Self = Self {
-        physics: PhysicsParams::DEFAULT,
-        activation: Activation::Fast,
-        network_every: 1,
-    };
+    pub const DEFAULT: Self = Self::for_physics(PhysicsParams::DEFAULT);
 
-    /// Checks the physics parameters ([`PhysicsParams::validate`]) and `network_every >= 1`.
+    /// The defaults with these physics parameters (airframe, sample period, noise, envelope).
+    pub const fn for_physics(physics: PhysicsParams) -> Self {
+        Self {
+            physics,
+            activation: Activation::Fast,
+            network_every: 1,
+            airframe_tolerance: DEFAULT_AIRFRAME_TOLERANCE,
+        }
+    }
+
+    /// Checks the physics parameters ([`PhysicsParams::validate`]), `network_every >= 1` and
+    /// a finite, non-negative `airframe_tolerance`.
     pub fn validate(&self) -> Result<(), ParamError> {
         if self.network_every == 0 {
             return Err(ParamError::new("network_every", 0.0, ">= 1"));
+        }
+        let tol = self.airframe_tolerance;
+        if !(tol.is_finite() && tol >= 0.0) {
+            return Err(ParamError::new(
+                "airframe_tolerance",
+                f64::from(tol),
+                "finite and >= 0",
+            ));
         }
         self.physics.validate()
     }
@@ -95,6 +116,9 @@ pub struct WindEstimator<const L: usize, const S: usize, W: WeightSlice> {
     network_every: u16,
     /// Frames to go before the network may run again (0: on the next clean full window).
     network_due_in: u16,
+    /// How the bound model's trained-for airframe differs from `physics`' (None: within
+    /// tolerance, or no model).
+    mismatch: Option<AirframeMismatch>,
 }
 
 const NAN_WIND: WindNed = WindNed::new(f32::NAN, f32::NAN, f32::NAN);
@@ -128,6 +152,7 @@ impl<const L: usize, const S: usize, W: WeightSlice> WindEstimator<L, S, W> {
             last: WindNed::new(0.0, 0.0, 0.0),
             network_every: params.network_every,
             network_due_in: 0,
+            mismatch: None,
         }
     }
 
@@ -163,6 +188,10 @@ impl<const L: usize, const S: usize, W: WeightSlice> WindEstimator<L, S, W> {
             }
             .into());
         }
+        self.mismatch = model
+            .meta()
+            .trained_for
+            .mismatch(&params.physics, params.airframe_tolerance);
         self.model = Some(model.with_activation(params.activation));
         self.physics = DragInversion::new(&params.physics);
         self.low_airspeed = params.physics.low_airspeed;
@@ -175,6 +204,13 @@ impl<const L: usize, const S: usize, W: WeightSlice> WindEstimator<L, S, W> {
     /// The network, if any.
     pub fn model(&self) -> Option<&BiLstmModel<W>> {
         self.model.as_ref()
+    }
+
+    /// The first constant in which this estimator's airframe or sample period differs from
+    /// the one its network was trained for beyond `airframe_tolerance` (every estimate then
+    /// carries [`Status::AIRFRAME_MISMATCH`]); `None` when within it or without a network.
+    pub fn airframe_mismatch(&self) -> Option<AirframeMismatch> {
+        self.mismatch
     }
 
     /// The input-row window.
@@ -230,6 +266,9 @@ impl<const L: usize, const S: usize, W: WeightSlice> WindEstimator<L, S, W> {
             }
         };
         let rejection = inverted.err();
+        if self.mismatch.is_some() {
+            status |= Status::AIRFRAME_MISMATCH;
+        }
         if let Some(model) = &self.model {
             // The network was trained at yaw 0: it sees the yaw-free tilt.
             let row = input_row(&frame.yaw_free(yaw), &physics);

@@ -52,6 +52,7 @@ pub mod meta;
 pub mod norm;
 pub mod physics;
 pub mod status;
+pub mod trained_for;
 pub mod weights;
 pub mod window;
 
@@ -74,5 +75,6 @@ pub use physics::{
     DragInversion, FrameRejection, InputEnvelope, InputNoise, PhysicsEstimate, PhysicsParams,
 };
 pub use status::{Estimate, Source, Status};
+pub use trained_for::{AirframeMismatch, DEFAULT_AIRFRAME_TOLERANCE, TrainedFor};
 pub use weights::{LeF32, WeightSlice};
 pub use window::Window;

@@ -71,8 +71,8 @@ pub struct FrameMsg {
 pub struct EstimateMsg {
     /// The frame's sequence number.
     pub seq: u32,
-    /// [`crate::Status::bits`].
-    pub status: u8,
+    /// [`crate::Status::bits`] (a postcard varint: one byte for bits 0-6, as when it was a u8).
+    pub status: u16,
     /// [`Source`] as 0 network, 1 physics, 2 held (see [`source_code`]).
     pub source: u8,
     /// The estimator's wind, m/s NED.

@@ -3,6 +3,7 @@
 
 use crate::error::{BlobError, Field};
 use crate::frame::N_FEATURES;
+use crate::trained_for::TrainedFor;
 
 /// Physics features the hybrid model takes after the paper's 11: the drag inversion of the
 /// same frame (U_N, U_E, U_D), computed by the core itself ([`crate::DragInversion`] with the
@@ -175,23 +176,29 @@ pub struct ModelMeta {
     pub label: Label,
     /// Training range after normalisation.
     pub envelope: TrainingEnvelope,
+    /// The airframe and log rate of the training flights.
+    pub trained_for: TrainedFor,
 }
 
 impl ModelMeta {
-    /// The paper's meaning for `window`: 11 features, wind target, paper label, no envelope.
+    /// The paper's meaning for `window`: 11 features, wind target, paper label, no envelope,
+    /// the paper's airframe at 10 Hz.
     pub const fn paper(window: u16) -> Self {
         Self {
             features: FeatureSet::Paper,
             target: Target::Wind,
             label: Label::paper(window),
             envelope: TrainingEnvelope::UNBOUNDED,
+            trained_for: TrainedFor::PAPER,
         }
     }
 
-    /// Checks the label, the envelope and that the target fits the features and `window`.
+    /// Checks the label, the envelope, the trained-for airframe and that the target fits the
+    /// features and `window`.
     pub fn check(&self, window: u16) -> Result<(), BlobError> {
         self.label.check(window)?;
         self.envelope.check()?;
+        self.trained_for.check()?;
         if let Target::ResidualOnPhysics { smoothing } = self.target {
             if self.features != FeatureSet::PaperWithPhysics {
                 return Err(BlobError::ShapeMismatch {

@@ -7,7 +7,7 @@ use crate::frame::WindNed;
 /// An empty set means the wind came from the configured primary estimator on a clean,
 /// full window.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub struct Status(u8);
+pub struct Status(u16);
 
 impl Status {
     /// Fewer frames than the model's window have been pushed since start or reset.
@@ -35,9 +35,15 @@ impl Status {
     /// per-feature range after normalisation); the network is not trusted there and the
     /// drag inversion answers.
     pub const OUTSIDE_TRAINING_ENVELOPE: Self = Self(1 << 7);
+    /// The estimator's airframe or sample period differs from the one the network was trained
+    /// for (the blob's [`crate::TrainedFor`]) by more than
+    /// [`crate::EstimatorParams::airframe_tolerance`]: the network answers for another vehicle.
+    /// Set on every estimate of such an estimator while a network is bound; does not stop the
+    /// network ([`crate::WindEstimator::airframe_mismatch`] names the constant).
+    pub const AIRFRAME_MISMATCH: Self = Self(1 << 8);
 
     /// All defined flags.
-    pub const ALL: Self = Self(0xff);
+    pub const ALL: Self = Self(0x1ff);
 
     /// No flag set.
     pub const fn empty() -> Self {
@@ -46,13 +52,13 @@ impl Status {
 
     /// The raw bits, stable across versions: bit 0 `WARMING_UP`, 1 `INPUT_NOT_FINITE`,
     /// 2 `OUTPUT_NOT_FINITE`, 3 `FALLBACK_USED`, 4 `HELD`, 5 `LOW_AIRSPEED`,
-    /// 6 `INPUT_OUT_OF_RANGE`, 7 `OUTSIDE_TRAINING_ENVELOPE`. A ninth flag widens this to `u16`.
-    pub const fn bits(self) -> u8 {
+    /// 6 `INPUT_OUT_OF_RANGE`, 7 `OUTSIDE_TRAINING_ENVELOPE`, 8 `AIRFRAME_MISMATCH`.
+    pub const fn bits(self) -> u16 {
         self.0
     }
 
     /// Builds from raw bits, dropping undefined ones.
-    pub const fn from_bits_truncate(bits: u8) -> Self {
+    pub const fn from_bits_truncate(bits: u16) -> Self {
         Self(bits & Self::ALL.0)
     }
 
@@ -134,7 +140,8 @@ mod tests {
         assert!(s.contains(Status::WARMING_UP | Status::FALLBACK_USED));
         assert!(!s.contains(Status::HELD));
         assert_eq!(s.bits(), 0b1001);
-        assert_eq!(Status::from_bits_truncate(0xff), Status::ALL);
+        assert_eq!(Status::from_bits_truncate(0xffff), Status::ALL);
+        assert_eq!(Status::AIRFRAME_MISMATCH.bits(), 0x100);
         assert_eq!(Status::OUTSIDE_TRAINING_ENVELOPE.bits(), 0x80);
         assert_eq!(
             Status::LOW_AIRSPEED.bits() | Status::INPUT_OUT_OF_RANGE.bits(),

@@ -9,8 +9,8 @@ use estimator_core::blob::{FORMAT_VERSION, MAGIC, encode, encoded_len};
 use estimator_core::crc::crc32;
 use estimator_core::{
     Arch, Blob, BlobError, EstimatorError, EstimatorParams, FeatureSet, Field, HostEstimator,
-    Label, LeF32, ModelMeta, NormStats, Target, TensorKind, TrainingEnvelope, ValueLocation,
-    WeightSlice, WindEstimator,
+    Label, LeF32, ModelMeta, NormStats, Target, TensorKind, TrainedFor, TrainingEnvelope,
+    ValueLocation, WeightSlice, WindEstimator,
 };
 
 fn default_blob() -> (Vec<f32>, Vec<u8>) {
@@ -44,6 +44,16 @@ fn raw_blob(arch: Arch, param_count: u32) -> Vec<u8> {
 }
 
 fn raw_blob_with(arch: Arch, param_count: u32, features: &str, label: Label) -> Vec<u8> {
+    raw_blob_trained_for(arch, param_count, features, label, TrainedFor::PAPER)
+}
+
+fn raw_blob_trained_for(
+    arch: Arch,
+    param_count: u32,
+    features: &str,
+    label: Label,
+    trained_for: TrainedFor,
+) -> Vec<u8> {
     let header = estimator_core::Header {
         magic: MAGIC,
         version: FORMAT_VERSION,
@@ -53,6 +63,7 @@ fn raw_blob_with(arch: Arch, param_count: u32, features: &str, label: Label) -> 
         label,
         norm: NormStats::IDENTITY,
         envelope: TrainingEnvelope::UNBOUNDED,
+        trained_for,
         param_count,
     };
     let mut buf = [0u8; 1024];
@@ -152,7 +163,7 @@ fn undecodable_header_is_malformed_header() {
 #[test]
 fn wrong_version_is_unsupported_version() {
     let (_, mut bytes) = default_blob();
-    // Version is the varint right after the magic: 2 fits one byte. A v1 blob is refused.
+    // Version is the varint right after the magic: 3 fits one byte. A v1 blob is refused.
     assert_eq!(bytes[8], FORMAT_VERSION as u8);
     bytes[8] = 1;
     fix_crc(&mut bytes);
@@ -161,6 +172,95 @@ fn wrong_version_is_unsupported_version() {
         BlobError::UnsupportedVersion {
             found: 1,
             supported: FORMAT_VERSION
+        }
+    );
+}
+
+/// The version-2 header: the v3 one without `trained_for`.
+#[derive(serde::Serialize)]
+struct HeaderV2<'a> {
+    magic: [u8; 8],
+    version: u16,
+    arch: Arch,
+    features: &'a str,
+    target: Target,
+    label: Label,
+    norm: NormStats,
+    envelope: TrainingEnvelope,
+    param_count: u32,
+}
+
+#[test]
+fn a_v2_blob_is_refused_with_its_version_and_how_to_convert_it() {
+    let arch = Arch::DEFAULT;
+    let header = HeaderV2 {
+        magic: MAGIC,
+        version: 2,
+        arch,
+        features: FeatureSet::Paper.names(),
+        target: Target::Wind,
+        label: Label::paper(arch.window),
+        norm: NormStats::IDENTITY,
+        envelope: TrainingEnvelope::UNBOUNDED,
+        param_count: arch.param_count() as u32,
+    };
+    let mut buf = [0u8; 1024];
+    let mut bytes = postcard::to_slice(&header, &mut buf).unwrap().to_vec();
+    while bytes.len() % 4 != 0 {
+        bytes.push(0);
+    }
+    bytes.extend(std::iter::repeat_n(0u8, 4 * arch.param_count() + 4));
+    fix_crc(&mut bytes);
+    let e = Blob::new_checked(&bytes).unwrap_err();
+    assert_eq!(
+        e,
+        BlobError::UnsupportedVersion {
+            found: 2,
+            supported: 3
+        }
+    );
+    assert!(e.to_string().contains("sim-host upgrade-blob"), "{e}");
+}
+
+#[test]
+fn trained_for_round_trips_and_an_unusable_one_is_refused() {
+    let arch = Arch::DEFAULT;
+    let mut meta = ModelMeta::paper(arch.window);
+    meta.trained_for.airframe.cd_xy = 0.09;
+    meta.trained_for.airframe.mass = 3.2;
+    meta.trained_for.sample_period = 0.05;
+    let bytes = make_blob_meta(&arch, &meta, &norm_stats(), &random_tensors(&arch, 5));
+    let blob = Blob::new_checked(&bytes).unwrap();
+    assert_eq!(blob.meta().trained_for, meta.trained_for);
+    assert_eq!(blob.header().trained_for, meta.trained_for);
+    let mut bad = TrainedFor::PAPER;
+    bad.airframe.cd_z = 0.0;
+    let bytes = raw_blob_trained_for(
+        arch,
+        arch.param_count() as u32,
+        FeatureSet::Paper.names(),
+        Label::paper(arch.window),
+        bad,
+    );
+    assert_eq!(
+        Blob::new_checked(&bytes).unwrap_err(),
+        BlobError::BadTrainedFor {
+            field: "airframe.cd_z"
+        }
+    );
+    bad = TrainedFor::PAPER;
+    bad.sample_period = f32::NAN;
+    let bytes = raw_blob_trained_for(
+        arch,
+        arch.param_count() as u32,
+        FeatureSet::Paper.names(),
+        Label::paper(arch.window),
+        bad,
+    );
+    assert_eq!(
+        Blob::new_checked(&bytes).unwrap_err(),
+        BlobError::BadTrainedFor {
+            field: "sample_period"
         }
     );
 }

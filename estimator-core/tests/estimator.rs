@@ -373,3 +373,67 @@ fn the_shipped_blobs_bind_in_the_firmware_sized_estimator() {
         assert!(est.is_ok(), "{name}: {:?}", est.err());
     }
 }
+
+#[test]
+fn an_airframe_beyond_the_tolerance_of_the_blobs_is_flagged_on_every_estimate() {
+    use estimator_core::{ModelMeta, TrainedFor};
+    let mut meta = ModelMeta::paper(ARCH.window);
+    meta.trained_for.airframe.cd_xy = 0.09;
+    let bytes = common::make_blob_meta(&ARCH, &meta, &norm_stats(), &random_tensors(&ARCH, 21));
+    let blob = Blob::new_checked(&bytes).unwrap();
+    let with = |cd_xy, tolerance| {
+        let mut p = EstimatorParams::default();
+        p.physics.airframe.cd_xy = cd_xy;
+        p.airframe_tolerance = tolerance;
+        p
+    };
+    // The blob's own airframe, and one within 5 %: not flagged.
+    let same = with(0.09, 0.05);
+    let near = with(0.09 * 1.04, 0.05);
+    // The paper's 0.072 is 20 % below the blob's 0.09.
+    let far = with(0.072, 0.05);
+    let loose = with(0.072, 0.25);
+    let mut ests: Vec<Est<'_>> = [same, near, far, loose]
+        .iter()
+        .map(|p| Est::new(blob.model(), p).unwrap())
+        .collect();
+    assert_eq!(ests[0].airframe_mismatch(), None);
+    assert_eq!(ests[1].airframe_mismatch(), None);
+    let m = ests[2].airframe_mismatch().unwrap();
+    assert_eq!(m.field, "airframe.cd_xy");
+    assert_eq!((m.trained, m.used), (0.09, 0.072));
+    assert_eq!(ests[3].airframe_mismatch(), None);
+    let mut network_answers = 0;
+    for (i, f) in frames(L + 10, 22).iter().enumerate() {
+        let e: Vec<_> = ests.iter_mut().map(|est| est.push(f, 0.3)).collect();
+        for (k, flagged) in [false, false, true, false].into_iter().enumerate() {
+            assert_eq!(
+                e[k].status.contains(Status::AIRFRAME_MISMATCH),
+                flagged,
+                "estimator {k}, push {i}"
+            );
+        }
+        // The flag does not stop the network: the mismatched estimator answers as the
+        // loose one does, with the flag on top.
+        assert_eq!(e[2].source, e[3].source, "push {i}");
+        assert_eq!(e[2].wind, e[3].wind, "push {i}");
+        assert_eq!(e[2].status, e[3].status | Status::AIRFRAME_MISMATCH);
+        network_answers += usize::from(e[2].source == Source::Network);
+    }
+    assert_eq!(network_answers, 11);
+    // Without a network nothing is compared.
+    let physics = Est::try_physics_only(&far).unwrap();
+    assert_eq!(physics.airframe_mismatch(), None);
+    // A blob trained for the paper's vehicle at 10 Hz, replayed at 50 Hz: the rate differs.
+    let paper = make_blob(&ARCH, &norm_stats(), &random_tensors(&ARCH, 23));
+    let blob = Blob::new_checked(&paper).unwrap();
+    assert_eq!(blob.meta().trained_for, TrainedFor::PAPER);
+    let mut fast = EstimatorParams::default();
+    fast.physics.sample_period = 0.02;
+    let mut est = Est::new(blob.model(), &fast).unwrap();
+    assert_eq!(est.airframe_mismatch().unwrap().field, "sample_period");
+    assert!(est.push(&frames(1, 24)[0], 0.0).status.contains(Status::AIRFRAME_MISMATCH));
+    // A tolerance that is not a number is refused where it is built.
+    let err = Est::new(blob.model(), &with(0.072, f32::NAN)).unwrap_err();
+    assert!(err.to_string().contains("airframe_tolerance"), "{err}");
+}

@@ -13,24 +13,24 @@ fn panic(_info: &PanicInfo<'_>) -> ! {
 const L: usize = Arch::DEFAULT.window as usize;
 const S: usize = Arch::DEFAULT.scratch_len();
 
-/// Parses a blob and runs one push (yaw 0); returns the status bits, or 0xff if the blob is
-/// refused (0xfe if it does not fit).
+/// Parses a blob and runs one push (yaw 0); returns the status bits, or 0xffff if the blob is
+/// refused (0xfffe if it does not fit).
 ///
 /// # Safety
 /// `ptr` must point to `len` readable bytes and `frame` to 11 readable f32.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn wind_check(ptr: *const u8, len: usize, frame: *const f32) -> u8 {
+pub unsafe extern "C" fn wind_check(ptr: *const u8, len: usize, frame: *const f32) -> u16 {
     // SAFETY: guaranteed by the caller.
     let bytes = unsafe { core::slice::from_raw_parts(ptr, len) };
     // SAFETY: guaranteed by the caller.
     let features = unsafe { *(frame as *const [f32; 11]) };
     let Ok(blob) = Blob::new_checked(bytes) else {
-        return 0xff;
+        return 0xffff;
     };
     let Ok(mut est) =
         WindEstimator::<L, S, LeF32<'_>>::new(blob.model(), &EstimatorParams::default())
     else {
-        return 0xfe;
+        return 0xfffe;
     };
     let e = est.push(&FeatureFrame::from_array(features), 0.0);
     (e.status | Status::empty()).bits()

@@ -76,7 +76,7 @@ pub fn frames_bytes() -> Vec<u8> {
 pub struct Line {
     pub act: char,
     pub frame: usize,
-    pub status: u8,
+    pub status: u16,
     pub source: u8,
     pub wind: [u32; 9],
 }
@@ -90,7 +90,7 @@ impl Line {
         }
         let act = it.next()?.chars().next()?;
         let frame = it.next()?.parse().ok()?;
-        let status = u8::from_str_radix(it.next()?, 16).ok()?;
+        let status = u16::from_str_radix(it.next()?, 16).ok()?;
         let source = it.next()?.parse().ok()?;
         let mut wind = [0u32; 9];
         for w in &mut wind {
@@ -120,7 +120,27 @@ impl Line {
     }
 }
 
-/// The host core's output on the committed golden files, both activations.
+/// The vehicle of the golden stream's third pass (tag `A`): every constant the drag inversion
+/// reads differs from the paper's (so the blob, trained for the paper's, is flagged
+/// `AIRFRAME_MISMATCH`), and the network runs on every second frame. The firmware
+/// (`firmware/src/main.rs`) and the C program (`capi/c/golden.c`) build the same one; the
+/// golden comparison checks that they do.
+pub fn other_airframe() -> EstimatorParams {
+    let mut p = EstimatorParams::DEFAULT;
+    let a = &mut p.physics.airframe;
+    a.mass = 3.2;
+    a.k_thrust = 1.3e-5;
+    a.motor_tau = 0.06;
+    a.omega_max = 1100.0;
+    a.air_density = 1.15;
+    a.cd_xy = 0.09;
+    a.cd_z = 0.13;
+    p.network_every = 2;
+    p
+}
+
+/// The host core's output on the committed golden files: both activations with the paper's
+/// airframe (`F`, `L`), then the fast activations with [`other_airframe`] (`A`).
 pub fn host_lines() -> Vec<Line> {
     let bytes = std::fs::read(data_path(BLOB_FILE)).expect("golden blob");
     let raw = std::fs::read(data_path(FRAMES_FILE)).expect("golden frames");
@@ -128,11 +148,16 @@ pub fn host_lines() -> Vec<Line> {
     const L: usize = Arch::DEFAULT.window as usize;
     const S: usize = Arch::DEFAULT.scratch_len();
     let mut out = Vec::new();
-    for (tag, act) in [('F', Activation::Fast), ('L', Activation::Libm)] {
-        let params = EstimatorParams {
-            activation: act,
-            ..EstimatorParams::default()
-        };
+    let paper = |activation| EstimatorParams {
+        activation,
+        ..EstimatorParams::default()
+    };
+    let passes = [
+        ('F', paper(Activation::Fast)),
+        ('L', paper(Activation::Libm)),
+        ('A', other_airframe()),
+    ];
+    for (tag, params) in passes {
         let mut est = WindEstimator::<L, S, LeF32<'_>>::new(blob.model(), &params).unwrap();
         for (k, chunk) in raw.chunks_exact(4 * FRAME_VALUES).enumerate() {
             let a: [f32; FRAME_VALUES] = core::array::from_fn(|i| {
