@@ -9,9 +9,10 @@
 #include <stdint.h>
 
 /*
- Version of this interface; bumped on any incompatible change of a type or entry point.
+ Version of this interface; bumped on any incompatible change of a type or entry point
+ (2: blobs of format 3, which record their airframe; `ws_estimator_init_airframe`).
  */
-#define WS_ABI_VERSION 1
+#define WS_ABI_VERSION 2
 
 /*
  Bytes of storage that always hold a [`WsEstimator`] on 32- and 64-bit targets (checked at
@@ -70,7 +71,8 @@
 #define WS_ERR_ACTIVATION -8
 
 /*
- The estimator parameters were refused (not reachable with the built-in defaults).
+ The estimator parameters were refused: a [`WsAirframe`] value the drag inversion cannot
+ use, or `network_every` 0 (not reachable with the paper's airframe).
  */
 #define WS_ERR_PARAMS -9
 
@@ -126,6 +128,12 @@
 #define WS_STATUS_OUTSIDE_TRAINING_ENVELOPE 128
 
 /*
+ See [`Status::AIRFRAME_MISMATCH`]: the airframe given to [`ws_estimator_init_airframe`]
+ differs from the one the blob was trained for by more than 5 % in some constant.
+ */
+#define WS_STATUS_AIRFRAME_MISMATCH 256
+
+/*
  [`WsEstimate::source`]: the Bi-LSTM answered.
  */
 #define WS_SOURCE_NETWORK 0
@@ -144,6 +152,54 @@
  The estimator behind a C handle; C sees it only as an opaque pointer into its storage.
  */
 typedef struct WsEstimator WsEstimator;
+
+/*
+ The vehicle and log rate the estimator inverts: the constants of
+ [`estimator_core::AirframeParams`] the drag inversion reads, and the time between frames.
+ [`ws_airframe_paper`] fills in the paper's quadrotor at 10 Hz.
+ */
+typedef struct WsAirframe {
+  /*
+   Vehicle mass, kg (paper: 2.59).
+   */
+  double mass;
+  /*
+   Rotor thrust coefficient k_T in f = k_T w^2, N s^2 / rad^2 (paper: 1.1e-5).
+   */
+  double k_thrust;
+  /*
+   First-order motor time constant, s (paper: 0.10).
+   */
+  double motor_tau;
+  /*
+   Lower rotor-speed limit, rad/s (paper: 0).
+   */
+  double omega_min;
+  /*
+   Upper rotor-speed limit, rad/s (paper: 1200).
+   */
+  double omega_max;
+  /*
+   Air density, kg/m^3 (paper: 1.225).
+   */
+  double air_density;
+  /*
+   Horizontal drag coefficient C_d,xy, area folded in, m^2 (paper: 0.072).
+   */
+  double cd_xy;
+  /*
+   Vertical drag coefficient C_d,z, area folded in, m^2 (paper: 0.10).
+   */
+  double cd_z;
+  /*
+   Gravitational acceleration, m/s^2 (9.81).
+   */
+  double gravity;
+  /*
+   Time between frames, s (0.1 at 10 Hz).
+   */
+  float sample_period;
+} WsAirframe;
 
 /*
  One 10 Hz frame, the paper's 11 features in its order, NED (see [`FeatureFrame`]).
@@ -244,6 +300,15 @@ extern "C" {
 #endif // __cplusplus
 
 /*
+ Writes the paper's airframe at 10 Hz to `*out` (to change a few constants from). Returns
+ `WS_OK` or `WS_ERR_NULL`.
+
+ # Safety
+ `out` must be writable or NULL.
+ */
+int32_t ws_airframe_paper(struct WsAirframe *out);
+
+/*
  Exact bytes of storage [`ws_estimator_init`] needs in this build.
  */
 size_t ws_estimator_size(void);
@@ -257,12 +322,13 @@ size_t ws_estimator_align(void);
  Sets up an estimator in `storage` (`storage_len` bytes, aligned to
  [`ws_estimator_align`]) and writes its handle (the same address) to `*out`. With `blob`
  NULL and `blob_len` 0 it is the drag inversion alone; otherwise `blob` is a weight blob
- (format v2, 4-byte aligned) that must stay valid while the handle is used. Uses the
- paper's airframe at 10 Hz and `activation` (`WS_ACTIVATION_*`). Returns `WS_OK` or a
- `WS_ERR_*` code; on error `*out` is NULL, and the storage holds no estimator (except after
- `WS_ERR_NULL`, `WS_ERR_STORAGE_SIZE`, `WS_ERR_STORAGE_ALIGN` or `WS_ERR_ACTIVATION`, which
- leave it untouched:
- release a live estimator with [`ws_estimator_release`] before reusing its storage).
+ (format v3, 4-byte aligned) that must stay valid while the handle is used. Uses the
+ paper's airframe at 10 Hz and `activation` (`WS_ACTIVATION_*`), the network on every
+ frame: [`ws_estimator_init_airframe`] with NULL and 1. Returns `WS_OK` or a `WS_ERR_*`
+ code; on error `*out` is NULL, and the storage holds no estimator (except after
+ `WS_ERR_NULL`, `WS_ERR_STORAGE_SIZE`, `WS_ERR_STORAGE_ALIGN`, `WS_ERR_ACTIVATION` or
+ `WS_ERR_PARAMS`, which leave it untouched: release a live estimator with
+ [`ws_estimator_release`] before reusing its storage).
 
  # Safety
  `storage` must point to `storage_len` writable bytes not used otherwise while the handle
@@ -274,6 +340,27 @@ int32_t ws_estimator_init(void *storage,
                           size_t blob_len,
                           uint32_t activation,
                           struct WsEstimator **out);
+
+/*
+ [`ws_estimator_init`] for another vehicle: the drag inversion inverts `*airframe` (NULL:
+ the paper's at 10 Hz, see [`ws_airframe_paper`]), and the network runs on every
+ `network_every`-th frame only (1: every frame; the drag inversion answers in between, with
+ `WS_STATUS_FALLBACK_USED`). When the airframe differs from the one the blob was trained
+ for by more than 5 % in a constant, every estimate carries `WS_STATUS_AIRFRAME_MISMATCH`.
+ A value the inversion cannot use, or `network_every` 0, is `WS_ERR_PARAMS`. Returns as
+ [`ws_estimator_init`].
+
+ # Safety
+ As for [`ws_estimator_init`]; `airframe` readable or NULL.
+ */
+int32_t ws_estimator_init_airframe(void *storage,
+                                   size_t storage_len,
+                                   const uint8_t *blob,
+                                   size_t blob_len,
+                                   uint32_t activation,
+                                   const struct WsAirframe *airframe,
+                                   uint16_t network_every,
+                                   struct WsEstimator **out);
 
 /*
  Pushes one 10 Hz frame and the logged yaw (rad) and writes the estimate to `*out`.

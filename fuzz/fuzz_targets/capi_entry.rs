@@ -31,12 +31,33 @@ fuzz_target!(|input: &[u8]| {
         match op % 8 {
             0 | 1 => {
                 // init: u16 blob length, u8 flags (bit 0 misaligned blob, bit 1 short storage,
-                // bit 2 odd storage, bit 3 libm, bit 4 NULL blob), then the blob bytes.
+                // bit 2 odd storage, bit 3 libm, bit 4 NULL blob, bit 5 an airframe: then 9 f64,
+                // an f32 and a u16 network_every for ws_estimator_init_airframe), then the blob
+                // bytes.
                 let len = u16::from_le_bytes([
                     *take(&mut data, 1).first().unwrap_or(&0),
                     *take(&mut data, 1).first().unwrap_or(&0),
                 ]) as usize;
                 let flags = *take(&mut data, 1).first().unwrap_or(&0);
+                let airframe = (flags & 32 != 0).then(|| {
+                    let mut raw = [0u8; 78];
+                    let got = take(&mut data, raw.len());
+                    raw[..got.len()].copy_from_slice(got);
+                    let d = |i: usize| f64::from_le_bytes(raw[8 * i..8 * i + 8].try_into().unwrap_or([0; 8]));
+                    let a = WsAirframe {
+                        mass: d(0),
+                        k_thrust: d(1),
+                        motor_tau: d(2),
+                        omega_min: d(3),
+                        omega_max: d(4),
+                        air_density: d(5),
+                        cd_xy: d(6),
+                        cd_z: d(7),
+                        gravity: d(8),
+                        sample_period: f32::from_le_bytes([raw[72], raw[73], raw[74], raw[75]]),
+                    };
+                    (a, u16::from_le_bytes([raw[76], raw[77]]))
+                });
                 let bytes = take(&mut data, len);
                 let off = usize::from(flags & 1);
                 if live {
@@ -70,14 +91,26 @@ fuzz_target!(|input: &[u8]| {
                 let mut out = std::ptr::null_mut();
                 // SAFETY: storage and blob outlive the handle (blobs are kept to the end).
                 let rc = unsafe {
-                    ws_estimator_init(
-                        st.0.as_mut_ptr().add(soff).cast(),
-                        slen,
-                        ptr,
-                        blen,
-                        act,
-                        &mut out,
-                    )
+                    match &airframe {
+                        None => ws_estimator_init(
+                            st.0.as_mut_ptr().add(soff).cast(),
+                            slen,
+                            ptr,
+                            blen,
+                            act,
+                            &mut out,
+                        ),
+                        Some((a, every)) => ws_estimator_init_airframe(
+                            st.0.as_mut_ptr().add(soff).cast(),
+                            slen,
+                            ptr,
+                            blen,
+                            act,
+                            a,
+                            *every,
+                            &mut out,
+                        ),
+                    }
                 };
                 assert!(
                     [
@@ -86,7 +119,8 @@ fuzz_target!(|input: &[u8]| {
                         WS_ERR_STORAGE_ALIGN,
                         WS_ERR_BLOB,
                         WS_ERR_BLOB_ALIGN,
-                        WS_ERR_CAPACITY
+                        WS_ERR_CAPACITY,
+                        WS_ERR_PARAMS
                     ]
                     .contains(&rc),
                     "init returned {rc}"
@@ -132,10 +166,11 @@ fuzz_target!(|input: &[u8]| {
                 }
                 assert_eq!(rc, WS_OK);
                 assert!(e.wind.n.is_finite() && e.wind.e.is_finite() && e.wind.d.is_finite());
-                assert!(e.status <= 0xff && e.source <= WS_SOURCE_HELD);
+                assert!(e.status <= 0x1ff && e.source <= WS_SOURCE_HELD);
                 assert_eq!(e.source == WS_SOURCE_HELD, e.status & WS_STATUS_HELD != 0);
                 if e.source == WS_SOURCE_NETWORK {
-                    assert_eq!(e.status & !WS_STATUS_LOW_AIRSPEED, 0);
+                    let allowed = WS_STATUS_LOW_AIRSPEED | WS_STATUS_AIRFRAME_MISMATCH;
+                    assert_eq!(e.status & !allowed, 0);
                 }
             }
             5 => {

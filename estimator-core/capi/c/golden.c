@@ -1,5 +1,8 @@
 /* C test program for the estimator-core C interface: loads the golden blob, pushes the golden
- * frames with both activations and prints every estimate in the Rust firmware's text format
+ * frames with both activations (the paper's airframe, ws_estimator_init), then with another
+ * airframe and the network on every second frame (ws_estimator_init_airframe, tag A: the
+ * constants of the host's golden::other_airframe), and prints every estimate in the Rust
+ * firmware's text format
  * ("G <act F|L> <frame> <status hex> <source> " then wind, physics, sigma as f32 bit patterns),
  * so CI can diff host-gcc, M4F-under-QEMU and Rust-firmware outputs bit for bit.
  * Uses only windswarm_estimator.h; platform.h gives text output and exit (host or M4F). */
@@ -96,15 +99,28 @@ int main(void)
 {
     const size_t blob_len = (size_t)(golden_blob_end - golden_blob);
     const size_t n_frames = (size_t)(golden_frames_end - golden_frames) / (4 * FRAME_VALUES);
-    const uint32_t activations[2] = {WS_ACTIVATION_FAST, WS_ACTIVATION_LIBM};
-    const char tags[2] = {'F', 'L'};
+    const uint32_t activations[3] = {WS_ACTIVATION_FAST, WS_ACTIVATION_LIBM, WS_ACTIVATION_FAST};
+    const char tags[3] = {'F', 'L', 'A'};
+    WsAirframe other;
 
     if (ws_estimator_size() > sizeof storage.bytes || ws_estimator_align() > WS_ESTIMATOR_STORAGE_ALIGN)
         fail("storage bound below ws_estimator_size/align", WS_ERR_STORAGE_SIZE);
-    for (int a = 0; a < 2; a++) {
+    if (ws_airframe_paper(&other) != WS_OK)
+        fail("ws_airframe_paper", WS_ERR_NULL);
+    other.mass = 3.2;
+    other.k_thrust = 1.3e-5;
+    other.motor_tau = 0.06;
+    other.omega_max = 1100.0;
+    other.air_density = 1.15;
+    other.cd_xy = 0.09;
+    other.cd_z = 0.13;
+    for (int a = 0; a < 3; a++) {
         WsEstimator *est = 0;
-        int32_t rc = ws_estimator_init(&storage, sizeof storage.bytes, golden_blob, blob_len,
-                                       activations[a], &est);
+        int32_t rc = a < 2 ? ws_estimator_init(&storage, sizeof storage.bytes, golden_blob,
+                                               blob_len, activations[a], &est)
+                           : ws_estimator_init_airframe(&storage, sizeof storage.bytes,
+                                                        golden_blob, blob_len, activations[a],
+                                                        &other, 2, &est);
         if (rc != WS_OK)
             fail("ws_estimator_init", rc);
         for (size_t k = 0; k < n_frames; k++) {
@@ -127,7 +143,7 @@ int main(void)
             *p++ = ' ';
             p = dec(p, (uint32_t)k);
             *p++ = ' ';
-            p = hex(p, e.status, 2);
+            p = hex(p, e.status, e.status > 0xff ? 3 : 2); /* as Rust's {:02x} */
             *p++ = ' ';
             p = dec(p, e.source);
             for (int i = 0; i < 9; i++) {
@@ -142,6 +158,18 @@ int main(void)
             fail("ws_estimator_release", WS_ERR_NOT_INITIALISED);
         if (ws_estimator_push(est, 0, 0.0f, 0) != WS_ERR_NULL)
             fail("push with NULL frame accepted", WS_ERR_NULL);
+    }
+    {
+        /* A value the drag inversion cannot use is refused, and so is network_every 0. */
+        WsEstimator *est = 0;
+        WsAirframe bad = other;
+        bad.cd_z = -1.0;
+        if (ws_estimator_init_airframe(&storage, sizeof storage.bytes, golden_blob, blob_len,
+                                       WS_ACTIVATION_FAST, &bad, 1, &est) != WS_ERR_PARAMS)
+            fail("negative cd_z accepted", WS_ERR_PARAMS);
+        if (ws_estimator_init_airframe(&storage, sizeof storage.bytes, golden_blob, blob_len,
+                                       WS_ACTIVATION_FAST, &other, 0, &est) != WS_ERR_PARAMS)
+            fail("network_every 0 accepted", WS_ERR_PARAMS);
     }
     platform_print("DONE\n");
     return 0;

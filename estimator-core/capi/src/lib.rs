@@ -13,12 +13,13 @@
 #![no_std]
 
 use estimator_core::{
-    Activation, Blob, BlobError, DefaultEstimator, EstimatorError, EstimatorParams, FeatureFrame,
-    Source, Status, WindNed,
+    Activation, AirframeParams, Blob, BlobError, DefaultEstimator, EstimatorError,
+    EstimatorParams, FeatureFrame, PhysicsParams, Source, Status, WindNed,
 };
 
-/// Version of this interface; bumped on any incompatible change of a type or entry point.
-pub const WS_ABI_VERSION: u32 = 1;
+/// Version of this interface; bumped on any incompatible change of a type or entry point
+/// (2: blobs of format 3, which record their airframe; `ws_estimator_init_airframe`).
+pub const WS_ABI_VERSION: u32 = 2;
 
 /// Bytes of storage that always hold a [`WsEstimator`] on 32- and 64-bit targets (checked at
 /// compile time; [`ws_estimator_size`] gives the exact size of this build).
@@ -37,6 +38,7 @@ const _: () = assert!(WS_STATUS_LOW_AIRSPEED == Status::LOW_AIRSPEED.bits() as u
 const _: () = assert!(WS_STATUS_INPUT_OUT_OF_RANGE == Status::INPUT_OUT_OF_RANGE.bits() as u32);
 const _: () =
     assert!(WS_STATUS_OUTSIDE_TRAINING_ENVELOPE == Status::OUTSIDE_TRAINING_ENVELOPE.bits() as u32);
+const _: () = assert!(WS_STATUS_AIRFRAME_MISMATCH == Status::AIRFRAME_MISMATCH.bits() as u32);
 
 /// Success.
 pub const WS_OK: i32 = 0;
@@ -57,7 +59,8 @@ pub const WS_ERR_NOT_INITIALISED: i32 = -7;
 /// The activation is neither [`WS_ACTIVATION_FAST`] nor [`WS_ACTIVATION_LIBM`].
 pub const WS_ERR_ACTIVATION: i32 = -8;
 
-/// The estimator parameters were refused (not reachable with the built-in defaults).
+/// The estimator parameters were refused: a [`WsAirframe`] value the drag inversion cannot
+/// use, or `network_every` 0 (not reachable with the paper's airframe).
 pub const WS_ERR_PARAMS: i32 = -9;
 
 /// Gate activations by range reduction and a polynomial (the default).
@@ -82,6 +85,9 @@ pub const WS_STATUS_LOW_AIRSPEED: u32 = 0x20;
 pub const WS_STATUS_INPUT_OUT_OF_RANGE: u32 = 0x40;
 /// See [`Status::OUTSIDE_TRAINING_ENVELOPE`].
 pub const WS_STATUS_OUTSIDE_TRAINING_ENVELOPE: u32 = 0x80;
+/// See [`Status::AIRFRAME_MISMATCH`]: the airframe given to [`ws_estimator_init_airframe`]
+/// differs from the one the blob was trained for by more than 5 % in some constant.
+pub const WS_STATUS_AIRFRAME_MISMATCH: u32 = 0x100;
 
 /// [`WsEstimate::source`]: the Bi-LSTM answered.
 pub const WS_SOURCE_NETWORK: u32 = 0;
@@ -137,6 +143,90 @@ impl WsFrame {
             de: self.de,
         }
     }
+}
+
+/// The vehicle and log rate the estimator inverts: the constants of
+/// [`estimator_core::AirframeParams`] the drag inversion reads, and the time between frames.
+/// [`ws_airframe_paper`] fills in the paper's quadrotor at 10 Hz.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WsAirframe {
+    /// Vehicle mass, kg (paper: 2.59).
+    pub mass: f64,
+    /// Rotor thrust coefficient k_T in f = k_T w^2, N s^2 / rad^2 (paper: 1.1e-5).
+    pub k_thrust: f64,
+    /// First-order motor time constant, s (paper: 0.10).
+    pub motor_tau: f64,
+    /// Lower rotor-speed limit, rad/s (paper: 0).
+    pub omega_min: f64,
+    /// Upper rotor-speed limit, rad/s (paper: 1200).
+    pub omega_max: f64,
+    /// Air density, kg/m^3 (paper: 1.225).
+    pub air_density: f64,
+    /// Horizontal drag coefficient C_d,xy, area folded in, m^2 (paper: 0.072).
+    pub cd_xy: f64,
+    /// Vertical drag coefficient C_d,z, area folded in, m^2 (paper: 0.10).
+    pub cd_z: f64,
+    /// Gravitational acceleration, m/s^2 (9.81).
+    pub gravity: f64,
+    /// Time between frames, s (0.1 at 10 Hz).
+    pub sample_period: f32,
+}
+
+impl WsAirframe {
+    const PAPER: Self = Self::of(&PhysicsParams::DEFAULT);
+
+    const fn of(p: &PhysicsParams) -> Self {
+        let a = &p.airframe;
+        Self {
+            mass: a.mass,
+            k_thrust: a.k_thrust,
+            motor_tau: a.motor_tau,
+            omega_min: a.omega_min,
+            omega_max: a.omega_max,
+            air_density: a.air_density,
+            cd_xy: a.cd_xy,
+            cd_z: a.cd_z,
+            gravity: a.gravity,
+            sample_period: p.sample_period,
+        }
+    }
+
+    /// The physics parameters: these constants; the ones the inversion does not read
+    /// (inertia, arm, spin, moment ratio) and the noise and envelope are the core's defaults.
+    fn physics(&self) -> PhysicsParams {
+        PhysicsParams {
+            airframe: AirframeParams {
+                mass: self.mass,
+                k_thrust: self.k_thrust,
+                motor_tau: self.motor_tau,
+                omega_min: self.omega_min,
+                omega_max: self.omega_max,
+                air_density: self.air_density,
+                cd_xy: self.cd_xy,
+                cd_z: self.cd_z,
+                gravity: self.gravity,
+                ..AirframeParams::PAPER
+            },
+            sample_period: self.sample_period,
+            ..PhysicsParams::DEFAULT
+        }
+    }
+}
+
+/// Writes the paper's airframe at 10 Hz to `*out` (to change a few constants from). Returns
+/// `WS_OK` or `WS_ERR_NULL`.
+///
+/// # Safety
+/// `out` must be writable or NULL.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn ws_airframe_paper(out: *mut WsAirframe) -> i32 {
+    if out.is_null() {
+        return WS_ERR_NULL;
+    }
+    // SAFETY: non-null and writable (caller contract); unaligned for a packed C buffer.
+    unsafe { out.write_unaligned(WsAirframe::PAPER) };
+    WS_OK
 }
 
 /// A NED vector, m/s (`d` positive down).
@@ -206,12 +296,13 @@ fn error_code(e: &EstimatorError) -> i32 {
 /// Sets up an estimator in `storage` (`storage_len` bytes, aligned to
 /// [`ws_estimator_align`]) and writes its handle (the same address) to `*out`. With `blob`
 /// NULL and `blob_len` 0 it is the drag inversion alone; otherwise `blob` is a weight blob
-/// (format v2, 4-byte aligned) that must stay valid while the handle is used. Uses the
-/// paper's airframe at 10 Hz and `activation` (`WS_ACTIVATION_*`). Returns `WS_OK` or a
-/// `WS_ERR_*` code; on error `*out` is NULL, and the storage holds no estimator (except after
-/// `WS_ERR_NULL`, `WS_ERR_STORAGE_SIZE`, `WS_ERR_STORAGE_ALIGN` or `WS_ERR_ACTIVATION`, which
-/// leave it untouched:
-/// release a live estimator with [`ws_estimator_release`] before reusing its storage).
+/// (format v3, 4-byte aligned) that must stay valid while the handle is used. Uses the
+/// paper's airframe at 10 Hz and `activation` (`WS_ACTIVATION_*`), the network on every
+/// frame: [`ws_estimator_init_airframe`] with NULL and 1. Returns `WS_OK` or a `WS_ERR_*`
+/// code; on error `*out` is NULL, and the storage holds no estimator (except after
+/// `WS_ERR_NULL`, `WS_ERR_STORAGE_SIZE`, `WS_ERR_STORAGE_ALIGN`, `WS_ERR_ACTIVATION` or
+/// `WS_ERR_PARAMS`, which leave it untouched: release a live estimator with
+/// [`ws_estimator_release`] before reusing its storage).
 ///
 /// # Safety
 /// `storage` must point to `storage_len` writable bytes not used otherwise while the handle
@@ -223,6 +314,43 @@ pub unsafe extern "C" fn ws_estimator_init(
     blob: *const u8,
     blob_len: usize,
     activation: u32,
+    out: *mut *mut WsEstimator,
+) -> i32 {
+    // SAFETY: the same contract, and a NULL airframe.
+    unsafe {
+        ws_estimator_init_airframe(
+            storage,
+            storage_len,
+            blob,
+            blob_len,
+            activation,
+            core::ptr::null(),
+            1,
+            out,
+        )
+    }
+}
+
+/// [`ws_estimator_init`] for another vehicle: the drag inversion inverts `*airframe` (NULL:
+/// the paper's at 10 Hz, see [`ws_airframe_paper`]), and the network runs on every
+/// `network_every`-th frame only (1: every frame; the drag inversion answers in between, with
+/// `WS_STATUS_FALLBACK_USED`). When the airframe differs from the one the blob was trained
+/// for by more than 5 % in a constant, every estimate carries `WS_STATUS_AIRFRAME_MISMATCH`.
+/// A value the inversion cannot use, or `network_every` 0, is `WS_ERR_PARAMS`. Returns as
+/// [`ws_estimator_init`].
+///
+/// # Safety
+/// As for [`ws_estimator_init`]; `airframe` readable or NULL.
+#[unsafe(no_mangle)]
+#[allow(clippy::too_many_arguments)] // A C entry point: one plain argument per setting.
+pub unsafe extern "C" fn ws_estimator_init_airframe(
+    storage: *mut core::ffi::c_void,
+    storage_len: usize,
+    blob: *const u8,
+    blob_len: usize,
+    activation: u32,
+    airframe: *const WsAirframe,
+    network_every: u16,
     out: *mut *mut WsEstimator,
 ) -> i32 {
     if out.is_null() {
@@ -245,10 +373,20 @@ pub unsafe extern "C" fn ws_estimator_init(
         WS_ACTIVATION_LIBM => Activation::Libm,
         _ => return WS_ERR_ACTIVATION,
     };
+    let vehicle = if airframe.is_null() {
+        WsAirframe::PAPER
+    } else {
+        // SAFETY: non-null and readable (caller contract); unaligned for a packed C buffer.
+        unsafe { airframe.read_unaligned() }
+    };
     let params = EstimatorParams {
         activation,
-        ..EstimatorParams::DEFAULT
+        network_every,
+        ..EstimatorParams::for_physics(vehicle.physics())
     };
+    if params.validate().is_err() {
+        return WS_ERR_PARAMS;
+    }
     // SAFETY: `handle` is non-null, aligned and points to enough writable bytes (checked).
     // Written unusable first, so a failed setup leaves no valid handle behind.
     unsafe {

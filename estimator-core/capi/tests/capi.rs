@@ -39,6 +39,51 @@ fn aligned_copy(bytes: &[u8], offset: usize) -> (Vec<u32>, usize) {
     (words, offset)
 }
 
+/// [`WsAirframe`] of the host's golden `other_airframe` (its network_every apart).
+fn other_airframe() -> (WsAirframe, u16) {
+    let p = common::golden::other_airframe();
+    let a = p.physics.airframe;
+    let mut w = std::mem::MaybeUninit::<WsAirframe>::uninit();
+    // SAFETY: writable.
+    assert_eq!(unsafe { ws_airframe_paper(w.as_mut_ptr()) }, WS_OK);
+    // SAFETY: written above.
+    let mut w = unsafe { w.assume_init() };
+    w.mass = a.mass;
+    w.k_thrust = a.k_thrust;
+    w.motor_tau = a.motor_tau;
+    w.omega_min = a.omega_min;
+    w.omega_max = a.omega_max;
+    w.air_density = a.air_density;
+    w.cd_xy = a.cd_xy;
+    w.cd_z = a.cd_z;
+    w.gravity = a.gravity;
+    w.sample_period = p.physics.sample_period;
+    (w, p.network_every)
+}
+
+fn init_airframe(
+    st: &mut Storage,
+    blob: &[u8],
+    airframe: Option<&WsAirframe>,
+    network_every: u16,
+) -> (i32, *mut WsEstimator) {
+    let mut h = std::ptr::null_mut();
+    // SAFETY: storage and blob outlive every use of the handle in these tests.
+    let rc = unsafe {
+        ws_estimator_init_airframe(
+            st.0.as_mut_ptr().cast(),
+            st.0.len(),
+            blob.as_ptr(),
+            blob.len(),
+            WS_ACTIVATION_FAST,
+            airframe.map_or(std::ptr::null(), |a| a as *const WsAirframe),
+            network_every,
+            &mut h,
+        )
+    };
+    (rc, h)
+}
+
 fn init(st: &mut Storage, blob: &[u8], act: u32) -> (i32, *mut WsEstimator) {
     let mut h = std::ptr::null_mut();
     // SAFETY: storage and blob outlive every use of the handle in these tests.
@@ -63,8 +108,13 @@ fn c_entry_points_give_the_rust_estimators_bits() {
     let raw = data("golden_frames.bin");
     let mut st = storage();
     let mut lines = Vec::new();
-    for (tag, act) in [('F', WS_ACTIVATION_FAST), ('L', WS_ACTIVATION_LIBM)] {
-        let (rc, h) = init(&mut st, blob, act);
+    let (other, every) = other_airframe();
+    for tag in ['F', 'L', 'A'] {
+        let (rc, h) = match tag {
+            'F' => init(&mut st, blob, WS_ACTIVATION_FAST),
+            'L' => init(&mut st, blob, WS_ACTIVATION_LIBM),
+            _ => init_airframe(&mut st, blob, Some(&other), every),
+        };
         assert_eq!(rc, WS_OK);
         assert_eq!(h.cast::<u8>(), st.0.as_mut_ptr());
         for (k, chunk) in raw.chunks_exact(4 * FRAME_VALUES).enumerate() {
@@ -94,7 +144,7 @@ fn c_entry_points_give_the_rust_estimators_bits() {
             lines.push(Line {
                 act: tag,
                 frame: k,
-                status: u8::try_from(e.status).unwrap(),
+                status: u16::try_from(e.status).unwrap(),
                 source: u8::try_from(e.source).unwrap(),
                 wind: core::array::from_fn(|i| {
                     let v = w[i / 3];
@@ -128,6 +178,7 @@ fn status_and_source_constants_are_the_cores_bits() {
             WS_STATUS_OUTSIDE_TRAINING_ENVELOPE,
             Status::OUTSIDE_TRAINING_ENVELOPE,
         ),
+        (WS_STATUS_AIRFRAME_MISMATCH, Status::AIRFRAME_MISMATCH),
     ];
     let mut all = 0;
     for (i, (c, s)) in pairs.iter().enumerate() {
@@ -138,6 +189,43 @@ fn status_and_source_constants_are_the_cores_bits() {
     assert_eq!(all, u32::from(Status::ALL.bits()));
     assert!(ws_estimator_size() <= WS_ESTIMATOR_STORAGE_SIZE);
     assert!(ws_estimator_align() <= WS_ESTIMATOR_STORAGE_ALIGN);
+}
+
+#[test]
+fn the_airframe_init_takes_the_vehicle_and_refuses_what_the_inversion_cannot_use() {
+    let bytes = data("golden_default.bin");
+    let (words, _) = aligned_copy(&bytes, 0);
+    let blob: &[u8] = &bytemuck::cast_slice(&words)[..bytes.len()];
+    let mut st = storage();
+    // NULL is the paper's airframe: the old init's bits, no mismatch.
+    let (rc, h) = init_airframe(&mut st, blob, None, 1);
+    assert_eq!(rc, WS_OK);
+    let f = WsFrame {
+        thrust_cmd: 25.4,
+        ..WsFrame::default()
+    };
+    let mut e = WsEstimate::default();
+    // SAFETY: valid handle, frame and output.
+    assert_eq!(unsafe { ws_estimator_push(h, &f, 0.0, &mut e) }, WS_OK);
+    assert_eq!(e.status & WS_STATUS_AIRFRAME_MISMATCH, 0);
+    let (other, _) = other_airframe();
+    let (rc, h) = init_airframe(&mut st, blob, Some(&other), 1);
+    assert_eq!(rc, WS_OK);
+    // SAFETY: as above.
+    assert_eq!(unsafe { ws_estimator_push(h, &f, 0.0, &mut e) }, WS_OK);
+    assert_ne!(e.status & WS_STATUS_AIRFRAME_MISMATCH, 0);
+    // Refused before the storage is touched.
+    let mut bad = other;
+    bad.cd_z = -1.0;
+    let mut fresh = storage();
+    assert_eq!(init_airframe(&mut fresh, blob, Some(&bad), 1).0, WS_ERR_PARAMS);
+    assert_eq!(init_airframe(&mut fresh, blob, Some(&other), 0).0, WS_ERR_PARAMS);
+    bad = other;
+    bad.sample_period = f32::NAN;
+    assert_eq!(init_airframe(&mut fresh, blob, Some(&bad), 1).0, WS_ERR_PARAMS);
+    assert!(fresh.0.iter().all(|b| *b == 0xa5));
+    // SAFETY: NULL output.
+    assert_eq!(unsafe { ws_airframe_paper(std::ptr::null_mut()) }, WS_ERR_NULL);
 }
 
 #[test]
