@@ -2,7 +2,8 @@
 //!
 //! Modes, from the semihosting command line (`-semihosting-config ...,arg=fw,arg=MODE,...`):
 //! - `golden` (default): runs the committed golden blob over the committed frame stream with
-//!   both activations and prints one line per frame,
+//!   both activations, then with another airframe (the host's `golden::other_airframe`, tag
+//!   `A`), and prints one line per frame,
 //!   `G <act F|L> <frame> <status hex> <source 0 net|1 physics|2 held>` then the wind, the
 //!   physics estimate and its sigma (n e d each, f32 bit patterns in hex), then the stack
 //!   high-water mark and `DONE`.
@@ -120,13 +121,34 @@ fn source_code(s: Source) -> u8 {
     }
 }
 
+/// The golden stream's third vehicle (tag `A`): the same constants as the host's
+/// `tests/common/golden.rs::other_airframe` (the bit comparison checks that they are).
+fn other_airframe() -> EstimatorParams {
+    let mut p = EstimatorParams::DEFAULT;
+    let a = &mut p.physics.airframe;
+    a.mass = 3.2;
+    a.k_thrust = 1.3e-5;
+    a.motor_tau = 0.06;
+    a.omega_max = 1100.0;
+    a.air_density = 1.15;
+    a.cd_xy = 0.09;
+    a.cd_z = 0.13;
+    p.network_every = 2;
+    p
+}
+
 #[inline(never)]
 fn golden(blob: &Blob<'static>) {
-    for (tag, act) in [('F', Activation::Fast), ('L', Activation::Libm)] {
-        let params = EstimatorParams {
-            activation: act,
-            ..EstimatorParams::default()
-        };
+    let paper = |activation| EstimatorParams {
+        activation,
+        ..EstimatorParams::default()
+    };
+    let passes = [
+        ('F', paper(Activation::Fast)),
+        ('L', paper(Activation::Libm)),
+        ('A', other_airframe()),
+    ];
+    for (tag, params) in passes {
         let est = estimator();
         let Ok(model) = blob.model_aligned() else {
             hprintln!("FAIL blob not 4-byte aligned");

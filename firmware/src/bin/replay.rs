@@ -113,10 +113,10 @@ fn bind(bytes: &'static [u8], estimator: &mut DefaultEstimator<'static>) -> From
     let Ok(model) = blob.model_aligned() else {
         return refused(BlobRefusal::Invalid);
     };
-    if estimator
-        .set_model(model, &EstimatorParams::DEFAULT)
-        .is_err()
-    {
+    // The airframe and log rate the blob was trained for: a device holds no flight config,
+    // so the host refuses a replay via qemu whose --config names another vehicle.
+    let params = EstimatorParams::for_physics(blob.meta().trained_for.physics());
+    if estimator.set_model(model, &params).is_err() {
         return refused(BlobRefusal::DoesNotFit);
     }
     FromDevice::BlobLoaded {
