@@ -12,11 +12,12 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
-use estimator_core::{HostEstimator, LeF32, WindEstimator};
+use estimator_core::{LeF32, WindEstimator};
 use pinn::reconstruct::ReconstructReport;
 use serde::Serialize;
 use sim_host::atmosphere::{Atmosphere, WindConfig, describe};
-use sim_host::eval::replay::{ReplayScore, ReplayedSample, estimator_params, replay, score};
+use sim_host::estimator_setup::{estimator_params, host_estimator};
+use sim_host::eval::replay::{ReplayScore, ReplayedSample, replay, score};
 use sim_host::flight::fly_to_csv;
 use sim_host::flight::options::FlightOptions;
 use sim_host::formats::estimates::{self, EstimateRow};
@@ -146,13 +147,9 @@ impl Estimator {
             });
             return Ok((samples, "drag inversion (physics, no network)".into()));
         };
-        let blob = weights.blob();
-        let arch = blob.header().arch;
+        let arch = weights.blob().header().arch;
         // Any refusal (a bad parameter) is an error naming the blob, never a physics fallback.
-        let proto = Box::new(
-            HostEstimator::new(blob.model(), params)
-                .map_err(|e| anyhow::anyhow!("{}: cannot run this model: {e}", weights.name()))?,
-        );
+        let proto = host_estimator(Some(weights), params)?;
         let samples = replay(log, period, || proto.clone());
         let name = format!(
             "Bi-LSTM {} (h = {}, {} layers) with drag-inversion fallback",
@@ -244,7 +241,7 @@ pub fn run(cfg: &PipelineConfig) -> anyhow::Result<PipelineReport> {
     // airframe that flew at the rate it was logged.
     let started = Instant::now();
     let log = FlightLog::read(&flight)?;
-    let params = estimator_params(&plan.config);
+    let params = estimator_params(Some(&plan.config), estimator.blob.as_ref());
     let period = 1.0 / plan.config.integration.log_rate_hz;
     let (samples, estimator_name) = estimator.replay(&log, &params, period)?;
     let estimates = path("estimates.csv");

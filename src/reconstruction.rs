@@ -144,6 +144,7 @@ pub fn reconstruct_estimates(
         out: target.out.to_path_buf(),
         // Not read: the observations and the atmosphere are passed in; these describe them.
         weights: None,
+        config: None,
         truth: None,
         regime: atmo.config().regime.unwrap_or(Regime::Moderate),
         seed: atmo.config().turbulence.seed,

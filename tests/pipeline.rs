@@ -222,7 +222,10 @@ fn weights_blob_runs_the_network_after_warm_up() {
     let est = Estimates::read(&dir.path().join("estimates.csv")).expect("estimates");
     let bytes = std::fs::read(dir.path().join("weights.bin")).expect("blob");
     let blob = estimator_core::Blob::new_checked(&bytes).expect("blob");
-    let params = sim_host::eval::replay::estimator_params(&cfg.flight.plan.plan().unwrap().config);
+    let params = sim_host::estimator_setup::estimator_params(
+        Some(&cfg.flight.plan.plan().unwrap().config),
+        None,
+    );
     let mut core = Box::new(estimator_core::HostEstimator::new(blob.model(), &params).unwrap());
     let rows: Vec<_> = log.vehicle(0).collect();
     let ours: Vec<_> = est.rows.iter().filter(|r| r.uas == 0).collect();

@@ -9,8 +9,8 @@ use crate::crc::crc32;
 use crate::error::{BlobError, Field, ValueLocation};
 use crate::lstm::BiLstmModel;
 pub use crate::meta::{FeatureSet, Label, ModelMeta, Target, TrainingEnvelope};
-pub use crate::trained_for::TrainedFor;
 use crate::norm::NormStats;
+pub use crate::trained_for::TrainedFor;
 use crate::weights::{LeF32, WeightSlice};
 
 /// First 8 bytes of every blob.

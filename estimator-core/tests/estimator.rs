@@ -432,7 +432,11 @@ fn an_airframe_beyond_the_tolerance_of_the_blobs_is_flagged_on_every_estimate() 
     fast.physics.sample_period = 0.02;
     let mut est = Est::new(blob.model(), &fast).unwrap();
     assert_eq!(est.airframe_mismatch().unwrap().field, "sample_period");
-    assert!(est.push(&frames(1, 24)[0], 0.0).status.contains(Status::AIRFRAME_MISMATCH));
+    assert!(
+        est.push(&frames(1, 24)[0], 0.0)
+            .status
+            .contains(Status::AIRFRAME_MISMATCH)
+    );
     // A tolerance that is not a number is refused where it is built.
     let err = Est::new(blob.model(), &with(0.072, f32::NAN)).unwrap_err();
     assert!(err.to_string().contains("airframe_tolerance"), "{err}");

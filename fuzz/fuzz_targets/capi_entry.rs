@@ -43,7 +43,9 @@ fuzz_target!(|input: &[u8]| {
                     let mut raw = [0u8; 78];
                     let got = take(&mut data, raw.len());
                     raw[..got.len()].copy_from_slice(got);
-                    let d = |i: usize| f64::from_le_bytes(raw[8 * i..8 * i + 8].try_into().unwrap_or([0; 8]));
+                    let d = |i: usize| {
+                        f64::from_le_bytes(raw[8 * i..8 * i + 8].try_into().unwrap_or([0; 8]))
+                    };
                     let a = WsAirframe {
                         mass: d(0),
                         k_thrust: d(1),

@@ -6,13 +6,15 @@ use std::path::Path;
 use std::str::FromStr;
 
 use anyhow::Context;
-use estimator_core::{EstimatorParams, HostEstimator, LeF32, WindEstimator};
+use estimator_core::{LeF32, WindEstimator};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 use sim_host::atmosphere::{Domain, WindNed};
 use sim_host::blob_choice::WeightsBlob;
+use sim_host::estimator_setup::{estimator_params, host_estimator};
 use sim_host::eval::replay::{ReplayedSample, replay};
+use sim_host::flight::config::FlightConfig;
 use sim_host::formats::flight_log::FlightLog;
 use sim_host::ned::height_of_down;
 
@@ -69,10 +71,12 @@ impl std::fmt::Display for ObservationSource {
 
 /// Reads the observations of a flight log (the one touch point with the log and the core).
 /// `weights` is an estimator blob for `Core`; without one the physics estimator runs alone.
+/// `config` is the vehicle that flew (its airframe and log rate; else the blob's).
 pub fn read_observations(
     log_path: &Path,
     source: ObservationSource,
     weights: Option<&WeightsBlob>,
+    config: Option<&FlightConfig>,
 ) -> anyhow::Result<Vec<Observation>> {
     let log = FlightLog::read(log_path)?;
     let period = log_period(&log)
@@ -92,15 +96,12 @@ pub fn read_observations(
             })
             .collect(),
         ObservationSource::Core => {
-            let params = EstimatorParams::default();
+            let params = estimator_params(config, weights);
             let samples = match weights {
                 Some(w) => {
                     // Every blob the format accepts fits the host estimator; a refusal (a bad
                     // parameter) is an error, never a silent physics-only run.
-                    let proto =
-                        Box::new(HostEstimator::new(w.blob().model(), &params).map_err(|e| {
-                            anyhow::anyhow!("{}: cannot run this model: {e}", w.name())
-                        })?);
+                    let proto = host_estimator(Some(w), &params)?;
                     replay(&log, period, || proto.clone())
                 }
                 None => replay(&log, period, || {

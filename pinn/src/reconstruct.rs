@@ -19,6 +19,7 @@ use crate::scores::{
 };
 use crate::training::{TrainConfig, train};
 use sim_host::blob_choice::WeightsBlob;
+use sim_host::flight::config::FlightConfig;
 
 /// What to reconstruct and how.
 pub struct ReconstructOptions {
@@ -28,6 +29,9 @@ pub struct ReconstructOptions {
     pub out: PathBuf,
     /// Estimator blob for `--observations core` (physics estimator alone without).
     pub weights: Option<WeightsBlob>,
+    /// The vehicle that flew (`--config`): its airframe and log rate are the core's for `core`
+    /// observations (without it, the blob's trained-for airframe), and a study flies it.
+    pub config: Option<FlightConfig>,
     /// Truth file whose configuration rebuilds the atmosphere (else `regime` and `seed`).
     pub truth: Option<PathBuf>,
     /// Regime of the truth when no truth file is given.
@@ -105,7 +109,12 @@ pub struct Reconstruction {
 /// Runs one reconstruction over the whole truth domain.
 pub fn reconstruct(o: &ReconstructOptions) -> anyhow::Result<ReconstructReport> {
     let started = Instant::now();
-    let obs = read_observations(&o.flight_log, o.observations, o.weights.as_ref())?;
+    let obs = read_observations(
+        &o.flight_log,
+        o.observations,
+        o.weights.as_ref(),
+        o.config.as_ref(),
+    )?;
     let atmo = truth_atmosphere(o.truth.as_deref(), o.regime, o.seed)?;
     let truth = truth_label(o);
     Ok(reconstruct_on(o, &obs, &atmo, atmo.domain(), &truth, started)?.report)

@@ -47,6 +47,7 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
         noise: NoiseMode::Typical,
         seed: 7,
         duration_s: Some(60.0),
+        config: None,
     };
     fly(&flight, &atmo, &area, &log).unwrap();
     let out = dir.path().join("recon.nc");

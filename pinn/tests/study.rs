@@ -38,6 +38,7 @@ fn tiny() -> (StudySpec, RunSpec) {
             flight_log: PathBuf::new(),
             out: PathBuf::new(),
             weights: None,
+            config: None,
             truth: None,
             regime: Regime::Moderate,
             seed: 0,

@@ -96,13 +96,20 @@ impl WeightsBlob {
             path: shown.clone(),
             message: e.to_string(),
         })?;
+        Self::from_bytes(&shown, Cow::Owned(bytes))
+    }
+
+    /// Checks `bytes` (a blob received over a link, or built in memory); `name` is what
+    /// errors and reports call it. Every blob a host tool runs is checked here or in
+    /// [`WeightsBlob::read`], which calls this.
+    pub fn from_bytes(name: &str, bytes: Cow<'static, [u8]>) -> Result<Self, WeightsError> {
         Blob::new_checked(&bytes).map_err(|error| WeightsError::Invalid {
-            path: shown.clone(),
+            path: name.into(),
             error,
         })?;
         Ok(Self {
-            name: shown,
-            bytes: Cow::Owned(bytes),
+            name: name.into(),
+            bytes,
         })
     }
 

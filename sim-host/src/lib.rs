@@ -10,7 +10,9 @@
 
 pub mod atmosphere;
 pub mod blob_choice;
+pub mod blob_upgrade;
 pub mod dataset;
+pub mod estimator_setup;
 pub mod eval;
 pub mod figure;
 pub mod flight;

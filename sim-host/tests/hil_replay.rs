@@ -3,6 +3,7 @@
 //!
 //! The qemu route joins the comparison when it can run (`support/qemu.rs`).
 
+use sim_host::blob_choice::WeightsBlob;
 use sim_host::formats::flight_log::FlightLog;
 use sim_host::hil::{Onboard, frames_of_log, replay_in_process};
 use std::io::{BufRead, BufReader};
@@ -138,13 +139,70 @@ fn every_route_gives_identical_bytes() {
     }
 }
 
+/// The `--config` airframe reaches the estimator on every route that can take it: in
+/// process and both stand-ins give the same bytes, different from the paper's airframe and
+/// flagged `AIRFRAME_MISMATCH`; a device route refuses it.
+#[test]
+fn replay_uses_the_config_airframe_on_every_route_that_takes_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = mission(dir.path());
+    let config = dir.path().join("vehicle.toml");
+    std::fs::write(
+        &config,
+        "[airframe]\nmass = 3.0\ncd_xy = 0.09\ncd_z = 0.12\nmotor_tau = 0.07\n",
+    )
+    .unwrap();
+    let cfg = config.to_str().unwrap();
+    let paper = dir.path().join("paper.csv");
+    assert!(replay(&log, &paper, "in-process", &[]).status.success());
+    let mut outputs = Vec::new();
+    for via in ["in-process", "pipe", "udp"] {
+        let out = dir.path().join(format!("cfg-{via}.csv"));
+        let o = replay(&log, &out, via, &["--config", cfg]);
+        assert!(o.status.success(), "{via}: {}", text(&o));
+        outputs.push((via, std::fs::read(&out).unwrap()));
+    }
+    for (via, bytes) in &outputs[1..] {
+        assert!(*bytes == outputs[0].1, "{via} differs from in-process");
+    }
+    let rows = sim_host::formats::estimates::Estimates::parse(
+        std::str::from_utf8(&outputs[0].1).unwrap(),
+        "cfg",
+    )
+    .unwrap()
+    .rows;
+    let base = sim_host::formats::estimates::Estimates::read(&paper)
+        .unwrap()
+        .rows;
+    assert_eq!(rows.len(), base.len());
+    let flag = estimator_core::Status::AIRFRAME_MISMATCH;
+    assert!(rows.iter().all(|r| r.status.contains(flag)));
+    assert!(base.iter().all(|r| !r.status.contains(flag)));
+    // The drag inversion inverted the other vehicle: its answers differ.
+    let differ = rows
+        .iter()
+        .zip(&base)
+        .filter(|(a, b)| a.phys.n.is_finite() && a.phys.n != b.phys.n)
+        .count();
+    assert!(differ > rows.len() / 2, "{differ} of {} differ", rows.len());
+    // The replay firmware holds no flight config: refused, saying why.
+    let o = replay(&log, &dir.path().join("q.csv"), "qemu", &["--config", cfg]);
+    assert!(!o.status.success());
+    assert!(
+        text(&o).contains("--via qemu: the device inverts"),
+        "{}",
+        text(&o)
+    );
+}
+
 #[test]
 fn in_process_route_matches_the_library_replay() {
     let dir = tempfile::tempdir().unwrap();
     let log = FlightLog::read(&mission(dir.path())).unwrap();
     let bytes = std::fs::read(golden_blob()).unwrap();
     let frames = frames_of_log(&log, 0.1);
-    let mut onboard = Onboard::new(Some(&bytes)).unwrap();
+    let w = WeightsBlob::read(&golden_blob()).unwrap();
+    let mut onboard = Onboard::new(Some(&w), &estimator_core::EstimatorParams::DEFAULT).unwrap();
     let ours = replay_in_process(&mut onboard, &frames.frames);
     let blob = estimator_core::Blob::new_checked(&bytes).unwrap();
     let params = estimator_core::EstimatorParams::default();
@@ -368,10 +426,9 @@ fn the_qemu_route_sends_the_blob_first_and_times_out_on_a_stall() {
     let o = replay_with_path(&log, &out, &bin, &["--firmware", fw, "--timeout-ms", "300"]);
     let t = text(&o);
     assert!(!o.status.success());
-    assert!(
-        t.contains("peer stalled") && t.contains("while sending the weight blob (0 of 45388"),
-        "{t}"
-    );
+    let len = std::fs::metadata(golden_blob()).unwrap().len();
+    let sending = format!("while sending the weight blob (0 of {len} bytes");
+    assert!(t.contains("peer stalled") && t.contains(&sending), "{t}");
     assert!(!out.exists());
 }
 
@@ -413,7 +470,8 @@ fn a_blob_over_the_link_is_checked_and_a_bad_one_refused() {
     let mut peer = PipePeer::spawn(Path::new(STANDIN), &["--stdio".into()]).unwrap();
     stream.send_blob(&mut peer, &bytes).unwrap();
     let got = stream.run(&mut peer, &frames.frames).unwrap();
-    let mut onboard = Onboard::new(Some(&bytes)).unwrap();
+    let w = WeightsBlob::read(&golden_blob()).unwrap();
+    let mut onboard = Onboard::new(Some(&w), &estimator_core::EstimatorParams::DEFAULT).unwrap();
     assert_eq!(got, replay_in_process(&mut onboard, &frames.frames));
     // A second blob in the same run is refused.
     let again = stream.send_blob(&mut peer, &bytes).unwrap_err();

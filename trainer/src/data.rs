@@ -35,10 +35,8 @@ type PhysicsEstimator = WindEstimator<HOST_WINDOW, HOST_SCRATCH, &'static [f32]>
 /// blow its normalised values up (and the core refuses a deviation of zero).
 pub const MIN_STD: f32 = 1e-4;
 
-/// A time step more than this fraction away from the nominal 0.1 s starts a new segment.
+/// A time step more than this fraction away from the log period starts a new segment.
 const GAP_TOLERANCE: f64 = 0.1;
-/// The flight logs' sample period, s.
-pub const SAMPLE_PERIOD_S: f64 = 0.1;
 
 /// Why a dataset could not be used.
 #[derive(Debug, thiserror::Error)]
@@ -123,13 +121,14 @@ pub struct VehicleSeries {
 }
 
 /// The contiguous series of every vehicle of one log, cut at time gaps and at frames the
-/// drag inversion rejects (the core's window would not answer across them either).
-pub fn series_of(log: &FlightLog, flight: usize) -> Vec<VehicleSeries> {
-    // The physics features exactly as the core computes them in flight (its default
-    // parameters: the paper's airframe at 10 Hz, the datasets' vehicle), reset at gaps.
-    let params = EstimatorParams::DEFAULT;
-    let replayed = replay(log, SAMPLE_PERIOD_S, || {
-        Box::new(PhysicsEstimator::physics_only(&params))
+/// drag inversion rejects (the core's window would not answer across them either). `params`
+/// are the core's for the vehicle that flew
+/// ([`sim_host::estimator_setup::estimator_params`]), at its log period.
+pub fn series_of(log: &FlightLog, flight: usize, params: &EstimatorParams) -> Vec<VehicleSeries> {
+    // The physics features exactly as the core computes them in flight, reset at gaps.
+    let period = f64::from(params.physics.sample_period);
+    let replayed = replay(log, period, || {
+        Box::new(PhysicsEstimator::physics_only(params))
     });
     let mut out = Vec::new();
     let mut current = VehicleSeries::default();
@@ -138,8 +137,7 @@ pub fn series_of(log: &FlightLog, flight: usize) -> Vec<VehicleSeries> {
     let rows = log.vehicles().into_iter().flat_map(|uas| log.vehicle(uas));
     for (row, sample) in rows.zip(&replayed) {
         let new_vehicle = current.uas != row.uas || current.features.is_empty();
-        let gap =
-            t_prev.is_finite() && ((row.t - t_prev) / SAMPLE_PERIOD_S - 1.0).abs() > GAP_TOLERANCE;
+        let gap = t_prev.is_finite() && ((row.t - t_prev) / period - 1.0).abs() > GAP_TOLERANCE;
         let phys = sample.estimate.physics.to_array();
         let rejected = !phys.iter().all(|v| v.is_finite());
         if (new_vehicle || gap || rejected) && !current.features.is_empty() {
@@ -180,12 +178,20 @@ pub struct Split {
     pub excluded: Vec<FlightInfo>,
     /// Every vehicle's contiguous series.
     pub series: Vec<VehicleSeries>,
+    /// The core's parameters the physics features were computed with (the vehicle that
+    /// flew); `trainer train` records their airframe for the blob.
+    pub params: EstimatorParams,
 }
 
 impl Split {
     /// Loads the dataset in `dir`; with `exclude_left_domain`, realizations whose vehicles left
-    /// the domain are set aside (counted in [`Split::excluded`]).
-    pub fn load(dir: &Path, exclude_left_domain: bool) -> Result<Self, DataError> {
+    /// the domain are set aside (counted in [`Split::excluded`]). `params`: the core's for the
+    /// vehicle that flew the dataset.
+    pub fn load(
+        dir: &Path,
+        exclude_left_domain: bool,
+        params: &EstimatorParams,
+    ) -> Result<Self, DataError> {
         let all = read_manifest(dir)?;
         let (excluded, flights): (Vec<_>, Vec<_>) = all
             .into_iter()
@@ -195,7 +201,7 @@ impl Split {
         let per_flight: Vec<Vec<VehicleSeries>> = flights
             .par_iter()
             .enumerate()
-            .map(|(i, f)| Ok(series_of(&read_flight_log(&f.file)?, i)))
+            .map(|(i, f)| Ok(series_of(&read_flight_log(&f.file)?, i, params)))
             .collect::<Result<_, DataError>>()?;
         let series = per_flight.into_iter().flatten().collect();
         Ok(Self {
@@ -203,6 +209,7 @@ impl Split {
             flights,
             excluded,
             series,
+            params: *params,
         })
     }
 

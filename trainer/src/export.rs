@@ -7,7 +7,9 @@
 
 use crate::data::MIN_STD;
 use crate::model::{LstmDirection, WindLstm, WindLstmConfig};
-use crate::training::{RunDir, load_config, load_envelope, load_model, load_norm};
+use crate::training::{
+    RunDir, load_config, load_envelope, load_model, load_norm, load_trained_for,
+};
 use anyhow::{Context, Result, bail};
 use burn::module::Param;
 use burn::nn::Linear;
@@ -133,7 +135,8 @@ pub fn export(run_dir: &Path, out: &Path) -> Result<ExportSummary> {
     let device = crate::training::device();
     let model = load_model(&run, &config.model, &device)?;
     let arch = config.model.arch();
-    let meta = config.meta(load_envelope(&run)?)?;
+    let mut meta = config.meta(load_envelope(&run)?)?;
+    meta.trained_for = load_trained_for(&run)?;
     let bytes = encode_blob(&arch, &meta, &norm, &flatten(&model, &arch)?)?;
     write_atomic(out, &bytes).with_context(|| format!("writing {}", out.display()))?;
     let back = std::fs::read(out).with_context(|| format!("reading back {}", out.display()))?;

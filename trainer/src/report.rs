@@ -9,15 +9,17 @@
 //! full window (not warming up, not held) and frame j could be inverted. Held answers and
 //! frames the inversion could not invert are counted apart, never scored as estimates.
 
-use crate::data::{FlightInfo, SAMPLE_PERIOD_S, read_flight_log, read_manifest};
+use crate::data::{FlightInfo, read_flight_log, read_manifest};
 use anyhow::{Context, Result, bail};
 use estimator_core::{
     EstimatorParams, HOST_SCRATCH, HOST_WINDOW, Source, Status, WindEstimator, WindNed,
 };
 use rayon::prelude::*;
 use sim_host::blob_choice::WeightsBlob;
+use sim_host::estimator_setup::estimator_params;
 use sim_host::eval::metrics::{ComponentErrors, ErrorAccumulator};
 use sim_host::eval::replay::{ReplayedSample, replay};
+use sim_host::flight::config::FlightConfig;
 use sim_host::protocol::SeedSets;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -64,17 +66,16 @@ pub struct Aligned {
 fn replay_flight(
     log: &sim_host::formats::flight_log::FlightLog,
     model: Option<estimator_core::BiLstmModel<&[f32]>>,
+    params: &EstimatorParams,
 ) -> Result<(Vec<ReplayedSample>, Vec<ReplayedSample>)> {
-    let params = EstimatorParams::DEFAULT;
-    let physics = replay(log, SAMPLE_PERIOD_S, || {
-        Box::new(Estimator::physics_only(&params))
-    });
+    let period = f64::from(params.physics.sample_period);
+    let physics = replay(log, period, || Box::new(Estimator::physics_only(params)));
     let network = match model {
         Some(m) => {
-            Estimator::new(m, &params).map_err(|e| anyhow::anyhow!("model does not fit: {e}"))?;
-            replay(log, SAMPLE_PERIOD_S, || {
+            Estimator::new(m, params).map_err(|e| anyhow::anyhow!("model does not fit: {e}"))?;
+            replay(log, period, || {
                 Box::new(
-                    Estimator::new(m, &params).unwrap_or_else(|_| unreachable!("checked above")),
+                    Estimator::new(m, params).unwrap_or_else(|_| unreachable!("checked above")),
                 )
             })
         }
@@ -84,7 +85,12 @@ fn replay_flight(
 }
 
 /// Collects one flight's scored samples per vehicle (see the module doc).
-fn align(network: &[ReplayedSample], physics: &[ReplayedSample], window: usize) -> Vec<Aligned> {
+fn align(
+    network: &[ReplayedSample],
+    physics: &[ReplayedSample],
+    window: usize,
+    period: f64,
+) -> Vec<Aligned> {
     let mut out: BTreeMap<u32, Aligned> = BTreeMap::new();
     let has_net = !network.is_empty();
     let mut start = 0;
@@ -97,7 +103,7 @@ fn align(network: &[ReplayedSample], physics: &[ReplayedSample], window: usize) 
         let a = out.entry(uas).or_default();
         for j in start + 1..end {
             let now = &physics[j];
-            let contiguous = ((now.t - physics[j - 1].t) / SAMPLE_PERIOD_S - 1.0).abs() < 0.1;
+            let contiguous = ((now.t - physics[j - 1].t) / period - 1.0).abs() < 0.1;
             if !contiguous || j - start < window {
                 continue;
             }
@@ -197,15 +203,17 @@ fn run_split(
     flights: &[FlightInfo],
     model: Option<estimator_core::BiLstmModel<&[f32]>>,
     window: usize,
+    params: &EstimatorParams,
 ) -> Result<Vec<FlightResult>> {
+    let period = f64::from(params.physics.sample_period);
     flights
         .par_iter()
         .map(|info| {
             let log = read_flight_log(&info.file)?;
-            let (net, phys) = replay_flight(&log, model)?;
+            let (net, phys) = replay_flight(&log, model, params)?;
             Ok(FlightResult {
                 info: info.clone(),
-                vehicles: align(&net, &phys, window),
+                vehicles: align(&net, &phys, window, period),
             })
         })
         .collect()
@@ -265,9 +273,17 @@ pub struct EvalReport {
 /// `trainer eval`: scores the blob at `weights` on the dataset `data` through the core, the
 /// smoother chosen on `val`, and writes `metrics.csv`, `metrics_raw.csv`,
 /// `metrics_per_realization.csv`, `summary.txt` and the figures ([`crate::figures`]) into
-/// `out`.
-pub fn evaluate(weights: &Path, data: &Path, val: &Path, out: &Path) -> Result<EvalReport> {
+/// `out`. `config` is the vehicle that flew the datasets (its airframe and log rate; else
+/// the one the blob was trained for).
+pub fn evaluate(
+    weights: &Path,
+    data: &Path,
+    val: &Path,
+    out: &Path,
+    config: Option<&FlightConfig>,
+) -> Result<EvalReport> {
     let weights = WeightsBlob::read(weights)?;
+    let params = estimator_params(config, Some(&weights));
     let blob = weights.blob();
     let arch = *blob.arch();
     let mut storage = vec![0.0f32; arch.param_count()];
@@ -280,7 +296,7 @@ pub fn evaluate(weights: &Path, data: &Path, val: &Path, out: &Path) -> Result<E
         .into_iter()
         .filter(|f| !f.left_domain)
         .collect();
-    let val_results = run_split(&val_flights, None, window)?;
+    let val_results = run_split(&val_flights, None, window, &params)?;
     let val_vehicles: Vec<Aligned> = val_results.into_iter().flat_map(|f| f.vehicles).collect();
     let smoother = best_smoother(&val_vehicles);
 
@@ -296,7 +312,7 @@ pub fn evaluate(weights: &Path, data: &Path, val: &Path, out: &Path) -> Result<E
             data.display()
         );
     }
-    let results = run_split(&test, Some(model), window)?;
+    let results = run_split(&test, Some(model), window, &params)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
 
     let mut regimes: BTreeMap<String, Scores> = BTreeMap::new();

@@ -18,7 +18,7 @@ use burn::optim::grad_clipping::GradientClippingConfig;
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::store::ModuleRecord;
 use burn::tensor::{Device, Tensor, TensorData};
-use estimator_core::{FeatureSet, ModelMeta, NormStats, Target, TrainingEnvelope};
+use estimator_core::{FeatureSet, ModelMeta, NormStats, Target, TrainedFor, TrainingEnvelope};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use sim_host::output::write_atomic;
@@ -167,6 +167,11 @@ impl RunDir {
     pub fn envelope(&self) -> PathBuf {
         self.0.join("envelope.json")
     }
+    /// `trained_for.json`: the airframe and log period the physics features were computed
+    /// with (the blob records them).
+    pub fn trained_for(&self) -> PathBuf {
+        self.0.join("trained_for.json")
+    }
     /// `loss_curve.csv`.
     pub fn loss_curve(&self) -> PathBuf {
         self.0.join("loss_curve.csv")
@@ -187,6 +192,18 @@ pub fn load_norm(run: &RunDir) -> Result<NormStats> {
     let text = std::fs::read_to_string(run.norm())
         .with_context(|| format!("reading {}", run.norm().display()))?;
     serde_json::from_str(&text).with_context(|| format!("parsing {}", run.norm().display()))
+}
+
+/// Reads the airframe and log period a run trained for (runs from before the file existed
+/// all trained on datasets of the paper's airframe at 10 Hz).
+pub fn load_trained_for(run: &RunDir) -> Result<TrainedFor> {
+    let path = run.trained_for();
+    if !path.exists() {
+        return Ok(TrainedFor::PAPER);
+    }
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
 }
 
 /// Reads a run's training envelope (runs from before the envelope existed: unbounded).
@@ -302,6 +319,16 @@ pub fn train(
         })?;
         write_atomic(&run.envelope(), &json)
             .with_context(|| format!("writing {}", run.envelope().display()))?;
+        if train.params.physics != val.params.physics {
+            bail!(
+                "{} and {} were loaded for different vehicles: give both the same --config",
+                train.name,
+                val.name
+            );
+        }
+        let json = serde_json::to_vec_pretty(&TrainedFor::of(&train.params.physics))?;
+        write_atomic(&run.trained_for(), &json)
+            .with_context(|| format!("writing {}", run.trained_for().display()))?;
         device.seed(config.seed);
         let model = config.model.init(device);
         let state = RunState {

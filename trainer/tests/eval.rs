@@ -51,7 +51,7 @@ fn eval_table_matches_an_independent_replay() {
     let weights = dir.path().join("weights.bin");
     std::fs::write(&weights, &bytes).unwrap();
 
-    let report = evaluate(&weights, &test, &val, &out).unwrap();
+    let report = evaluate(&weights, &test, &val, &out, None).unwrap();
     let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     let mut lines = csv.lines();
     assert_eq!(

@@ -3,7 +3,7 @@
 
 mod common;
 
-use estimator_core::{DragInversion, N_FEATURES, PhysicsParams};
+use estimator_core::{DragInversion, EstimatorParams, N_FEATURES, PhysicsParams};
 use sim_host::eval::labels::{LABEL_MEDIAN_WIDTH, centred_median};
 use trainer::data::{Split, check_disjoint, read_flight_log};
 
@@ -27,14 +27,20 @@ fn split_by_realization_and_left_domain_flights_excluded() {
         serde_json::json!([{"uas": 0, "t": 12.0, "n": 110.0, "e": 0.0, "h": 30.0}]);
     std::fs::write(&manifest, serde_json::to_vec(&m).unwrap()).unwrap();
 
-    let sa = Split::load(&a, true).unwrap();
+    let sa = Split::load(&a, true, &EstimatorParams::DEFAULT).unwrap();
     assert_eq!(sa.flights.len(), 2);
     assert_eq!(sa.excluded.len(), 1);
     assert_eq!(sa.excluded[0].seed, 101);
-    assert_eq!(Split::load(&a, false).unwrap().flights.len(), 3);
+    assert_eq!(
+        Split::load(&a, false, &EstimatorParams::DEFAULT)
+            .unwrap()
+            .flights
+            .len(),
+        3
+    );
 
-    let sb = Split::load(&b, true).unwrap();
-    let sc = Split::load(&c, true).unwrap();
+    let sb = Split::load(&b, true, &EstimatorParams::DEFAULT).unwrap();
+    let sc = Split::load(&c, true, &EstimatorParams::DEFAULT).unwrap();
     assert!(check_disjoint(&[&sa, &sc]).is_ok());
     let err = check_disjoint(&[&sa, &sc, &sb]).unwrap_err().to_string();
     assert!(err.contains("seed 102"), "{err}");

@@ -91,6 +91,8 @@ fn loss_falls_resume_continues_and_export_loads() {
     let bytes = std::fs::read(&blob_path).unwrap();
     assert_eq!(bytes.len(), summary.bytes);
     let blob = Blob::new_checked(&bytes).unwrap();
+    // Loaded with the default parameters: trained for the paper's vehicle at 10 Hz.
+    assert_eq!(blob.meta().trained_for, estimator_core::TrainedFor::PAPER);
     let model_config = config(1).model;
     assert_eq!(*blob.arch(), model_config.arch());
     let best = load_model(&RunDir(run), &model_config, &dev).unwrap();
@@ -103,9 +105,16 @@ fn loss_falls_resume_continues_and_export_loads() {
 }
 
 #[test]
-fn hybrid_exports_its_features_target_and_envelope() {
-    let train_split = synthetic("train", 1, 4, 120);
-    let val_split = synthetic("val", 100, 2, 120);
+fn hybrid_exports_its_features_target_envelope_and_airframe() {
+    let mut train_split = synthetic("train", 1, 4, 120);
+    let mut val_split = synthetic("val", 100, 2, 120);
+    // Splits loaded for another vehicle (`trainer train --config`): the blob records it.
+    let mut vehicle = estimator_core::EstimatorParams::DEFAULT;
+    vehicle.physics.airframe.cd_xy = 0.095;
+    vehicle.physics.airframe.mass = 3.1;
+    vehicle.physics.sample_period = 0.05;
+    train_split.params = vehicle;
+    val_split.params = vehicle;
     let dir = tempfile::tempdir().unwrap();
     let run = dir.path().join("hybrid");
     let mut cfg = config(2).with_residual_smoothing(Some(3));
@@ -119,6 +128,10 @@ fn hybrid_exports_its_features_target_and_envelope() {
     let meta = blob.meta();
     assert_eq!(meta.features, FeatureSet::PaperWithPhysics);
     assert_eq!(meta.target, Target::ResidualOnPhysics { smoothing: 3 });
+    assert_eq!(
+        meta.trained_for,
+        estimator_core::TrainedFor::of(&vehicle.physics)
+    );
     // The envelope is the training range (uniform features in [-1, 1], normalised) plus the
     // margin: bounded, and wider than the data.
     for k in 0..MAX_INPUTS {

@@ -13,8 +13,8 @@
 #![no_std]
 
 use estimator_core::{
-    Activation, AirframeParams, Blob, BlobError, DefaultEstimator, EstimatorError,
-    EstimatorParams, FeatureFrame, PhysicsParams, Source, Status, WindNed,
+    Activation, AirframeParams, Blob, BlobError, DefaultEstimator, EstimatorError, EstimatorParams,
+    FeatureFrame, PhysicsParams, Source, Status, WindNed,
 };
 
 /// Version of this interface; bumped on any incompatible change of a type or entry point

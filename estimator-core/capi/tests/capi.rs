@@ -218,14 +218,26 @@ fn the_airframe_init_takes_the_vehicle_and_refuses_what_the_inversion_cannot_use
     let mut bad = other;
     bad.cd_z = -1.0;
     let mut fresh = storage();
-    assert_eq!(init_airframe(&mut fresh, blob, Some(&bad), 1).0, WS_ERR_PARAMS);
-    assert_eq!(init_airframe(&mut fresh, blob, Some(&other), 0).0, WS_ERR_PARAMS);
+    assert_eq!(
+        init_airframe(&mut fresh, blob, Some(&bad), 1).0,
+        WS_ERR_PARAMS
+    );
+    assert_eq!(
+        init_airframe(&mut fresh, blob, Some(&other), 0).0,
+        WS_ERR_PARAMS
+    );
     bad = other;
     bad.sample_period = f32::NAN;
-    assert_eq!(init_airframe(&mut fresh, blob, Some(&bad), 1).0, WS_ERR_PARAMS);
+    assert_eq!(
+        init_airframe(&mut fresh, blob, Some(&bad), 1).0,
+        WS_ERR_PARAMS
+    );
     assert!(fresh.0.iter().all(|b| *b == 0xa5));
     // SAFETY: NULL output.
-    assert_eq!(unsafe { ws_airframe_paper(std::ptr::null_mut()) }, WS_ERR_NULL);
+    assert_eq!(
+        unsafe { ws_airframe_paper(std::ptr::null_mut()) },
+        WS_ERR_NULL
+    );
 }
 
 #[test]

@@ -6,6 +6,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 use sim_host::atmosphere::{Atmosphere, Domain, Regime, WindConfig};
+use sim_host::flight::config::FlightConfig;
 use sim_host::flight::mission::{
     Formation, FormationPreset, Mission, Pattern, Profile, UpDown, VehicleOverride,
 };
@@ -190,6 +191,8 @@ pub struct CaseFlight {
     pub seed: u64,
     /// Mission length override, s.
     pub duration_s: Option<f64>,
+    /// The vehicle (airframe, controller, log rate): the paper's without one.
+    pub config: Option<FlightConfig>,
 }
 
 /// Flies `f` through `atmo` into `log`; the mission must stay inside `area`.
@@ -200,6 +203,7 @@ pub fn fly(f: &CaseFlight, atmo: &Atmosphere, area: &Domain, log: &Path) -> anyh
         noise,
         seed,
         duration_s,
+        config,
     } = *f;
     let formation = Formation::preset(preset);
     let mut m = mission.mission(formation.len());
@@ -207,6 +211,9 @@ pub fn fly(f: &CaseFlight, atmo: &Atmosphere, area: &Domain, log: &Path) -> anyh
         m.duration_s = d;
     }
     let mut plan = FlightPlan::paper(formation);
+    if let Some(c) = config {
+        plan.config = c;
+    }
     plan.config.noise_mode = noise;
     plan.mission = m;
     plan.mission_source = format!("study mission {}", mission.name());

@@ -250,6 +250,7 @@ pub fn run_case(dir: &Path, case: &Case, spec: &RunSpec) -> anyhow::Result<CaseR
         noise: spec.noise,
         seed: case.seed,
         duration_s: spec.duration_s,
+        config: spec.reconstruct.config,
     };
     fly(&flight, &atmo, &area, &log)?;
     let flight_s = started.elapsed().as_secs_f64();
@@ -259,6 +260,7 @@ pub fn run_case(dir: &Path, case: &Case, spec: &RunSpec) -> anyhow::Result<CaseR
         flight_log: log.clone(),
         out: case_dir.join("recon.nc"),
         weights: base.weights.clone(),
+        config: base.config,
         truth: None,
         regime: spec.regime,
         seed: case.seed,
@@ -269,7 +271,7 @@ pub fn run_case(dir: &Path, case: &Case, spec: &RunSpec) -> anyhow::Result<CaseR
         t_step: base.t_step,
         progress: base.progress,
     };
-    let obs = read_observations(&log, o.observations, o.weights.as_ref())?;
+    let obs = read_observations(&log, o.observations, o.weights.as_ref(), o.config.as_ref())?;
     let r = reconstruct_on(&o, &obs, &atmo, &area, &truth_label(&o), started)?;
     if spec.figures {
         crate::figures::write_figures(&case_dir, &atmo, &r)?;

@@ -4,6 +4,7 @@
 
 use clap::Parser;
 use sim_host::blob_choice::WeightsBlob;
+use sim_host::estimator_setup::{AirframeArgs, estimator_params};
 use sim_host::hil::Onboard;
 use sim_host::hil::standin::{Server, open_pty};
 use std::io::Write;
@@ -35,13 +36,17 @@ struct Args {
     /// as long), as a device holding other weights would. For tests.
     #[arg(long)]
     fault_load_other_blob: bool,
+    #[command(flatten)]
+    airframe: AirframeArgs,
 }
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     let blob = args.weights.as_deref().map(WeightsBlob::read).transpose()?;
-    let onboard = Onboard::new(blob.as_ref().map(WeightsBlob::bytes))?;
-    let mut server = Server::new(onboard, args.stall_after);
+    let config = args.airframe.load()?;
+    let params = estimator_params(config.as_ref(), blob.as_ref());
+    let onboard = Onboard::new(blob.as_ref(), &params)?;
+    let mut server = Server::new(onboard, args.stall_after).with_config(config);
     if args.fault_load_other_blob {
         server = server.load_other_blob();
     }

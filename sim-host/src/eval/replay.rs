@@ -1,34 +1,15 @@
 //! Replay of a flight log through the estimator core, one frame at a time, exactly as the
 //! firmware runs it: what is measured here is what flies.
 
-use estimator_core::{
-    Estimate, EstimatorParams, FeatureFrame, PhysicsParams, Source, Status, WeightSlice,
-    WindEstimator,
-};
+use estimator_core::{Estimate, FeatureFrame, Source, Status, WeightSlice, WindEstimator};
 use serde::Serialize;
 
 use crate::atmosphere::WindNed;
 use crate::eval::align::estimate_for_sample;
 use crate::eval::labels::{LABEL_MEDIAN_WIDTH, centred_median};
 use crate::eval::metrics::{ComponentErrors, ErrorAccumulator};
-use crate::flight::config::FlightConfig;
 use crate::formats::flight_log::{FlightLog, FlightLogRow};
 use crate::ned::PositionNed;
-
-/// The estimator parameters for logs flown with `config`: its airframe and its log period
-/// (the drag inversion must invert the vehicle that flew, at the rate it was logged).
-pub fn estimator_params(config: &FlightConfig) -> EstimatorParams {
-    EstimatorParams {
-        physics: PhysicsParams {
-            airframe: config.airframe,
-            sample_period: (1.0 / config.integration.log_rate_hz) as f32,
-            // Input noise (for the per-estimate sigma) and envelope stay the core's defaults:
-            // the typical sensor noise, so an exact-state log still shows the conditioning.
-            ..PhysicsParams::DEFAULT
-        },
-        ..EstimatorParams::DEFAULT
-    }
-}
 
 /// Anything that turns one frame at a time into a wind estimate.
 pub trait FrameEstimator {

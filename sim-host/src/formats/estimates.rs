@@ -112,7 +112,7 @@ impl Estimates {
                 let c = |j| r.parse::<f32>(k + j, "a number (NaN when unknown)");
                 Ok(WindNed::new(c(0)?, c(1)?, c(2)?))
             };
-            let status: u8 = r.parse(5, "status bits (integer 0-255)")?;
+            let status: u16 = r.parse(5, "status bits (integer 0-511)")?;
             let status = Status::from_bits_truncate(status);
             if status.bits().to_string() != r.text(5) {
                 return Err(r.bad(5, "defined status bits"));
@@ -197,7 +197,7 @@ mod tests {
         let bad = text.replacen("1.5", "fast", 1);
         let e = Estimates::parse(&bad, "e.csv").unwrap_err().to_string();
         assert!(e.contains("e.csv:2: column `est_n` = `fast`"), "{e}");
-        let e = Estimates::parse(&text.replacen(",16,", ",300,", 1), "e.csv").unwrap_err();
+        let e = Estimates::parse(&text.replacen(",16,", ",1000,", 1), "e.csv").unwrap_err();
         assert!(e.to_string().contains("column `status`"), "{e}");
     }
 }

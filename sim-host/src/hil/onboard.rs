@@ -1,27 +1,30 @@
 //! The estimator as the firmware holds it, shared by the in-process route and the stand-in.
 
 use estimator_core::link::{EstimateMsg, FrameMsg};
-use estimator_core::{Blob, EstimatorParams, HostEstimator};
+use estimator_core::{AirframeMismatch, EstimatorParams, HostEstimator};
+
+use crate::blob_choice::WeightsBlob;
+use crate::estimator_setup::host_estimator;
 
 /// One vehicle's onboard estimator: the Bi-LSTM with drag-inversion fallback, or the drag
-/// inversion alone, with the paper's airframe at 10 Hz (a replayed log carries no airframe).
+/// inversion alone, with the parameters of [`crate::estimator_setup::estimator_params`] (the
+/// flight config's airframe, or the blob's).
 pub struct Onboard<'a> {
     estimator: Box<HostEstimator<'a>>,
 }
 
 impl<'a> Onboard<'a> {
-    /// The estimator for `blob` (e.g. [`crate::blob_choice::WeightsBlob::bytes`]), or the drag inversion
-    /// alone when `None`.
-    pub fn new(blob: Option<&'a [u8]>) -> anyhow::Result<Self> {
-        let params = EstimatorParams::DEFAULT;
-        let mut estimator = Box::new(HostEstimator::physics_only(&params));
-        if let Some(bytes) = blob {
-            let blob = Blob::new_checked(bytes).map_err(|e| anyhow::anyhow!("weights: {e}"))?;
-            estimator
-                .set_model(blob.model(), &params)
-                .map_err(|e| anyhow::anyhow!("weights do not fit the host estimator: {e}"))?;
-        }
-        Ok(Self { estimator })
+    /// The estimator for `blob` with `params`, or the drag inversion alone when `None`.
+    pub fn new(blob: Option<&'a WeightsBlob>, params: &EstimatorParams) -> anyhow::Result<Self> {
+        Ok(Self {
+            estimator: host_estimator(blob, params)?,
+        })
+    }
+
+    /// How the airframe differs from the blob's beyond the tolerance (every estimate then
+    /// carries `AIRFRAME_MISMATCH`).
+    pub fn airframe_mismatch(&self) -> Option<AirframeMismatch> {
+        self.estimator.airframe_mismatch()
     }
 
     /// One frame in, its estimate out: the single place the replay calls the core.

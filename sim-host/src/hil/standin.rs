@@ -3,6 +3,9 @@
 //! over the link is taken as the replay firmware takes it.
 
 use super::onboard::Onboard;
+use crate::blob_choice::WeightsBlob;
+use crate::estimator_setup::estimator_params;
+use crate::flight::config::FlightConfig;
 use estimator_core::blob::identity;
 use estimator_core::link::{
     self, BlobAssembler, BlobChunk, BlobRefusal, Decoder, FromDevice, MAX_FRAME, ToDevice,
@@ -18,6 +21,7 @@ pub struct Server<'a> {
     dropped: u64,
     blob: LinkBlob,
     load_other_blob: bool,
+    config: Option<FlightConfig>,
 }
 
 /// A weight blob sent over the link: none yet, arriving, or received (one per run).
@@ -40,7 +44,15 @@ impl<'a> Server<'a> {
             dropped: 0,
             blob: LinkBlob::None,
             load_other_blob: false,
+            config: None,
         }
+    }
+
+    /// The flight config whose airframe a blob received over the link is run with (as the
+    /// host's in-process route does); without it, the blob's own trained-for airframe.
+    pub fn with_config(mut self, config: Option<FlightConfig>) -> Self {
+        self.config = config;
+        self
     }
 
     /// Fault injection: a blob received over the link is changed in one weight (its CRC
@@ -119,7 +131,14 @@ impl<'a> Server<'a> {
                 if self.load_other_blob {
                     bytes = other_valid_blob(bytes);
                 }
-                match Onboard::new(Some(bytes)) {
+                // Kept for the process, like the firmware's flash copy.
+                let onboard = WeightsBlob::from_bytes("the blob sent over the link", bytes.into())
+                    .map_err(anyhow::Error::from)
+                    .and_then(|w| {
+                        let w: &'static WeightsBlob = Box::leak(Box::new(w));
+                        Onboard::new(Some(w), &estimator_params(self.config.as_ref(), Some(w)))
+                    });
+                match onboard {
                     Ok(onboard) => {
                         self.onboard = onboard;
                         Some(FromDevice::BlobLoaded {

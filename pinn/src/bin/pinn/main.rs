@@ -12,6 +12,8 @@ use pinn::study::summary::write_summary;
 use pinn::study::{RunSpec, Shard, StudySpec, run_study};
 use sim_host::atmosphere::Regime;
 use sim_host::blob_choice::{LogWeightsArgs, WeightsBlob, WeightsChoice};
+use sim_host::estimator_setup::AirframeArgs;
+use sim_host::flight::config::FlightConfig;
 use sim_host::flight::sensors::NoiseMode;
 use sim_host::protocol::SeedSets;
 
@@ -85,6 +87,10 @@ struct StudyArgs {
     merge: Vec<PathBuf>,
     #[command(flatten)]
     train: TrainArgs,
+    /// The vehicle every case flies and the core inverts (its `[airframe]`, controller and
+    /// log rate); default: the paper's.
+    #[command(flatten)]
+    airframe: AirframeArgs,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -128,6 +134,10 @@ struct ReconstructArgs {
     seed: u64,
     #[command(flatten)]
     train: TrainArgs,
+    /// For `--observations core`: the vehicle that flew (its `[airframe]` and log rate);
+    /// default: the airframe the blob was trained for.
+    #[command(flatten)]
+    airframe: AirframeArgs,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -147,7 +157,7 @@ fn main() -> anyhow::Result<()> {
                 truth: a.truth,
                 regime: a.regime,
                 seed: a.seed,
-                ..a.train.options(weights, a.quiet)?
+                ..a.train.options(weights, a.airframe.load()?, a.quiet)?
             };
             let report = reconstruct(&opts)?;
             print_report(&report);
@@ -196,7 +206,7 @@ fn study(a: StudyArgs) -> anyhow::Result<()> {
         // The study fills in each case's paths and seed.
         reconstruct: ReconstructOptions {
             regime: a.regime,
-            ..a.train.options(weights, a.quiet)?
+            ..a.train.options(weights, a.airframe.load()?, a.quiet)?
         },
         coarse_grid: a.coarse_grid.as_deref().map(|g| (g[0], g[1])),
         duration_s: a.duration,
@@ -220,12 +230,14 @@ impl TrainArgs {
     fn options(
         &self,
         weights: Option<WeightsBlob>,
+        config: Option<FlightConfig>,
         quiet: bool,
     ) -> anyhow::Result<ReconstructOptions> {
         Ok(ReconstructOptions {
             flight_log: PathBuf::new(),
             out: PathBuf::new(),
             weights,
+            config,
             truth: None,
             regime: Regime::Moderate,
             seed: 0,

@@ -6,6 +6,7 @@ mod dataset;
 mod fly;
 mod import_ulog;
 mod replay;
+mod upgrade_blob;
 mod wind;
 
 #[derive(Parser)]
@@ -31,6 +32,8 @@ enum Command {
     Replay(replay::ReplayArgs),
     /// Convert a PX4 ULog into the flight-log CSV (10 Hz, yaw-free attitude, logged yaw kept).
     ImportUlog(import_ulog::ImportUlogArgs),
+    /// Convert a format-2 weight blob to the current format (weights bit for bit, the airframe it was trained for recorded).
+    UpgradeBlob(upgrade_blob::UpgradeBlobArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -41,5 +44,6 @@ fn main() -> anyhow::Result<()> {
         Command::Dataset(args) => dataset::run(args),
         Command::Replay(args) => replay::run(args),
         Command::ImportUlog(args) => import_ulog::run(args),
+        Command::UpgradeBlob(args) => upgrade_blob::run(args),
     }
 }

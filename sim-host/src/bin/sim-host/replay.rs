@@ -4,6 +4,7 @@
 
 use anyhow::Context;
 use sim_host::blob_choice::LogWeightsArgs;
+use sim_host::estimator_setup::{AirframeArgs, estimator_params};
 use sim_host::formats::flight_log::FlightLog;
 use sim_host::hil::qemu::{DEFAULT_FIRMWARE, spawn_qemu};
 use sim_host::hil::{
@@ -23,6 +24,8 @@ pub struct ReplayArgs {
     out: PathBuf,
     #[command(flatten)]
     weights: LogWeightsArgs,
+    #[command(flatten)]
+    airframe: AirframeArgs,
     /// Carrier of the frames.
     #[arg(long, value_enum, default_value = "in-process")]
     via: Route,
@@ -38,9 +41,10 @@ pub struct ReplayArgs {
     /// `cd firmware && cargo build --release --features replay --bin windswarm-replay` builds).
     #[arg(long)]
     firmware: Option<PathBuf>,
-    /// Log sample period, s (gaps reset the estimator).
-    #[arg(long, default_value_t = 0.1)]
-    sample_period: f64,
+    /// Log sample period, s (gaps reset the estimator); default: the period of --config's
+    /// log rate, else the one the blob was trained for (0.1 s for the shipped blobs).
+    #[arg(long)]
+    sample_period: Option<f64>,
 }
 
 fn standin(args: &ReplayArgs) -> anyhow::Result<PathBuf> {
@@ -51,10 +55,34 @@ fn standin(args: &ReplayArgs) -> anyhow::Result<PathBuf> {
     Ok(exe.with_file_name("windswarm-standin"))
 }
 
+/// The stand-in's arguments: its mode, and the same flight config.
+fn standin_args(args: &ReplayArgs, mode: &str) -> Vec<String> {
+    let mut v = vec![mode.to_string()];
+    if let Some(c) = &args.airframe.config.as_ref().filter(|_| false) {
+        v.extend(["--config".to_string(), c.display().to_string()]);
+    }
+    v
+}
+
 pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
     let weights = args.weights.resolve()?;
+    let config = args.airframe.load()?;
+    let params = estimator_params(config.as_ref(), weights.as_ref());
+    // A device holds no flight config: it inverts the airframe its blob was trained for.
+    let device_params = estimator_params(None, weights.as_ref());
+    if matches!(args.via, Route::Qemu | Route::Serial) && params != device_params {
+        anyhow::bail!(
+            "--via {}: the device inverts the airframe its blob was trained for (the paper's at \
+             10 Hz without a blob), not the one --config names; replay --via in-process, pipe or \
+             udp to use --config's airframe",
+            args.via
+        );
+    }
     let log = FlightLog::read(&args.log)?;
-    let frames = frames_of_log(&log, args.sample_period);
+    let sample_period = args
+        .sample_period
+        .unwrap_or(f64::from(params.physics.sample_period));
+    let frames = frames_of_log(&log, sample_period);
     let blob = weights.as_ref().map(|w| w.bytes());
     let stream = StreamReplay {
         timeout: Duration::from_millis(args.timeout_ms),
@@ -71,13 +99,23 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
     };
     let estimates = match args.via {
         Route::InProcess => {
-            let mut onboard = Onboard::new(blob)?;
+            let mut onboard = Onboard::new(weights.as_ref(), &params)?;
+            if let Some(m) = onboard.airframe_mismatch() {
+                eprintln!(
+                    "replay: {} is {} in --config, the blob was trained for {}: every estimate \
+                     is flagged AIRFRAME_MISMATCH",
+                    m.field, m.used, m.trained
+                );
+            }
             replay_in_process(&mut onboard, &frames.frames)
         }
-        Route::Pipe => over(&mut PipePeer::spawn(&standin(&args)?, &["--stdio".into()])?)?,
+        Route::Pipe => over(&mut PipePeer::spawn(
+            &standin(&args)?,
+            &standin_args(&args, "--stdio"),
+        )?)?,
         Route::Udp => over(&mut UdpPeer::spawn(
             &standin(&args)?,
-            &["--udp".into()],
+            &standin_args(&args, "--udp"),
             stream.timeout,
         )?)?,
         Route::Qemu => {

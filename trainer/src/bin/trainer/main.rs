@@ -3,6 +3,7 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
+use sim_host::estimator_setup::{AirframeArgs, estimator_params};
 use std::path::PathBuf;
 use trainer::data::Split;
 use trainer::options::TrainOptions;
@@ -33,6 +34,11 @@ enum Command {
         /// Continue the run in --out from its checkpoint.
         #[arg(long)]
         resume: bool,
+        /// The vehicle that flew both datasets (`sim-host dataset --config`): the physics
+        /// features invert its airframe at its log rate, and the blob records them; default:
+        /// the paper's at 10 Hz.
+        #[command(flatten)]
+        airframe: AirframeArgs,
     },
     /// Write a run's best model as the core's weight blob.
     Export {
@@ -56,6 +62,9 @@ enum Command {
         /// Report directory.
         #[arg(long)]
         out: PathBuf,
+        /// The vehicle that flew the datasets; default: the one the blob was trained for.
+        #[command(flatten)]
+        airframe: AirframeArgs,
     },
 }
 
@@ -67,9 +76,11 @@ fn main() -> Result<()> {
             out,
             options,
             resume,
+            airframe,
         } => {
-            let train_split = Split::load(&data, true)?;
-            let val_split = Split::load(&val, true)?;
+            let params = estimator_params(airframe.load()?.as_ref(), None);
+            let train_split = Split::load(&data, true, &params)?;
+            let val_split = Split::load(&val, true, &params)?;
             let config = options.config(&train_split);
             if let (true, None, Some(s)) =
                 (options.hybrid, options.smoothing, config.residual_smoothing)
@@ -107,6 +118,7 @@ fn main() -> Result<()> {
             data,
             val,
             out,
+            airframe,
         } => {
             let val = match val {
                 Some(v) => v,
@@ -114,7 +126,8 @@ fn main() -> Result<()> {
                     anyhow::anyhow!("give --val: {} has no parent", data.display())
                 })?,
             };
-            let r = trainer::report::evaluate(&weights, &data, &val, &out)?;
+            let config = airframe.load()?;
+            let r = trainer::report::evaluate(&weights, &data, &val, &out, config.as_ref())?;
             print!("{}", trainer::report::summary(&r, &data, &val));
         }
     }
