@@ -51,7 +51,7 @@ fn eval_table_matches_an_independent_replay() {
     let weights = dir.path().join("weights.bin");
     std::fs::write(&weights, &bytes).unwrap();
 
-    let report = evaluate(&weights, &test, &val, &out).unwrap();
+    let report = evaluate(&weights, &test, &val, &out, None).unwrap();
     let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     let mut lines = csv.lines();
     assert_eq!(
@@ -221,9 +221,11 @@ fn eval_network_every_answers_with_the_drag_inversion_between() {
     let weights = dir.path().join("weights.bin");
     std::fs::write(&weights, &bytes).unwrap();
 
-    let every = trainer::report::evaluate_every(&weights, &test, &val, &dir.path().join("e1"), 1);
+    let every =
+        trainer::report::evaluate_every(&weights, &test, &val, &dir.path().join("e1"), None, 1);
     let every = every.unwrap();
-    let third = trainer::report::evaluate_every(&weights, &test, &val, &dir.path().join("e3"), 3);
+    let third =
+        trainer::report::evaluate_every(&weights, &test, &val, &dir.path().join("e3"), None, 3);
     let third = third.unwrap();
     assert_eq!(every.samples, third.samples);
     let extra = third.physics_other - every.physics_other;
@@ -236,7 +238,8 @@ fn eval_network_every_answers_with_the_drag_inversion_between() {
     );
     let summary = std::fs::read_to_string(dir.path().join("e3/summary.txt")).unwrap();
     assert!(summary.contains("network_every = 3"), "{summary}");
-    let zero = trainer::report::evaluate_every(&weights, &test, &val, &dir.path().join("e0"), 0);
+    let zero =
+        trainer::report::evaluate_every(&weights, &test, &val, &dir.path().join("e0"), None, 0);
     let err = zero.err().map(|e| e.to_string()).unwrap_or_default();
     assert!(err.contains("network_every = 0"), "{err}");
 }
