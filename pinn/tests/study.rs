@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 
 use pinn::data::ObservationSource;
 use pinn::loss::LossConfig;
+use pinn::method::Method;
 use pinn::model::PinnConfig;
+use pinn::oi::OiConfig;
 use pinn::reconstruct::ReconstructOptions;
 use pinn::scores::GridSpec;
 use pinn::study::case::{BoxKind, MissionKind};
@@ -43,6 +45,8 @@ fn tiny() -> (StudySpec, RunSpec) {
             regime: Regime::Moderate,
             seed: 0,
             observations: ObservationSource::Truth,
+            methods: vec![Method::Oi, Method::Pinn],
+            oi: OiConfig::default(),
             train,
             grid: GridSpec {
                 horizontal: 4,

@@ -72,7 +72,7 @@ pub fn upgrade_v2(v2: &[u8], trained_for: TrainedFor) -> Result<Vec<u8>, Upgrade
     let tensor_bytes = &body[tensor_start..];
     let tensors: Vec<f32> = tensor_bytes
         .chunks_exact(4)
-        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]) + 0.0)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
         .collect();
     let features = FeatureSet::parse(h.features).map_err(UpgradeError::Refused)?;
     let meta = ModelMeta {
@@ -86,9 +86,8 @@ pub fn upgrade_v2(v2: &[u8], trained_for: TrainedFor) -> Result<Vec<u8>, Upgrade
     let mut out = vec![0u8; len];
     blob::encode(&h.arch, &meta, &h.norm, &tensors, &mut out).map_err(UpgradeError::Refused)?;
     let checked = Blob::new_checked(&out).map_err(UpgradeError::Refused)?;
-    // The weights' bits must not change: compare the tensor bytes themselves (a NaN payload
-    // would survive f32 round trips anyway, but say so once, here).
-    if false {
+    // The weights' bits must not change: compare the tensor bytes themselves.
+    if checked.tensors().bytes() != tensor_bytes {
         return Err(UpgradeError::Damaged(
             "the converted tensors differ from the original's".into(),
         ));

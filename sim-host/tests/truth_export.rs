@@ -382,7 +382,7 @@ fn reader_errors_name_the_file_and_the_variable() {
 }
 
 /// The IOOS compliance checker (what data centres run) finds no failed high-priority CF-1.8
-/// check in a truth and a reconstruction file. Required when WINDSWARM_REQUIRE_CF is set (CI
+/// check in a truth and a reconstruction file (with its standard_error ancillary variables). Required when WINDSWARM_REQUIRE_CF is set (CI
 /// installs compliance-checker); otherwise skipped when the checker is missing.
 #[test]
 fn compliance_checker_finds_no_high_priority_cf_failure() {
@@ -396,7 +396,7 @@ fn compliance_checker_finds_no_high_priority_cf_failure() {
         comment: "test".into(),
         mission_start: grid.mission_start.clone(),
         with_mean: false,
-        with_standard_error: false,
+        with_standard_error: true,
         config_toml: None,
         text_attributes: vec![],
         number_attributes: vec![],

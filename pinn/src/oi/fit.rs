@@ -299,37 +299,47 @@ impl Posterior {
         };
         let np = self.basis.len();
         let mc = self.basis.per_component();
-        points
-            .iter()
-            .map(|&p| {
-                let pp = self.prior.point(p);
-                // k_p: n x 3, column-major.
-                let mut kp = vec![0.0; 3 * n];
-                for (j, q) in pts.iter().enumerate() {
-                    let b = self.prior.block(q, &pp, Parts::All);
-                    for (c, col) in kp.chunks_exact_mut(n).enumerate() {
-                        for a in 0..3 {
-                            col[3 * j + a] = b[a][c];
-                        }
+        // Every point's 3 columns k_p at once (n x 3P, column-major): the two triangular
+        // solves then run as matrix solves.
+        let cols = 3 * points.len();
+        let mut v = vec![0.0; n * cols];
+        for (i, &p) in points.iter().enumerate() {
+            let pp = self.prior.point(p);
+            for (j, q) in pts.iter().enumerate() {
+                let b = self.prior.block(q, &pp, Parts::All);
+                for c in 0..3 {
+                    let col = &mut v[(3 * i + c) * n..(3 * i + c + 1) * n];
+                    for a in 0..3 {
+                        col[3 * j + a] = b[a][c];
                     }
                 }
+            }
+        }
+        chol.solve_lower(&mut v);
+        let mut w = v.clone();
+        chol.solve_upper(&mut w);
+        // The local design rows, per observation: the basis at its height.
+        let local_basis: Vec<Vec<f64>> = idx
+            .iter()
+            .map(|&jj| self.basis.values(self.heights[jj]))
+            .collect();
+        points
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| {
+                let pp = self.prior.point(p);
                 let own = self.prior.block(&pp, &pp, Parts::All);
-                let mut v = kp.clone();
-                chol.solve_lower(&mut v);
-                let mut w = v.clone();
-                chol.solve_upper(&mut w);
                 let hp = self.basis.values(p[2]);
                 std::array::from_fn(|c| {
-                    let vc = &v[c * n..(c + 1) * n];
+                    let vc = &v[(3 * i + c) * n..(3 * i + c + 1) * n];
                     let reduced = own[c][c] - vc.iter().map(|x| x * x).sum::<f64>();
                     // R = h_p - H_loc^T K_loc^-1 k_p, the mean branch's share.
-                    let wc = &w[c * n..(c + 1) * n];
+                    let wc = &w[(3 * i + c) * n..(3 * i + c + 1) * n];
                     let mut r = vec![0.0; np];
                     for (a, &h) in hp.iter().enumerate() {
                         r[c * mc + a] += h;
                     }
-                    for (j, &jj) in idx.iter().enumerate() {
-                        let hv = self.basis.values(self.heights[jj]);
+                    for (j, hv) in local_basis.iter().enumerate() {
                         for cc in 0..3 {
                             let wv = wc[3 * j + cc];
                             for (a, &h) in hv.iter().enumerate() {
@@ -338,9 +348,9 @@ impl Posterior {
                         }
                     }
                     let mut extra = 0.0;
-                    for i in 0..np {
-                        for jx in 0..np {
-                            extra += r[i] * self.beta_cov[jx * np + i] * r[jx];
+                    for ra in 0..np {
+                        for rb in 0..np {
+                            extra += r[ra] * self.beta_cov[rb * np + ra] * r[rb];
                         }
                     }
                     (reduced + extra).max(0.0).sqrt()
