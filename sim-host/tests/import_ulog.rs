@@ -50,11 +50,13 @@ impl ULog {
         id
     }
     fn data(&mut self, id: u16, t_us: u64, values: &[f32]) {
+        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+        self.data_bytes(id, t_us, &bytes);
+    }
+    fn data_bytes(&mut self, id: u16, t_us: u64, bytes: &[u8]) {
         let mut body = id.to_le_bytes().to_vec();
         body.extend_from_slice(&t_us.to_le_bytes());
-        for v in values {
-            body.extend_from_slice(&v.to_le_bytes());
-        }
+        body.extend_from_slice(bytes);
         self.message(b'D', &body);
     }
 }
@@ -78,6 +80,11 @@ fn quaternion(roll: f64, pitch: f64, yaw: f64) -> [f64; 4] {
 struct Flight {
     attitude: bool,
     trajectory: bool,
+    /// The thrust as the older firmware logs it: `vehicle_attitude_setpoint.thrust`.
+    scalar_thrust: bool,
+    /// Landed before this time and after `landed_from`, s (a land detector is logged).
+    landed_until: Option<f64>,
+    landed_from: Option<f64>,
     /// Local positions left out in this span of seconds (a log dropout).
     dropout: Option<(f64, f64)>,
 }
@@ -92,11 +99,20 @@ fn write_flight(path: &Path, f: &Flight) {
     );
     u.format("vehicle_attitude", "float[4] q;");
     u.format("vehicle_thrust_setpoint", "float[3] xyz;");
+    u.format("vehicle_attitude_setpoint", "float roll_body;float thrust;");
     u.format("trajectory_setpoint", "float[3] position;");
+    u.format("vehicle_land_detected", "bool landed;");
+    u.format("telemetry_heartbeat", "uint8_t state;");
     let lp = u.subscribe("vehicle_local_position");
     let att = f.attitude.then(|| u.subscribe("vehicle_attitude"));
-    let th = u.subscribe("vehicle_thrust_setpoint");
+    let th = u.subscribe(if f.scalar_thrust {
+        "vehicle_attitude_setpoint"
+    } else {
+        "vehicle_thrust_setpoint"
+    });
     let tr = f.trajectory.then(|| u.subscribe("trajectory_setpoint"));
+    let land = f.landed_until.map(|_| u.subscribe("vehicle_land_detected"));
+    let heartbeat = u.subscribe("telemetry_heartbeat");
     for i in 0..=2000u64 {
         let t_us = 1_000_000 + i * 10_000;
         let t = t_us as f64 * 1e-6;
@@ -118,8 +134,18 @@ fn write_flight(path: &Path, f: &Flight) {
             let q = quaternion(ROLL, PITCH, YAW_RATE * (t + 0.005 - 1.0));
             u.data(att, t_us + 5_000, &q.map(|x| x as f32));
         }
-        if i % 2 == 1 {
-            u.data(th, t_us, &[0.0, 0.0, -(0.4 + 0.001 * t) as f32]);
+        let thrust = (0.4 + 0.001 * t) as f32;
+        if i % 2 == 1 && f.scalar_thrust {
+            u.data(th, t_us, &[0.0, thrust]);
+        } else if i % 2 == 1 {
+            u.data(th, t_us, &[0.0, 0.0, -thrust]);
+        }
+        if let Some(land) = land.filter(|_| i % 50 == 0) {
+            let landed = t < f.landed_until.unwrap() || f.landed_from.is_some_and(|x| t >= x);
+            u.data_bytes(land, t_us, &[u8::from(landed)]);
+        }
+        if i % 100 == 0 {
+            u.data_bytes(heartbeat, t_us, &[1]);
         }
         if let Some(tr) = tr.filter(|_| i % 100 == 0) {
             u.data(tr, t_us, &[t.floor() as f32, 0.5, -10.0]);
@@ -131,6 +157,9 @@ fn write_flight(path: &Path, f: &Flight) {
 const FULL: Flight = Flight {
     attitude: true,
     trajectory: true,
+    scalar_thrust: false,
+    landed_until: None,
+    landed_from: None,
     dropout: None,
 };
 
@@ -140,7 +169,9 @@ fn a_yawing_flight_imports_at_10_hz_with_its_euler_attitude() {
     let ulg = dir.path().join("flight.ulg");
     write_flight(&ulg, &FULL);
     let air = ImportAirframe { max_thrust_n: 50.0 };
-    let rows = import_ulog(&ulg, &air, 3).unwrap();
+    let import = import_ulog(&ulg, &air, 3).unwrap();
+    assert_eq!(import.summary.without_reference, 0);
+    let rows = import.rows;
     // Topics overlap from 1.01 s (the first thrust sample) to 20.99 s: 200 samples.
     assert_eq!(rows.len(), 200);
     let mut phys_tilt = DragInversion::new(&PhysicsParams::DEFAULT);
@@ -205,7 +236,7 @@ fn a_dropout_leaves_a_gap_instead_of_invented_samples() {
             ..FULL
         },
     );
-    let rows = import_ulog(&ulg, &ImportAirframe::paper(), 0).unwrap();
+    let rows = import_ulog(&ulg, &ImportAirframe::paper(), 0).unwrap().rows;
     let gap: Vec<f64> = rows
         .windows(2)
         .map(|w| w[1].t - w[0].t)
@@ -238,16 +269,62 @@ fn missing_topics_are_named() {
             ..FULL
         },
     );
-    let e = import_ulog(&ulg, &ImportAirframe::paper(), 0)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("trajectory_setpoint") && e.contains("vehicle_local_position_setpoint"),
-        "{e}"
-    );
     std::fs::write(&ulg, b"not a ulog at all").unwrap();
     let e = import_ulog(&ulg, &ImportAirframe::paper(), 0).unwrap_err();
     assert!(matches!(e, ImportError::Parse { .. }), "{e}");
+}
+
+/// Older firmware's scalar thrust, no setpoint topic, and take-off and landing by the land
+/// detector: the import keeps the airborne part, scales the scalar thrust, and writes the
+/// logged position as reference where no setpoint exists.
+#[test]
+fn old_thrust_field_land_detector_and_no_setpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let ulg = dir.path().join("old.ulg");
+    write_flight(
+        &ulg,
+        &Flight {
+            scalar_thrust: true,
+            trajectory: false,
+            landed_until: Some(5.0),
+            landed_from: Some(15.0),
+            ..FULL
+        },
+    );
+    let import = import_ulog(&ulg, &ImportAirframe { max_thrust_n: 50.0 }, 0).unwrap();
+    let s = &import.summary;
+    assert_eq!(s.thrust_source, sim_host::px4::ThrustSource::ScalarThrust);
+    assert_eq!(s.without_reference, import.rows.len());
+    // Land detector at 1 Hz: airborne from its 5 s message to its 15 s one.
+    assert_eq!(import.rows.len(), 100, "{s:?}");
+    assert_eq!(s.on_ground, s.instants - 100);
+    for r in &import.rows {
+        let at = 1.01 + r.t;
+        assert!((5.0..15.0).contains(&at), "{at}");
+        assert!((r.thrust_cmd - (0.4 + 0.001 * at) * 50.0).abs() < 1e-4);
+        assert_eq!(r.pos_ref, r.pos);
+    }
+}
+
+/// The parser's format line (`Heartbeat ...` for a `telemetry_heartbeat` topic) stays off
+/// the terminal: the CLI prints one line.
+#[test]
+fn the_cli_prints_only_its_own_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let ulg = dir.path().join("flight.ulg");
+    write_flight(&ulg, &FULL);
+    let csv = dir.path().join("flight.csv");
+    let o = Command::new(env!("CARGO_BIN_EXE_sim-host"))
+        .args(["import-ulog", "--ulog"])
+        .arg(&ulg)
+        .arg("--out")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(out.lines().count(), 1, "{out}");
+    assert!(out.starts_with("imported 200 airborne samples"), "{out}");
 }
 
 #[test]
