@@ -29,13 +29,21 @@ fn domain() -> sim_host::atmosphere::Domain {
 
 #[test]
 fn example_missions_fly_on_a_3x3_grid() {
-    let f = Formation::preset(FormationPreset::Grid3x3);
+    let grid = Formation::preset(FormationPreset::Grid3x3);
+    // The identification flight is for one vehicle: its 80 m legs leave a grid's outer slots
+    // outside the paper's box.
+    let single = examples("formations")
+        .into_iter()
+        .find(|p| p.ends_with("single.toml"))
+        .map(|p| Formation::resolve(p.to_str().unwrap()).unwrap())
+        .unwrap();
     for path in examples("missions") {
+        let f = if path.ends_with("identify.toml") { &single } else { &grid };
         let m = Mission::from_toml_file(&path).unwrap();
         let tracks = m
-            .tracks(&f, Some(&domain()), &path.display().to_string())
+            .tracks(f, Some(&domain()), &path.display().to_string())
             .unwrap();
-        let mut swarm = Swarm::new(&FlightConfig::default(), &f, tracks, 1).unwrap();
+        let mut swarm = Swarm::new(&FlightConfig::default(), f, tracks, 1).unwrap();
         let wind = UniformWind(WindNed::new(3.0, -2.0, 0.0));
         let mut heights = Vec::new();
         let report = swarm

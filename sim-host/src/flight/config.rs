@@ -78,7 +78,7 @@ pub enum ConfigError {
 
 /// The configuration of a flight. `Default` is the paper's vehicle and controller, 2 ms RK4,
 /// 10 Hz logging and exact states.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FlightConfig {
     /// Airframe constants (`[airframe]`).
@@ -91,11 +91,30 @@ pub struct FlightConfig {
     pub noise_mode: NoiseMode,
     /// Noise values used in `typical` mode (`[noise]`).
     pub noise: SensorNoiseParams,
+    /// The simulated rotors' thrust over the `k_T w^2` the controller allocates with
+    /// (`thrust_scale = 1.1`; default 1): a vehicle whose thrust model is off, as a real one's
+    /// is. The logged `thrust_cmd` is the controller's, so the drag inversion sees it only
+    /// through the dynamics. A simulator setting: the estimator never reads it.
+    pub thrust_scale: f64,
+}
+
+impl Default for FlightConfig {
+    fn default() -> Self {
+        Self {
+            airframe: AirframeParams::default(),
+            controller: ControllerParams::default(),
+            integration: IntegrationParams::default(),
+            noise_mode: NoiseMode::default(),
+            noise: SensorNoiseParams::default(),
+            thrust_scale: 1.0,
+        }
+    }
 }
 
 impl FlightConfig {
     /// The defaults with the keys of `path` overriding them: a file need only name what it
-    /// changes (e.g. `[controller] kp_att = [2.6, 2.6, 1.2]`). Unknown keys are errors.
+    /// changes (e.g. `[controller] kp_att = [2.6, 2.6, 1.2]`). Unknown keys are errors; an
+    /// `[identification]` table (what `sim-host identify` writes) is checked and set aside.
     pub fn from_toml_file(path: &Path) -> Result<Self, ConfigError> {
         let text = toml_file::read_text(path)?;
         Self::from_toml_str(&text, &path.display().to_string())
@@ -104,7 +123,13 @@ impl FlightConfig {
     /// As [`FlightConfig::from_toml_file`], from text; `source` names it in errors.
     pub fn from_toml_str(text: &str, source: &str) -> Result<Self, ConfigError> {
         let parse = |message: String| ConfigError::from(TomlFileError::parse(source, message));
-        let user: toml::Table = toml::from_str(text).map_err(|e| parse(e.to_string()))?;
+        let mut user: toml::Table = toml::from_str(text).map_err(|e| parse(e.to_string()))?;
+        // The record `sim-host identify` writes beside its `[airframe]`: read by
+        // `sim_host::identify`, not by the flight.
+        if let Some(record) = user.remove("identification") {
+            crate::identify::IdentificationRecord::deserialize(record)
+                .map_err(|e| parse(format!("[identification]: {e}")))?;
+        }
         let mut merged =
             toml::Table::try_from(Self::default()).map_err(|e| parse(e.to_string()))?;
         merge(&mut merged, user, "").map_err(parse)?;
@@ -117,7 +142,8 @@ impl FlightConfig {
 
     /// Checks every part.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        crate::flight::vehicle::VehicleModel::new(self.airframe)?;
+        crate::flight::vehicle::VehicleModel::new(self.airframe)?
+            .with_thrust_scale(self.thrust_scale)?;
         self.controller.validate()?;
         self.integration.rates()?;
         self.noise.validate()?;

@@ -141,7 +141,9 @@ impl Swarm {
                 tracks: tracks.len(),
             });
         }
-        let model = VehicleModel::new(config.airframe).map_err(ConfigError::from)?;
+        let model = VehicleModel::new(config.airframe)
+            .and_then(|m| m.with_thrust_scale(config.thrust_scale))
+            .map_err(ConfigError::from)?;
         let controller = Controller::new(config.controller, model.airframe.gravity)
             .map_err(ConfigError::from)?;
         let (steps_per_second, steps_per_log) = config.integration.rates()?;
@@ -178,7 +180,9 @@ impl Swarm {
         };
         for i in 0..n {
             let r = swarm.reference(i, 0.0);
-            let s = VehicleState::hover_at(&swarm.model, r);
+            let mut s = VehicleState::hover_at(&swarm.model, r);
+            // Start on the held heading (0 unless the controller is given one).
+            s.euler.yaw = config.controller.yaw_deg.to_radians();
             swarm.states.push(s);
         }
         Ok(swarm)

@@ -4,8 +4,10 @@ use clap::{Parser, Subcommand};
 
 mod dataset;
 mod fly;
+mod identify;
 mod import_ulog;
 mod replay;
+mod robustness;
 mod wind;
 
 #[derive(Parser)]
@@ -31,6 +33,10 @@ enum Command {
     Replay(replay::ReplayArgs),
     /// Convert a PX4 ULog into the flight-log CSV (10 Hz, yaw-free attitude, logged yaw kept).
     ImportUlog(import_ulog::ImportUlogArgs),
+    /// Identify the airframe constants of the drag inversion from a flight log into a flight-config TOML.
+    Identify(identify::IdentifyArgs),
+    /// The mismatched-airframe study: perturbed vehicles replayed with the true, the paper's and the identified airframe.
+    Robustness(robustness::RobustnessArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -41,5 +47,7 @@ fn main() -> anyhow::Result<()> {
         Command::Dataset(args) => dataset::run(args),
         Command::Replay(args) => replay::run(args),
         Command::ImportUlog(args) => import_ulog::run(args),
+        Command::Identify(args) => identify::run(args),
+        Command::Robustness(args) => robustness::run(args),
     }
 }

@@ -21,6 +21,8 @@ pub struct ControllerState {
     pub int_xy: Vector2<f64>,
     /// Integral of the height error h_ref - h, m s.
     pub int_h: f64,
+    /// Time since the start, s (the heading reference turns with it).
+    pub elapsed: f64,
 }
 
 /// What the controller commands for the coming step (held constant over it).
@@ -34,7 +36,7 @@ pub struct ControlOutput {
     pub rotor_cmd: [f64; 4],
     /// Commanded NED acceleration (a_n, a_e, a_d) after the limits, m/s^2.
     pub accel_cmd: AccelNed,
-    /// Desired attitude: roll and pitch extracted from the thrust direction, yaw 0, rad.
+    /// Desired attitude: roll and pitch extracted from the thrust direction, the held heading, rad.
     pub attitude_des: Euler321,
     /// The lateral acceleration limit cut the horizontal command this update.
     pub lateral_limited: bool,
@@ -110,14 +112,27 @@ impl Controller {
         }
 
         // Thrust direction: the specific force m (a - g e_down) must point along -z_body, so the
-        // desired body z axis is (-a_n, -a_e, g + a_up) / norm. With yaw 0 the body z axis of
-        // R_zyx is (s_theta c_phi, -s_phi, c_theta c_phi).
-        let zb = Vector3::new(-a_xy.x, -a_xy.y, g + a_up);
+        // desired body z axis is (-a_n, -a_e, g + a_up) / norm. In the frame turned by the
+        // heading psi the body z axis of R_zyx is (s_theta c_phi, -s_phi, c_theta c_phi), so
+        // the desired axis is turned by -psi first (psi = 0: the paper's case, unchanged).
+        let yaw = wrap_pi((p.yaw_deg + p.yaw_rate_deg_s * mem.elapsed).to_radians());
+        mem.elapsed += dt;
+        let zb = if yaw == 0.0 {
+            // Bit for bit the paper's case (no -0.0 from the rotation).
+            Vector3::new(-a_xy.x, -a_xy.y, g + a_up)
+        } else {
+            let (sy, cy) = libm::sincos(yaw);
+            Vector3::new(
+                -(cy * a_xy.x + sy * a_xy.y),
+                sy * a_xy.x - cy * a_xy.y,
+                g + a_up,
+            )
+        };
         let zn = zb.norm();
         let des = Euler321::new(
             libm::asin((-zb.y / zn).clamp(-1.0, 1.0)),
             libm::atan2(zb.x, zb.z),
-            0.0,
+            yaw,
         );
 
         // Attitude PD with torque limits.

@@ -52,6 +52,12 @@ pub struct ControllerParams {
     pub torque_max: Vector3<f64>,
     /// Floor of the tilt compensation: T_cmd = m (g + a_z) / max(this, cos phi cos theta). Paper: 0.2.
     pub min_tilt_cos: f64,
+    /// Heading the vehicle holds at t = 0, deg (the paper flies yaw 0). Default 0.
+    #[serde(default)]
+    pub yaw_deg: f64,
+    /// Rate the held heading turns at, deg/s (default 0: held).
+    #[serde(default)]
+    pub yaw_rate_deg_s: f64,
 }
 
 impl ControllerParams {
@@ -73,6 +79,8 @@ impl ControllerParams {
         kp_att: Vector3::new(1.3, 1.3, 1.2),
         kd_att: Vector3::new(0.9, 0.9, 0.7),
         torque_max: Vector3::new(4.0, 4.0, 3.0),
+        yaw_deg: 0.0,
+        yaw_rate_deg_s: 0.0,
         min_tilt_cos: 0.2,
     };
 
@@ -102,6 +110,12 @@ impl ControllerParams {
             }
             for (name, value) in scalars {
                 non_negative(name, value)?;
+            }
+            for (name, value) in [
+                ("yaw_deg", self.yaw_deg),
+                ("yaw_rate_deg_s", self.yaw_rate_deg_s),
+            ] {
+                ensure(value.is_finite(), name, value, "a finite angle")?;
             }
             for (name, value) in [("vz_max", self.vz_max), ("az_max", self.az_max)] {
                 ensure(is_positive(value), name, value, "a finite limit > 0")?;

@@ -55,7 +55,7 @@ impl VehicleModel {
         wind: WindNed<f64>,
     ) -> Derivative {
         let a = &self.airframe;
-        let forces = state.rotor.map(|w| a.k_thrust * w * w);
+        let forces = state.rotor.map(|w| self.thrust_scale * a.k_thrust * w * w);
         let [thrust, tau_x, tau_y, tau_z] = self.allocation.wrench(&forces);
 
         // Translation: m dv/dt = -T z_b + F_drag + m g e_down, z_b the body z axis in NED.

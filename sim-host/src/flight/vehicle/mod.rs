@@ -65,6 +65,9 @@ pub struct VehicleModel {
     inv_motor_tau: f64,
     /// `0.5 rho [Cd_xy, Cd_xy, Cd_z]`, so the drag force is `-drag_gain * |V_air| * V_air`.
     drag_gain: Vector3<f64>,
+    /// The rotors' thrust over `k_T w^2` (1 for the paper's vehicle): a thrust model the
+    /// controller, which allocates with `k_T`, does not know ([`VehicleModel::with_thrust_scale`]).
+    thrust_scale: f64,
 }
 
 impl VehicleModel {
@@ -111,7 +114,29 @@ impl VehicleModel {
                 half_rho * airframe.cd_z,
             ),
             airframe,
+            thrust_scale: 1.0,
         })
+    }
+
+    /// The same vehicle whose rotors give `scale` times the thrust (and torque) `k_T w^2` the
+    /// controller allocates with: the miscalibrated thrust model of a real vehicle. Checked:
+    /// finite, > 0, and hover within `omega_max`.
+    pub fn with_thrust_scale(mut self, scale: f64) -> Result<Self, VehicleError> {
+        positive("thrust_scale", scale)?;
+        let (hover, max) = (
+            self.airframe.hover_omega() / scale.sqrt(),
+            self.airframe.omega_max,
+        );
+        if hover > max {
+            return Err(VehicleError::CannotHover { hover, max });
+        }
+        self.thrust_scale = scale;
+        Ok(self)
+    }
+
+    /// The rotors' thrust over `k_T w^2`.
+    pub fn thrust_scale(&self) -> f64 {
+        self.thrust_scale
     }
 
     /// The paper's vehicle.
@@ -152,7 +177,7 @@ impl VehicleState {
     pub fn hover_at(model: &VehicleModel, pos: PositionNed) -> Self {
         Self {
             pos,
-            rotor: [model.airframe.hover_omega(); 4],
+            rotor: [model.airframe.hover_omega() / model.thrust_scale.sqrt(); 4],
             ..Self::default()
         }
     }

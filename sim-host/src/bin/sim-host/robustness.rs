@@ -1,0 +1,74 @@
+//! `sim-host robustness`: the mismatched-airframe study (perturbed vehicles replayed with the
+//! true, the paper's and the identified airframe) into result files and tables.
+
+use rayon::prelude::*;
+use sim_host::output::write_atomic;
+use sim_host::protocol::SeedSets;
+use sim_host::robustness::{
+    CELLS, IDENTIFICATION_HEADER, identification_row, identify_cell, run_cell, summary_markdown,
+    write_csv,
+};
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct RobustnessArgs {
+    /// The seed set (seeds.toml) the flights are drawn from.
+    #[arg(long, default_value = "robustness-report")]
+    seed_set: String,
+    /// Use only the first N seeds of the set.
+    #[arg(long)]
+    seeds: Option<usize>,
+    /// Folder for results.csv, identification.csv and summary.md.
+    #[arg(long)]
+    out_dir: PathBuf,
+}
+
+pub fn run(args: RobustnessArgs) -> anyhow::Result<()> {
+    let sets = SeedSets::shipped();
+    let set = sets.set(&args.seed_set)?;
+    let seeds: Vec<u64> = set.seeds().take(args.seeds.unwrap_or(usize::MAX)).collect();
+    let jobs: Vec<(u64, usize)> = seeds
+        .iter()
+        .flat_map(|&s| (0..CELLS.len()).map(move |c| (s, c)))
+        .collect();
+    let started = std::time::Instant::now();
+    let results: Vec<(String, Vec<_>)> = jobs
+        .par_iter()
+        .map(|&(seed, c)| {
+            let cell = &CELLS[c];
+            let id = identify_cell(cell, seed)
+                .map_err(|e| anyhow::anyhow!("seed {seed}, {}: {e}", cell.name))?;
+            let rows = run_cell(cell, seed, &id)
+                .map_err(|e| anyhow::anyhow!("seed {seed}, {}: {e}", cell.name))?;
+            Ok((identification_row(seed, cell, &id), rows))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    std::fs::create_dir_all(&args.out_dir)?;
+    let mut ident = format!("{IDENTIFICATION_HEADER}\n");
+    let mut rows = Vec::new();
+    for (line, r) in results {
+        ident.push_str(&line);
+        ident.push('\n');
+        rows.extend(r);
+    }
+    let cells: Vec<&str> = CELLS.iter().map(|c| c.name).collect();
+    let write = |name: &str, text: &str| {
+        let path = args.out_dir.join(name);
+        write_atomic(&path, text.as_bytes())
+            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
+    };
+    write("results.csv", &write_csv(&rows))?;
+    write("identification.csv", &ident)?;
+    let summary = summary_markdown(&rows, &cells);
+    write("summary.md", &summary)?;
+    println!(
+        "robustness: {} cells x {} seeds ({}) in {:.0} s -> {}",
+        CELLS.len(),
+        seeds.len(),
+        sets.describe(&seeds),
+        started.elapsed().as_secs_f64(),
+        args.out_dir.display()
+    );
+    print!("{summary}");
+    Ok(())
+}

@@ -1,0 +1,394 @@
+//! Airframe identification from a flight log: the constants the drag inversion needs (thrust
+//! scale, drag per unit mass horizontally and vertically, the motor lag if the log resolves
+//! it), estimated jointly with a slowly varying wind, so it works in wind.
+//!
+//! Only ratios to the mass are identifiable from accelerations: the thrust per unit mass
+//! `s T / m` and the drag per unit mass `c = rho C_d / (2 m)`. With the start airframe's mass
+//! `m` (and its `k_T`, motor limits and, for a ULog, its `max_thrust_n`) the written
+//! `[airframe]` has the *effective* mass `m / s`, for which the logged command gives the
+//! thrust the vehicle flew with, and `C_d = 2 c (m / s) / rho`: the drag inversion with it
+//! inverts the identified model exactly. `[identification]` keeps the constants themselves
+//! with their 1-sigma. Method, limits and how to fly for it: `sim-host/docs/identify.md`.
+
+mod fit;
+mod samples;
+
+use crate::flight::config::FlightConfig;
+use crate::formats::flight_log::FlightLogRow;
+use estimator_core::AirframeParams;
+use fit::{Fit, N_CONSTANTS, Problem};
+use nalgebra::DVector;
+use samples::{SETTLE_SAMPLES, Sample};
+use serde::{Deserialize, Serialize};
+
+/// Motor lags the search tries, s.
+const TAU_GRID: [f64; 12] = [
+    0.02, 0.04, 0.06, 0.08, 0.10, 0.12, 0.15, 0.18, 0.22, 0.27, 0.33, 0.40,
+];
+
+/// Ground speed above which a sample counts as moving, m/s.
+const MOVING_SPEED: f64 = 2.0;
+/// Vertical speed above which a sample counts as climbing or descending, m/s.
+const CLIMBING_SPEED: f64 = 1.0;
+/// Least fraction of moving samples, and of climbing ones.
+const MIN_MOVING_FRACTION: f64 = 0.1;
+const MIN_CLIMBING_FRACTION: f64 = 0.05;
+/// Least number of 45 deg heading sectors the moving samples cover.
+const MIN_HEADING_SECTORS: usize = 3;
+/// Least samples (30 s at 10 Hz).
+const MIN_SAMPLES: usize = 300;
+/// Largest relative 1-sigma of an identified constant.
+const MAX_RELATIVE_SIGMA: f64 = 0.2;
+
+/// How to identify.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IdentifyOptions {
+    /// Wind knot spacing, s (the wind is linear between knots).
+    pub knot_s: f64,
+    /// Log sample period, s.
+    pub period: f64,
+}
+
+impl Default for IdentifyOptions {
+    fn default() -> Self {
+        Self {
+            knot_s: 20.0,
+            period: 0.1,
+        }
+    }
+}
+
+/// Why a log could not be identified.
+#[derive(Debug, thiserror::Error)]
+pub enum IdentifyError {
+    /// The log lacks the motion the constants are identified from.
+    #[error(
+        "{source_name}: no excitation: {what}; fly the identification flight (examples/missions/identify.toml, sim-host/docs/identify.md)"
+    )]
+    NoExcitation {
+        /// The log.
+        source_name: String,
+        /// What is missing, with the measured figure.
+        what: String,
+    },
+    /// A constant came out with too large an uncertainty, or the fit failed.
+    #[error("{source_name}: {what}")]
+    Unresolved {
+        /// The log.
+        source_name: String,
+        /// Which constant, its value and 1-sigma.
+        what: String,
+    },
+}
+
+/// The `[identification]` table: the constants with their 1-sigma and how they were found.
+/// Sigmas come from the weighted normal equations, their variance inflated by `1 + 2 sum rho_k`
+/// over the residuals' autocorrelation up to 10 s (turbulence is not white noise).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IdentificationRecord {
+    /// The log identified.
+    pub log: String,
+    /// Samples the fit used.
+    pub samples: usize,
+    /// The start airframe's mass the ratios refer to, kg.
+    pub start_mass: f64,
+    /// Thrust over what the start airframe predicts from the logged command.
+    pub thrust_scale: f64,
+    pub thrust_scale_sigma: f64,
+    /// `rho C_d,xy / (2 m)`, 1/m.
+    pub drag_xy_per_mass: f64,
+    pub drag_xy_per_mass_sigma: f64,
+    /// `rho C_d,z / (2 m)`, 1/m.
+    pub drag_z_per_mass: f64,
+    pub drag_z_per_mass_sigma: f64,
+    /// Whether the log resolved the motor lag; if not, `motor_tau` is the start airframe's.
+    pub motor_tau_resolved: bool,
+    /// Motor lag, s, and its 1-sigma (NaN when not resolved).
+    pub motor_tau: f64,
+    pub motor_tau_sigma: f64,
+    /// Residual RMS of the acceleration balance per axis (N, E, D), m/s^2.
+    pub residual_rms: [f64; 3],
+    /// The variance inflation the sigmas carry for the residuals' correlation in time.
+    pub variance_inflation: f64,
+    /// Wind knot spacing, s.
+    pub wind_knot_s: f64,
+    /// Mean of the fitted wind over the used samples (N, E, D), m/s.
+    pub mean_wind: [f64; 3],
+}
+
+/// What `identify` returns: the airframe for the drag inversion and the record.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Identification {
+    /// The start airframe with mass, `cd_xy`, `cd_z` (and `motor_tau` if resolved) identified.
+    pub airframe: AirframeParams,
+    /// The constants, their 1-sigma, the residuals.
+    pub identification: IdentificationRecord,
+}
+
+impl Identification {
+    /// The flight-config TOML `--config` loads (`[airframe]`, `[identification]`).
+    pub fn to_toml(&self) -> String {
+        let body = toml::to_string(self).expect("an identification serialises to TOML");
+        format!(
+            "# Written by `sim-host identify` from {}: the [airframe] for the drag inversion (mass is\n# the effective mass, start mass / thrust_scale); [identification] keeps the constants.\n{body}",
+            self.identification.log
+        )
+    }
+}
+
+/// Identifies the airframe of one vehicle's `rows` (time order; gaps split segments),
+/// starting from `start`'s airframe. `source_name` names the log in errors.
+pub fn identify(
+    rows: &[FlightLogRow],
+    start: &FlightConfig,
+    opts: &IdentifyOptions,
+    source_name: &str,
+) -> Result<Identification, IdentifyError> {
+    let a0 = start.airframe;
+    let all = samples::samples(rows, opts.period);
+    let used: Vec<usize> = (0..all.len())
+        .filter(|&i| all[i].since_start >= SETTLE_SAMPLES)
+        .collect();
+    check_excitation(&all, &used, source_name)?;
+    let knots = knots(&all, &used, opts.knot_s);
+    let h_ref = used.iter().map(|&i| all[i].height).sum::<f64>() / used.len() as f64;
+    let unresolved = |what: String| IdentifyError::Unresolved {
+        source_name: source_name.to_string(),
+        what,
+    };
+    let fit_at = |tau: f64, theta: DVector<f64>, sigma: Option<[f64; 2]>| {
+        let thrust = samples::lagged_thrust(&all, &a0, tau, opts.period);
+        let problem = Problem {
+            samples: &all,
+            used: &used,
+            thrust: &thrust,
+            mass: a0.mass,
+            gravity: a0.gravity,
+            knots: &knots,
+            h_ref,
+        };
+        problem.fit(theta, sigma)
+    };
+    let failed =
+        || unresolved("the least-squares fit did not converge (singular normal equations)".into());
+    let theta0 = initial_theta(&all, &used, &a0, &knots, opts.period);
+    let first = fit_at(a0.motor_tau, theta0, None).ok_or_else(failed)?;
+    let inflation = first.inflation;
+    // The lag: the cost on a grid with the first fit's weights, a parabola through the
+    // lowest three; resolved when the minimum is inside the grid and the 1-sigma (cost up by
+    // the inflation factor) is under half the lag.
+    let costs: Vec<f64> = TAU_GRID
+        .iter()
+        .map(|&tau| {
+            fit_at(tau, first.theta.clone(), Some(first.sigma)).map_or(f64::INFINITY, |f| f.cost)
+        })
+        .collect();
+    let lag = resolve_lag(&costs, inflation);
+    let tau = lag.map_or(a0.motor_tau, |(tau, _)| tau);
+    let fit = fit_at(tau, first.theta.clone(), None).ok_or_else(failed)?;
+    record(&fit, &all, &used, &a0, lag, inflation, opts, source_name).map_err(unresolved)
+}
+
+/// The motor lag and its 1-sigma from the grid costs, if resolved.
+fn resolve_lag(costs: &[f64], inflation: f64) -> Option<(f64, f64)> {
+    let k = (0..costs.len()).min_by(|&i, &j| costs[i].total_cmp(&costs[j]))?;
+    if k == 0 || k + 1 == costs.len() {
+        return None;
+    }
+    let (x, y) = (
+        [TAU_GRID[k - 1], TAU_GRID[k], TAU_GRID[k + 1]],
+        [costs[k - 1], costs[k], costs[k + 1]],
+    );
+    // Parabola y = c2 (x - x*)^2 + y*, through three unequally spaced points.
+    let d1 = (y[1] - y[0]) / (x[1] - x[0]);
+    let d2 = (y[2] - y[1]) / (x[2] - x[1]);
+    let c2 = (d2 - d1) / (x[2] - x[0]);
+    if !(c2 > 0.0) {
+        return None;
+    }
+    let tau = 0.5 * (x[0] + x[1]) - d1 / (2.0 * c2);
+    let sigma = (inflation / c2).sqrt();
+    (tau > 0.0 && sigma < 0.5 * tau).then_some((tau, sigma))
+}
+
+/// Knots every `knot_s` from the first used sample to past the last.
+fn knots(all: &[Sample], used: &[usize], knot_s: f64) -> Vec<f64> {
+    let (t0, t1) = (all[used[0]].t, all[*used.last().unwrap()].t);
+    let n = ((t1 - t0) / knot_s).ceil().max(1.0) as usize;
+    (0..=n).map(|k| t0 + k as f64 * knot_s).collect()
+}
+
+/// Start values: the start airframe's constants, each knot's wind the mean drag inversion
+/// of the start airframe over the samples nearest it (0 where none).
+fn initial_theta(
+    all: &[Sample],
+    used: &[usize],
+    a0: &AirframeParams,
+    knots: &[f64],
+    period: f64,
+) -> DVector<f64> {
+    let c = [a0.cd_xy, a0.cd_z].map(|cd| 0.5 * a0.air_density * cd / a0.mass);
+    let thrust = samples::lagged_thrust(all, a0, a0.motor_tau, period);
+    let mut theta = DVector::zeros(N_CONSTANTS + 3 * knots.len());
+    theta[0] = 1.0;
+    theta[1] = c[0];
+    theta[2] = c[1];
+    let step = knots.get(1).map_or(1.0, |k1| k1 - knots[0]);
+    let mut sum = vec![[0.0; 3]; knots.len()];
+    let mut n = vec![0usize; knots.len()];
+    for &i in used {
+        let s = &all[i];
+        let f: [f64; 3] = std::array::from_fn(|k| {
+            s.acc[k] + thrust[i] / a0.mass * s.zb[k] - if k == 2 { a0.gravity } else { 0.0 }
+        });
+        let q = [f[0] / c[0], f[1] / c[0], f[2] / c[1]];
+        let speed = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt().sqrt();
+        if speed > 0.0 {
+            let j = (((s.t - knots[0]) / step).round() as usize).min(knots.len() - 1);
+            for k in 0..3 {
+                sum[j][k] += s.vel[k] + q[k] / speed;
+            }
+            n[j] += 1;
+        }
+    }
+    for j in 0..knots.len() {
+        for k in 0..3 {
+            theta[N_CONSTANTS + 3 * j + k] = if n[j] > 0 {
+                sum[j][k] / n[j] as f64
+            } else {
+                0.0
+            };
+        }
+    }
+    theta
+}
+
+/// Refuses a log without the motion the constants need, naming what is missing.
+fn check_excitation(
+    all: &[Sample],
+    used: &[usize],
+    source_name: &str,
+) -> Result<(), IdentifyError> {
+    let none = |what: String| IdentifyError::NoExcitation {
+        source_name: source_name.to_string(),
+        what,
+    };
+    if used.len() < MIN_SAMPLES {
+        return Err(none(format!(
+            "{} usable samples (10 Hz, {SETTLE_SAMPLES} left out after each gap), at least {MIN_SAMPLES} needed",
+            used.len()
+        )));
+    }
+    let n = used.len() as f64;
+    let moving: Vec<&Sample> = used
+        .iter()
+        .map(|&i| &all[i])
+        .filter(|s| s.ground_speed() > MOVING_SPEED)
+        .collect();
+    let fraction = moving.len() as f64 / n;
+    if fraction < MIN_MOVING_FRACTION {
+        return Err(none(format!(
+            "the horizontal ground speed exceeds {MOVING_SPEED} m/s in {:.1} % of the samples, at least {:.0} % needed (a hover cannot separate drag from wind)",
+            100.0 * fraction,
+            100.0 * MIN_MOVING_FRACTION
+        )));
+    }
+    let mut sectors = [false; 8];
+    for s in &moving {
+        let heading = s.vel[1].atan2(s.vel[0]).rem_euclid(std::f64::consts::TAU);
+        sectors[((heading / std::f64::consts::FRAC_PI_4) as usize).min(7)] = true;
+    }
+    let covered = sectors.iter().filter(|&&x| x).count();
+    if covered < MIN_HEADING_SECTORS {
+        return Err(none(format!(
+            "the moving samples cover {covered} of 8 heading sectors (45 deg), at least {MIN_HEADING_SECTORS} needed"
+        )));
+    }
+    let climbing = used
+        .iter()
+        .filter(|&&i| all[i].vel[2].abs() > CLIMBING_SPEED)
+        .count() as f64
+        / n;
+    if climbing < MIN_CLIMBING_FRACTION {
+        return Err(none(format!(
+            "the vertical speed exceeds {CLIMBING_SPEED} m/s in {:.1} % of the samples, at least {:.0} % needed (vertical drag needs climbs and descents)",
+            100.0 * climbing,
+            100.0 * MIN_CLIMBING_FRACTION
+        )));
+    }
+    Ok(())
+}
+
+/// The identification from the final fit, or what is unresolved.
+#[allow(clippy::too_many_arguments)]
+fn record(
+    fit: &Fit,
+    all: &[Sample],
+    used: &[usize],
+    a0: &AirframeParams,
+    lag: Option<(f64, f64)>,
+    inflation: f64,
+    opts: &IdentifyOptions,
+    source_name: &str,
+) -> Result<Identification, String> {
+    let value = |k: usize| fit.theta[k];
+    let sigma = |k: usize| (fit.covariance[(k, k)] * inflation).sqrt();
+    for (k, name) in [
+        (0, "thrust_scale"),
+        (1, "drag_xy_per_mass"),
+        (2, "drag_z_per_mass"),
+    ] {
+        if !(value(k) > 0.0 && sigma(k) <= MAX_RELATIVE_SIGMA * value(k)) {
+            return Err(format!(
+                "{name} = {:.4} +- {:.4} (1-sigma) is not resolved (over {:.0} % or not positive): the log lacks the motion it is identified from; fly examples/missions/identify.toml",
+                value(k),
+                sigma(k),
+                100.0 * MAX_RELATIVE_SIGMA
+            ));
+        }
+    }
+    let mass = a0.mass / value(0);
+    let mut mean_wind = [0.0; 3];
+    let knots = (fit.theta.len() - N_CONSTANTS) / 3;
+    let step = opts.knot_s;
+    let t0 = all[used[0]].t;
+    for &i in used {
+        let x = ((all[i].t - t0) / step).clamp(0.0, (knots - 1) as f64);
+        let j = (x.floor() as usize).min(knots.saturating_sub(2));
+        let u = x - j as f64;
+        for (k, m) in mean_wind.iter_mut().enumerate() {
+            *m += ((1.0 - u) * fit.theta[N_CONSTANTS + 3 * j + k]
+                + u * fit.theta[N_CONSTANTS + 3 * (j + 1) + k])
+                / used.len() as f64;
+        }
+    }
+    let airframe = AirframeParams {
+        mass,
+        cd_xy: 2.0 * value(1) * mass / a0.air_density,
+        cd_z: 2.0 * value(2) * mass / a0.air_density,
+        motor_tau: lag.map_or(a0.motor_tau, |(tau, _)| tau),
+        ..*a0
+    };
+    Ok(Identification {
+        airframe,
+        identification: IdentificationRecord {
+            log: source_name.to_string(),
+            samples: used.len(),
+            start_mass: a0.mass,
+            thrust_scale: value(0),
+            thrust_scale_sigma: sigma(0),
+            drag_xy_per_mass: value(1),
+            drag_xy_per_mass_sigma: sigma(1),
+            drag_z_per_mass: value(2),
+            drag_z_per_mass_sigma: sigma(2),
+            motor_tau_resolved: lag.is_some(),
+            motor_tau: airframe.motor_tau,
+            motor_tau_sigma: lag.map_or(f64::NAN, |(_, s)| s),
+            residual_rms: fit.rms,
+            variance_inflation: inflation,
+            wind_knot_s: opts.knot_s,
+            mean_wind,
+        },
+    })
+}

@@ -1,0 +1,156 @@
+//! `sim-host identify` on simulated identification flights: vehicles perturbed at random
+//! (seeded) are identified within the targets in moderate wind with typical sensor noise;
+//! a hover is refused, naming what is missing; the written file loads as a flight config.
+
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use sim_host::atmosphere::Regime;
+use sim_host::flight::config::FlightConfig;
+use sim_host::flight::sensors::NoiseMode;
+use sim_host::identify::{IdentifyError, IdentifyOptions, identify};
+use sim_host::robustness::{IDENTIFY_MISSION, fly_one, mission};
+use std::process::Command;
+
+/// A seed of the `identification-tuning` set (seeds.toml): this test is development.
+const SEED: u64 = 30012;
+
+/// Uniform in [lo, hi) from the top 53 bits (stable across rand versions).
+fn uniform(rng: &mut Xoshiro256PlusPlus, lo: f64, hi: f64) -> f64 {
+    lo + (hi - lo) * (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// Drag coefficients +-30 % (each), mass +-10 %, thrust scale +-10 %, motor lag 0.1 or 0.2 s.
+fn perturbed(rng: &mut Xoshiro256PlusPlus) -> FlightConfig {
+    let mut c = FlightConfig {
+        noise_mode: NoiseMode::Typical,
+        ..FlightConfig::default()
+    };
+    c.airframe.cd_xy *= uniform(rng, 0.7, 1.3);
+    c.airframe.cd_z *= uniform(rng, 0.7, 1.3);
+    c.airframe.mass *= uniform(rng, 0.9, 1.1);
+    c.airframe.motor_tau = if uniform(rng, 0.0, 1.0) < 0.5 {
+        0.1
+    } else {
+        0.2
+    };
+    c.thrust_scale = uniform(rng, 0.9, 1.1);
+    c
+}
+
+/// Drag per unit mass within 5 %, thrust scale within 3 % (issue 20's targets), for three
+/// vehicles drawn at random, each from one identification flight.
+#[test]
+fn perturbed_airframes_are_identified_within_the_targets() {
+    let m = mission(IDENTIFY_MISSION, "identify.toml").unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(SEED);
+    let paper = FlightConfig::default();
+    for k in 0..3 {
+        let truth = perturbed(&mut rng);
+        let rows = fly_one(&truth, &m, Regime::Moderate, SEED + k).unwrap();
+        let id = identify(&rows, &paper, &IdentifyOptions::default(), "flight").unwrap();
+        let r = &id.identification;
+        let a = truth.airframe;
+        let per_mass = |cd: f64| 0.5 * a.air_density * cd / a.mass;
+        let thrust = truth.thrust_scale * paper.airframe.mass / a.mass;
+        let err = |x: f64, y: f64| (x / y - 1.0).abs();
+        let e = [
+            err(r.thrust_scale, thrust),
+            err(r.drag_xy_per_mass, per_mass(a.cd_xy)),
+            err(r.drag_z_per_mass, per_mass(a.cd_z)),
+        ];
+        assert!(
+            e[0] < 0.03 && e[1] < 0.05 && e[2] < 0.05,
+            "vehicle {k}: errors {e:?}, {r:?}, truth {truth:?}"
+        );
+        // The written airframe inverts the same ratios.
+        let b = id.airframe;
+        assert!((b.mass - paper.airframe.mass / r.thrust_scale).abs() < 1e-12);
+        assert!((0.5 * b.air_density * b.cd_xy / b.mass - r.drag_xy_per_mass).abs() < 1e-12);
+        if r.motor_tau_resolved {
+            assert!(
+                err(r.motor_tau, a.motor_tau) < 0.25,
+                "vehicle {k}: lag {} vs {}",
+                r.motor_tau,
+                a.motor_tau
+            );
+        }
+    }
+}
+
+/// A hover in wind cannot separate drag from wind: refused, saying so.
+#[test]
+fn a_hover_is_refused_naming_the_missing_motion() {
+    let hover = mission(
+        "duration_s = 120\n[pattern]\nkind = \"hold\"\nh_m = 60\n",
+        "hover.toml",
+    )
+    .unwrap();
+    let config = FlightConfig {
+        noise_mode: NoiseMode::Typical,
+        ..FlightConfig::default()
+    };
+    let rows = fly_one(&config, &hover, Regime::Moderate, SEED).unwrap();
+    let e = identify(&rows, &config, &IdentifyOptions::default(), "hover.csv").unwrap_err();
+    assert!(matches!(e, IdentifyError::NoExcitation { .. }), "{e}");
+    let text = e.to_string();
+    assert!(
+        text.contains("hover.csv")
+            && text.contains("ground speed")
+            && text.contains("identify.toml"),
+        "{text}"
+    );
+}
+
+/// The CLI writes a file that `--config` loads (the `[identification]` table set aside) and
+/// refuses a hover with the reason.
+#[test]
+fn the_cli_writes_a_loadable_flight_config() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let csv = dir.path().join("id.csv");
+    let exe = env!("CARGO_BIN_EXE_sim-host");
+    let o = Command::new(exe)
+        .args([
+            "fly",
+            "--regime",
+            "moderate",
+            "--seed",
+            "30013",
+            "--noise",
+            "typical",
+            "--formation",
+        ])
+        .arg(root.join("examples/formations/single.toml"))
+        .arg("--mission")
+        .arg(root.join("examples/missions/identify.toml"))
+        .arg("--out")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = dir.path().join("airframe.toml");
+    let o = Command::new(exe)
+        .arg("identify")
+        .arg("--log")
+        .arg(&csv)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let config = FlightConfig::from_toml_file(&out).unwrap();
+    let text = std::fs::read_to_string(&out).unwrap();
+    let table: toml::Table = toml::from_str(&text).unwrap();
+    let ident = table["identification"].as_table().unwrap();
+    let s = ident["thrust_scale"].as_float().unwrap();
+    assert!((config.airframe.mass - 2.59 / s).abs() < 1e-9, "{text}");
+    assert!(ident["samples"].as_integer().unwrap() > 7000);
+    // A misspelt key in [identification] is refused, naming it.
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, text.replace("residual_rms", "residual_rsm")).unwrap();
+    let e = FlightConfig::from_toml_file(&bad).unwrap_err().to_string();
+    assert!(
+        e.contains("identification") && e.contains("residual_rsm"),
+        "{e}"
+    );
+}
