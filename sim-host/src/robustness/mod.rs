@@ -11,7 +11,8 @@ pub use table::{ResultRow, read_csv, summary_markdown, write_csv};
 
 use crate::atmosphere::Regime;
 use crate::blob_choice::WeightsBlob;
-use crate::eval::replay::{ReplayedSample, estimator_params, replay, score};
+use crate::estimator_setup::estimator_params;
+use crate::eval::replay::{ReplayedSample, replay, score};
 use crate::flight::config::FlightConfig;
 use crate::flight::mission::Mission;
 use crate::flight::sensors::NoiseMode;
@@ -210,10 +211,13 @@ pub fn run_cell(
                 Model::Paper => AirframeParams::PAPER,
                 Model::Identified => identified.airframe,
             };
-            let params = estimator_params(&FlightConfig {
-                airframe,
-                ..FlightConfig::default()
-            });
+            let params = estimator_params(
+                Some(&FlightConfig {
+                    airframe,
+                    ..FlightConfig::default()
+                }),
+                None,
+            );
             let physics = replay(&log, 0.1, || Box::new(HostEstimator::physics_only(&params)));
             let p = |i: usize| Some(physics[i].estimate.physics.to_array().map(f64::from));
             let mut row = |estimator: &str, rmse: [f64; 3]| {

@@ -4,6 +4,8 @@ use std::path::{Path, PathBuf};
 
 use clap::{Parser, Subcommand};
 use pinn::data::ObservationSource;
+use pinn::method::Method;
+use pinn::oi::OiConfig;
 use pinn::options::TrainOptions;
 use pinn::reconstruct::{ReconstructOptions, print_report, reconstruct};
 use pinn::scores::GridSpec;
@@ -12,6 +14,8 @@ use pinn::study::summary::write_summary;
 use pinn::study::{RunSpec, Shard, StudySpec, run_study};
 use sim_host::atmosphere::Regime;
 use sim_host::blob_choice::{LogWeightsArgs, WeightsBlob, WeightsChoice};
+use sim_host::estimator_setup::AirframeArgs;
+use sim_host::flight::config::FlightConfig;
 use sim_host::flight::sensors::NoiseMode;
 use sim_host::protocol::SeedSets;
 
@@ -85,14 +89,26 @@ struct StudyArgs {
     merge: Vec<PathBuf>,
     #[command(flatten)]
     train: TrainArgs,
+    /// The vehicle every case flies and the core inverts (its `[airframe]`, controller and
+    /// log rate); default: the paper's.
+    #[command(flatten)]
+    airframe: AirframeArgs,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
 }
 
-/// Options every reconstruction shares: observations, network, loss, training, outputs.
+/// Options every reconstruction shares: methods, observations, network, loss, training, outputs.
 #[derive(clap::Args)]
 struct TrainArgs {
+    /// Reconstruction methods, comma-separated: oi (optimal interpolation, with its standard
+    /// deviation) and/or pinn; the first is written to the output file.
+    #[arg(long = "method", value_delimiter = ',', default_value = "oi")]
+    methods: Vec<Method>,
+    /// Optimal interpolation: a prior periodic with the truth box (analysis only: it folds
+    /// the advected track into the box, which no campaign can do; labelled in every output).
+    #[arg(long)]
+    periodic: bool,
     /// Observations: `core` (the estimator replayed over the log) or `truth` (the logged wind).
     #[arg(long, default_value = "core")]
     observations: ObservationSource,
@@ -128,6 +144,10 @@ struct ReconstructArgs {
     seed: u64,
     #[command(flatten)]
     train: TrainArgs,
+    /// For `--observations core`: the vehicle that flew (its `[airframe]` and log rate);
+    /// default: the airframe the blob was trained for.
+    #[command(flatten)]
+    airframe: AirframeArgs,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -147,7 +167,7 @@ fn main() -> anyhow::Result<()> {
                 truth: a.truth,
                 regime: a.regime,
                 seed: a.seed,
-                ..a.train.options(weights, a.quiet)?
+                ..a.train.options(weights, a.airframe.load()?, a.quiet)?
             };
             let report = reconstruct(&opts)?;
             print_report(&report);
@@ -196,7 +216,7 @@ fn study(a: StudyArgs) -> anyhow::Result<()> {
         // The study fills in each case's paths and seed.
         reconstruct: ReconstructOptions {
             regime: a.regime,
-            ..a.train.options(weights, a.quiet)?
+            ..a.train.options(weights, a.airframe.load()?, a.quiet)?
         },
         coarse_grid: a.coarse_grid.as_deref().map(|g| (g[0], g[1])),
         duration_s: a.duration,
@@ -220,16 +240,24 @@ impl TrainArgs {
     fn options(
         &self,
         weights: Option<WeightsBlob>,
+        config: Option<FlightConfig>,
         quiet: bool,
     ) -> anyhow::Result<ReconstructOptions> {
         Ok(ReconstructOptions {
             flight_log: PathBuf::new(),
             out: PathBuf::new(),
             weights,
+            config,
             truth: None,
             regime: Regime::Moderate,
             seed: 0,
             observations: self.observations,
+            methods: self.methods.clone(),
+            // The period is the truth box's, filled in where the truth is known.
+            oi: OiConfig {
+                periodic: self.periodic.then_some([0.0, 0.0]),
+                ..OiConfig::default()
+            },
             train: self.options.config(),
             grid: GridSpec::default(),
             stride: self.stride,

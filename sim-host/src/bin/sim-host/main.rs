@@ -8,6 +8,7 @@ mod identify;
 mod import_ulog;
 mod replay;
 mod robustness;
+mod upgrade_blob;
 mod wind;
 
 #[derive(Parser)]
@@ -37,6 +38,8 @@ enum Command {
     Identify(identify::IdentifyArgs),
     /// The mismatched-airframe study: perturbed vehicles replayed with the true, the paper's and the identified airframe.
     Robustness(robustness::RobustnessArgs),
+    /// Convert a format-2 weight blob to the current format (weights bit for bit, the airframe it was trained for recorded).
+    UpgradeBlob(upgrade_blob::UpgradeBlobArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -49,5 +52,6 @@ fn main() -> anyhow::Result<()> {
         Command::ImportUlog(args) => import_ulog::run(args),
         Command::Identify(args) => identify::run(args),
         Command::Robustness(args) => robustness::run(args),
+        Command::UpgradeBlob(args) => upgrade_blob::run(args),
     }
 }
