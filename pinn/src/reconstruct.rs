@@ -16,6 +16,7 @@ use crate::loss::LossTerms;
 use crate::method::Method;
 use crate::model::WindPinn;
 use crate::oi::report::{OiReport, oi_report};
+use crate::oi::grid::{EXACT_WITHIN_M, GridAxes, mean_on_grid, std_on_grid};
 use crate::oi::{Interpolation, OiConfig, interpolate};
 use crate::scores::{
     GridSpec, Metrics, NEAR_TRACKS_M, grid_points, metrics, near_tracks, plane_mean_of_truth,
@@ -253,15 +254,33 @@ pub fn reconstruct_on(
             ),
         ),
         (Method::Oi, _, Some(i)) => (
-            i.posterior
-                .mean(&points)
-                .into_iter()
-                .map(WindNed::from_array)
-                .collect(),
-            Some(i.posterior.std(&points, oi_cfg.local_observations)),
+            {
+                let axes = GridAxes {
+                    x: &rg.x,
+                    y: &rg.y,
+                    z: &rg.z,
+                    t: &rg.t,
+                };
+                mean_on_grid(&i.posterior, axes)
+                    .into_iter()
+                    .map(WindNed::from_array)
+                    .collect()
+            },
+            Some(std_on_grid(
+                &i.posterior,
+                GridAxes {
+                    x: &rg.x,
+                    y: &rg.y,
+                    z: &rg.z,
+                    t: &rg.t,
+                },
+                oi_cfg.grid_local_observations,
+                oi_cfg.grid_std_stride,
+                EXACT_WITHIN_M,
+            )),
             format!(
                 "optimal interpolation ({} prior) of {} of {} observations ({}) from {}; \
-                 standard errors: the posterior standard deviation",
+                 standard errors: the posterior standard deviation (exact near the observations and on every {}-th node, bilinear between)",
                 if oi_cfg.periodic.is_some() {
                     "PERIODIC-box"
                 } else {
@@ -270,7 +289,8 @@ pub fn reconstruct_on(
                 i.conditioned.points.len(),
                 obs.len(),
                 o.observations,
-                o.flight_log.display()
+                o.flight_log.display(),
+                oi_cfg.grid_std_stride
             ),
         ),
         _ => anyhow::bail!("the default method {default} did not run"),

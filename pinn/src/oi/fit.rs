@@ -184,6 +184,11 @@ impl Posterior {
         })
     }
 
+    /// The conditioned observations as the prior sees them, and K^-1 (y - H beta) (3 each).
+    pub(crate) fn weights(&self) -> (&[PriorPoint], &[f64]) {
+        (&self.obs, &self.alpha)
+    }
+
     /// Observations conditioned on.
     pub fn len(&self) -> usize {
         self.obs.len()
@@ -316,13 +321,19 @@ impl Posterior {
             }
         }
         chol.solve_lower(&mut v);
-        let mut w = v.clone();
-        chol.solve_upper(&mut w);
-        // The local design rows, per observation: the basis at its height.
-        let local_basis: Vec<Vec<f64>> = idx
-            .iter()
-            .map(|&jj| self.basis.values(self.heights[jj]))
-            .collect();
+        // Z = L^-1 H_loc (n x np): the mean branch's share R = h_p - H_loc^T K^-1 k_p is then
+        // h_p - Z^T (L^-1 k_p), with no second solve per point.
+        let mut z = vec![0.0; n * np];
+        for (j, &jj) in idx.iter().enumerate() {
+            let hv = self.basis.values(self.heights[jj]);
+            for c in 0..3 {
+                for (a, &h) in hv.iter().enumerate() {
+                    z[(c * mc + a) * n + 3 * j + c] = h;
+                }
+            }
+        }
+        chol.solve_lower(&mut z);
+        let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
         points
             .iter()
             .enumerate()
@@ -332,21 +343,13 @@ impl Posterior {
                 let hp = self.basis.values(p[2]);
                 std::array::from_fn(|c| {
                     let vc = &v[(3 * i + c) * n..(3 * i + c + 1) * n];
-                    let reduced = own[c][c] - vc.iter().map(|x| x * x).sum::<f64>();
-                    // R = h_p - H_loc^T K_loc^-1 k_p, the mean branch's share.
-                    let wc = &w[(3 * i + c) * n..(3 * i + c + 1) * n];
-                    let mut r = vec![0.0; np];
-                    for (a, &h) in hp.iter().enumerate() {
-                        r[c * mc + a] += h;
-                    }
-                    for (j, hv) in local_basis.iter().enumerate() {
-                        for cc in 0..3 {
-                            let wv = wc[3 * j + cc];
-                            for (a, &h) in hv.iter().enumerate() {
-                                r[cc * mc + a] -= h * wv;
-                            }
-                        }
-                    }
+                    let reduced = own[c][c] - dot(vc, vc);
+                    let r: Vec<f64> = (0..np)
+                        .map(|k| {
+                            let own_h = if k / mc == c { hp[k % mc] } else { 0.0 };
+                            own_h - dot(&z[k * n..(k + 1) * n], vc)
+                        })
+                        .collect();
                     let mut extra = 0.0;
                     for ra in 0..np {
                         for rb in 0..np {
@@ -419,7 +422,8 @@ mod tests {
         let exact = exact_var(&post, &data, &pts);
         for (a, e) in all.iter().zip(&exact) {
             for c in 0..3 {
-                assert!((a[c] - e[c].sqrt()).abs() < 1e-6, "{a:?} vs {e:?}");
+                let e = e[c].sqrt();
+                assert!((a[c] - e).abs() < 1e-6 * e, "{a:?} vs {e:?}");
             }
         }
         let few = post.std(&pts, 10);
@@ -430,54 +434,53 @@ mod tests {
         }
     }
 
-    /// Universal-kriging variance with every observation, written out independently with the
-    /// joint prior plus a wide Gaussian prior on the mean coefficients (which tends to the
-    /// flat-prior answer as its width grows).
+    /// Universal-kriging variance with every observation, written out independently as the
+    /// kriging system [[K, H], [H^T, 0]] [lambda; mu] = [k_p; h_p] solved by LU:
+    /// var = k_pp - k_p^T lambda - h_p^T mu.
     fn exact_var(post: &Posterior, data: &Conditioning, pts: &[[f64; 4]]) -> Vec<[f64; 3]> {
+        use faer::linalg::solvers::Solve;
         let pr = &post.prior;
         let obs: Vec<PriorPoint> = data.points.iter().map(|&p| pr.point(p)).collect();
         let n = 3 * obs.len();
-        let wide = 1e6;
         let bas = post.basis;
-        let m = bas.per_component();
-        let hrow = |h: f64, c: usize| {
-            let mut r = vec![0.0; bas.len()];
-            for (a, v) in bas.values(h).iter().enumerate() {
-                r[c * m + a] = *v;
-            }
-            r
-        };
-        let cov = |p: &PriorPoint, hp: f64, a: usize, q: &PriorPoint, hq: f64, b: usize| {
-            let x: f64 = hrow(hp, a)
-                .iter()
-                .zip(hrow(hq, b))
-                .map(|(u, v)| u * v)
-                .sum();
-            pr.block(p, q, Parts::All)[a][b] + wide * x
-        };
-        let mut k = vec![0.0; n * n];
-        for (j, q) in obs.iter().enumerate() {
-            for b in 0..3 {
-                for (i, p) in obs.iter().enumerate() {
-                    for a in 0..3 {
-                        k[(3 * j + b) * n + 3 * i + a] =
-                            cov(p, data.points[i][2], a, q, data.points[j][2], b);
+        let (np, m) = (bas.len(), bas.per_component());
+        let size = n + np;
+        let mut a = faer::Mat::<f64>::zeros(size, size);
+        for (i, p) in obs.iter().enumerate() {
+            for (j, q) in obs.iter().enumerate() {
+                let blk = pr.block(p, q, Parts::All);
+                for (ia, row) in blk.iter().enumerate() {
+                    for (jb, v) in row.iter().enumerate() {
+                        a[(3 * i + ia, 3 * j + jb)] = *v;
                     }
                 }
-                k[(3 * j + b) * n + 3 * j + b] += data.noise[j][b].powi(2);
+            }
+            for c in 0..3 {
+                a[(3 * i + c, 3 * i + c)] += data.noise[i][c].powi(2);
+                for (k, v) in bas.values(data.points[i][2]).iter().enumerate() {
+                    a[(3 * i + c, n + c * m + k)] = *v;
+                    a[(n + c * m + k, 3 * i + c)] = *v;
+                }
             }
         }
-        let chol = Cholesky::new(&k, n).unwrap();
+        let lu = a.partial_piv_lu();
         pts.iter()
             .map(|&p| {
                 let pp = pr.point(p);
                 std::array::from_fn(|c| {
-                    let mut kp: Vec<f64> = (0..n)
-                        .map(|r| cov(&obs[r / 3], data.points[r / 3][2], r % 3, &pp, p[2], c))
-                        .collect();
-                    let own = cov(&pp, p[2], c, &pp, p[2], c);
-                    chol.solve_lower(&mut kp);
-                    own - kp.iter().map(|x| x * x).sum::<f64>()
+                    let mut rhs = faer::Mat::<f64>::zeros(size, 1);
+                    for (j, q) in obs.iter().enumerate() {
+                        let blk = pr.block(q, &pp, Parts::All);
+                        for ia in 0..3 {
+                            rhs[(3 * j + ia, 0)] = blk[ia][c];
+                        }
+                    }
+                    for (k, v) in bas.values(p[2]).iter().enumerate() {
+                        rhs[(n + c * m + k, 0)] = *v;
+                    }
+                    let sol = lu.solve(&rhs);
+                    let own = pr.block(&pp, &pp, Parts::All)[c][c];
+                    own - (0..size).map(|r| rhs[(r, 0)] * sol[(r, 0)]).sum::<f64>()
                 })
             })
             .collect()

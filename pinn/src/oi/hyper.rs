@@ -94,8 +94,11 @@ fn advection_of(basis: &MeanBasis, beta: &[f64], heights: [f64; 2]) -> [f64; 2] 
     s
 }
 
-/// The residuals' standard deviation per height band, less the noise variance: horizontal
-/// (U_N and U_E pooled) and vertical. Bands with fewer than 10 observations join the next.
+/// The residuals' standard deviation per height band: horizontal (U_N and U_E pooled) and
+/// vertical; bands with fewer than 10 observations join the next. The noise is not taken
+/// off: the estimator's own 1-sigma can exceed its error many times over (it is the drag
+/// inversion's under the core's input-noise model, also with exact states), so the profile
+/// gives the shape and the likelihood splits the level between sigma and noise scales.
 pub fn sigma_profile(
     data: &Conditioning,
     basis: &MeanBasis,
@@ -108,7 +111,7 @@ pub fn sigma_profile(
         .map(|p| p[2])
         .fold(f64::INFINITY, f64::min);
     let mut bands: Vec<[f64; 5]> = Vec::new(); // sum h, sum excess_h, sum excess_w, n, _
-    for ((p, w), s) in data.points.iter().zip(&data.wind).zip(&data.noise) {
+    for (p, w) in data.points.iter().zip(&data.wind) {
         let k = ((p[2] - floor) / band_m).floor().max(0.0) as usize;
         if bands.len() <= k {
             bands.resize(k + 1, [0.0; 5]);
@@ -117,8 +120,8 @@ pub fn sigma_profile(
         let r: [f64; 3] = std::array::from_fn(|c| w[c] - m[c]);
         let b = &mut bands[k];
         b[0] += p[2];
-        b[1] += 0.5 * (r[0] * r[0] - s[0] * s[0] + r[1] * r[1] - s[1] * s[1]);
-        b[2] += r[2] * r[2] - s[2] * s[2];
+        b[1] += 0.5 * (r[0] * r[0] + r[1] * r[1]);
+        b[2] += r[2] * r[2];
         b[3] += 1.0;
     }
     let mut out = SigmaProfile {
@@ -133,7 +136,6 @@ pub fn sigma_profile(
         if acc[3] >= 10.0 || (i + 1 == n_bands && acc[3] > 0.0) {
             let n = acc[3];
             out.heights.push(acc[0] / n);
-            // A band whose residuals are within the noise gets a small floor, not zero.
             out.horizontal.push((acc[1] / n).max(1e-4).sqrt());
             out.vertical.push((acc[2] / n).max(1e-4).sqrt());
             acc = [0.0; 5];
@@ -263,7 +265,7 @@ pub fn estimate(data: &Conditioning, basis: &MeanBasis, cfg: &OiConfig) -> Optio
                     ..params
                 })
             },
-            0.05,
+            0.02,
             5.0,
             n,
             refine,

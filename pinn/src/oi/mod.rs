@@ -5,6 +5,7 @@
 
 pub mod dense;
 pub mod fit;
+pub mod grid;
 pub mod hyper;
 pub mod prior;
 pub mod report;
@@ -41,6 +42,16 @@ pub struct OiConfig {
     pub gust_time_scale_s: f64,
     /// Observations each block of output points takes its standard deviation from. Default 250.
     pub local_observations: usize,
+    /// recon.nc's standard deviation: exact on every `grid_std_stride`-th node of each plane
+    /// and near the observations, bilinear between ([`grid`]). Default 4.
+    pub grid_std_stride: usize,
+    /// ... from this many local observations per plane. Default 100 (the scoring grid's
+    /// calibration uses `local_observations`).
+    pub grid_local_observations: usize,
+    /// At most this many observations are conditioned on: beyond it `every_s` is multiplied
+    /// by the smallest whole factor that brings them under (dense conditioning costs the cube
+    /// of their number). Default 2500 (5 UAS at 1 Hz for 400 s: 2000).
+    pub max_observations: usize,
     /// Noise 1-sigma of observations that carry none (`--observations truth`), m/s. Default 0.02.
     pub default_noise: f64,
     /// Periods (north, east) of a periodic prior, m: the synthetic box's, for analysis only;
@@ -58,6 +69,9 @@ impl Default for OiConfig {
             band_m: 100.0,
             gust_time_scale_s: 60.0,
             local_observations: 250,
+            max_observations: 2500,
+            grid_std_stride: 4,
+            grid_local_observations: 100,
             default_noise: 0.02,
             periodic: None,
         }
@@ -103,12 +117,17 @@ pub fn interpolate(
 ) -> anyhow::Result<Interpolation> {
     let started = Instant::now();
     let all = conditioning(obs, cfg.default_noise);
-    let data = hyper::thin(&all, cfg.every_s);
+    let mut every_s = cfg.every_s;
+    let mut data = hyper::thin(&all, every_s);
+    if data.points.len() > cfg.max_observations.max(1) {
+        every_s *= data.points.len().div_ceil(cfg.max_observations.max(1)) as f64;
+        data = hyper::thin(&all, every_s);
+    }
     anyhow::ensure!(
         data.points.len() >= 3 * (cfg.degree + 1),
         "optimal interpolation: {} observations at one per {} s, fewer than the mean branch's {} coefficients",
         data.points.len(),
-        cfg.every_s,
+        every_s,
         3 * (cfg.degree + 1)
     );
     let basis = MeanBasis {
@@ -133,7 +152,7 @@ pub fn interpolate(
         posterior,
         estimated,
         conditioned: data,
-        every_s: cfg.every_s,
+        every_s,
         local_observations: cfg.local_observations,
         fit_s: started.elapsed().as_secs_f64(),
     })

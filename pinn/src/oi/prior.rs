@@ -137,16 +137,45 @@ impl Prior {
     #[inline]
     pub fn block(&self, p: &PriorPoint, q: &PriorPoint, parts: Parts) -> [[f64; 3]; 3] {
         let mut c = [[0.0; 3]; 3];
-        let pr = &self.params;
-        let dt = p.t - q.t;
-        let gust = pr.gust_sigma
-            * pr.gust_sigma
-            * (-0.5 * dt * dt / (pr.gust_time_scale * pr.gust_time_scale)).exp();
+        let gust = self.gust(p.t - q.t);
         if parts == Parts::Gust {
             c[0][0] = gust;
             c[1][1] = gust;
             return c;
         }
+        let r = self.correlation(p, q);
+        let layer = self.layer(q.height - p.height);
+        for (i, row) in c.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = p.sigma[i] * q.sigma[j] * r[i][j];
+            }
+        }
+        for k in 0..2 {
+            c[k][k] += layer * p.sigma[k] * q.sigma[k] + gust;
+        }
+        c
+    }
+
+    /// The uniform gust's covariance (U_N with U_N, U_E with U_E) at a time lag `dt`.
+    #[inline]
+    pub fn gust(&self, dt: f64) -> f64 {
+        let pr = &self.params;
+        pr.gust_sigma
+            * pr.gust_sigma
+            * (-0.5 * dt * dt / (pr.gust_time_scale * pr.gust_time_scale)).exp()
+    }
+
+    /// The layers' correlation (before the two points' sigmas) at a height difference `dz`.
+    #[inline]
+    pub fn layer(&self, dz: f64) -> f64 {
+        let pr = &self.params;
+        pr.layer_fraction * pr.layer_fraction * (-dz.abs() / pr.length_scale).exp()
+    }
+
+    /// The turbulence's correlation tensor between `p` and `q` (before their sigmas), in the
+    /// advected frame, summed over the images of a periodic prior.
+    #[inline]
+    pub fn correlation(&self, p: &PriorPoint, q: &PriorPoint) -> [[f64; 3]; 3] {
         let dn = p.advected[0] - q.advected[0];
         let de = p.advected[1] - q.advected[1];
         // NED displacement: down is minus height.
@@ -163,16 +192,7 @@ impl Prior {
                 }
             }
         }
-        let layer = pr.layer_fraction * pr.layer_fraction * (-dd.abs() / pr.length_scale).exp();
-        for (i, row) in c.iter_mut().enumerate() {
-            for (j, v) in row.iter_mut().enumerate() {
-                *v = p.sigma[i] * q.sigma[j] * r[i][j];
-            }
-        }
-        for k in 0..2 {
-            c[k][k] += layer * p.sigma[k] * q.sigma[k] + gust;
-        }
-        c
+        r
     }
 
     /// Adds the isotropic correlation tensor R_ij(r) = (f - g) r_i r_j / r^2 + g delta_ij.
