@@ -14,7 +14,10 @@ fn prior() -> Prior {
         PriorParams {
             length_scale: 100.0,
             sigma_scale: 1.0,
+            vertical_sigma_scale: 1.0,
             layer_fraction: 0.3,
+            layer_time_scale: 120.0,
+            layer_height_scale: 50.0,
             gust_sigma: 0.1,
             gust_time_scale: 60.0,
             noise_scale: 1.0,

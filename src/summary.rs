@@ -107,6 +107,20 @@ pub fn print_summary(r: &PipelineReport) {
             oi.estimated.params.length_scale,
             oi.estimated.length_scale_sigma
         );
+        println!(
+            "  turbulence the swarm measured per height band, sigma_u sigma_v sigma_w (swarm +- 1-sigma | truth), m/s:"
+        );
+        for b in &oi.turbulence.bands {
+            let cell = |k: usize| format!("{:.2}+-{:.2}|{:.2}", b.swarm[k], b.swarm_sigma[k], b.truth[k]);
+            println!(
+                "    {:>4.0}-{:<4.0} m  {:<16} {:<16} {:<16}",
+                b.height[0],
+                b.height[1],
+                cell(0),
+                cell(1),
+                cell(2)
+            );
+        }
     }
     match &r.reconstruction.paper_table1 {
         Some(p) => println!(

@@ -11,6 +11,7 @@
 mod blocks;
 mod estimation;
 pub mod network_every;
+mod oi;
 mod study;
 
 use std::fmt;
@@ -85,6 +86,7 @@ pub fn generate(root: &Path) -> anyhow::Result<Vec<Table>> {
     tables.extend(reports.iter().map(|(r, m)| estimation::per_blob(r, m)));
     let own: Vec<_> = reports.iter().map(|(_, m)| *m).collect();
     tables.push(network_every::table(root, &own)?);
+    tables.push(oi::table(root)?);
     let summary = format!("{STUDY_DIR}/summary.csv");
     let path = root.join(&summary);
     if path.exists() {
@@ -106,6 +108,7 @@ pub fn inputs(root: &Path) -> Vec<PathBuf> {
         .map(|r| PathBuf::from(r.metrics))
         .chain(network_every::inputs().into_iter().map(PathBuf::from))
         .chain([PathBuf::from(STUDY_DIR).join("summary.csv")])
+        .chain(oi::OI_STUDIES.iter().map(|s| PathBuf::from(s.1)))
         .chain(READMES.iter().map(PathBuf::from))
         .collect();
     if let Ok(dir) = std::fs::read_dir(root.join(RESULTS_DIR)) {

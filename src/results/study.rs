@@ -8,17 +8,17 @@ use super::{STUDY_DIR, Table, markdown, ms, ned};
 /// One case of the study: a box, a mission and a formation, flown on `seeds` seeds.
 #[derive(Clone, Debug, PartialEq)]
 pub(super) struct Case {
-    box_kind: String,
-    mission: String,
-    vehicles: usize,
-    formation: String,
-    seeds: usize,
+    pub(super) box_kind: String,
+    pub(super) mission: String,
+    pub(super) vehicles: usize,
+    pub(super) formation: String,
+    pub(super) seeds: usize,
     /// How long the turbulence takes to repeat in the periodic box, s.
     repeat_period_s: f64,
     /// The paper's Table 1 cell for this swarm size, N / E / D, if it has one.
     paper: Option<[f64; 3]>,
     /// (field, metric, mean N/E/D, std N/E/D), in file order.
-    scores: Vec<(String, String, [f64; 3], [f64; 3])>,
+    pub(super) scores: Vec<(String, String, [f64; 3], [f64; 3])>,
 }
 
 const COLUMNS: [&str; 17] = [
@@ -100,9 +100,11 @@ pub(super) fn parse(text: &str, file: &str) -> anyhow::Result<Vec<Case>> {
 }
 
 /// The column title of a field of `summary.csv`.
-fn field_title(field: &str) -> String {
+pub(super) fn field_title(field: &str) -> String {
     match field {
         "pinn" => "PINN".into(),
+        "oi" => "optimal interpolation".into(),
+        "oi_mean_part" => "OI mean part".into(),
         "profile_of_estimates" => "profile of estimates".into(),
         "profile_of_true_wind" => "profile of true wind".into(),
         "plane_mean_of_truth" => "plane mean of truth (reference)".into(),
@@ -112,11 +114,16 @@ fn field_title(field: &str) -> String {
 }
 
 /// The row title of a metric of `summary.csv`.
-fn metric_title(metric: &str) -> String {
+pub(super) fn metric_title(metric: &str) -> String {
     match metric {
         "a_at_samples" => "(a) at UAS samples".into(),
         "b_full_truth" => "(b) vs full truth".into(),
         "c_mean_truth" => "(c) vs mean truth".into(),
+        "b_near_tracks" => "(b) near the tracks".into(),
+        "b_far_tracks" => "(b) far from the tracks".into(),
+        "calibration_grid" => "calibration, grid".into(),
+        "calibration_near" => "calibration, near".into(),
+        "calibration_far" => "calibration, far".into(),
         other => other.replace('_', " "),
     }
 }

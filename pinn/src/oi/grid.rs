@@ -62,7 +62,7 @@ pub fn mean_on_grid(post: &Posterior, axes: GridAxes) -> Vec<[f64; 3]> {
             let mut uniform = post.mean_branch(z);
             for (q, a) in obs.iter().zip(alpha.chunks_exact(3)) {
                 let gust = prior.gust(t - q.t);
-                let layer = prior.layer(q.height - z);
+                let layer = prior.layer(q.height - z, t - q.t);
                 for k in 0..2 {
                     uniform[k] += (gust + layer * centre.sigma[k] * q.sigma[k]) * a[k];
                 }
@@ -188,7 +188,10 @@ mod tests {
             PriorParams {
                 length_scale: 80.0,
                 sigma_scale: 1.0,
+                vertical_sigma_scale: 1.0,
                 layer_fraction: 0.3,
+                layer_time_scale: 120.0,
+                layer_height_scale: 50.0,
                 gust_sigma: 0.2,
                 gust_time_scale: 60.0,
                 noise_scale: 1.0,

@@ -220,8 +220,11 @@ pub fn estimate(data: &Conditioning, basis: &MeanBasis, cfg: &OiConfig) -> Optio
     let mut params = PriorParams {
         length_scale: 50.0,
         sigma_scale: 1.0,
-        layer_fraction: 0.3,
-        gust_sigma: 0.1,
+        vertical_sigma_scale: 1.0,
+        layer_fraction: if cfg.layers { 0.3 } else { 0.0 },
+        layer_time_scale: 120.0,
+        layer_height_scale: 50.0,
+        gust_sigma: if cfg.gust { 0.1 } else { 0.0 },
         gust_time_scale: cfg.gust_time_scale_s,
         noise_scale: 1.0,
     };
@@ -258,6 +261,18 @@ pub fn estimate(data: &Conditioning, basis: &MeanBasis, cfg: &OiConfig) -> Optio
             n,
             refine,
         );
+        params.vertical_sigma_scale = maximise(
+            &mut |v| {
+                reml(PriorParams {
+                    vertical_sigma_scale: v,
+                    ..params
+                })
+            },
+            0.3,
+            3.0,
+            n,
+            refine,
+        );
         params.noise_scale = maximise(
             &mut |v| {
                 reml(PriorParams {
@@ -270,30 +285,58 @@ pub fn estimate(data: &Conditioning, basis: &MeanBasis, cfg: &OiConfig) -> Optio
             n,
             refine,
         );
-        params.layer_fraction = maximise(
-            &mut |v| {
-                reml(PriorParams {
-                    layer_fraction: v,
-                    ..params
-                })
-            },
-            0.0,
-            1.5,
-            n,
-            refine,
-        );
-        params.gust_sigma = maximise(
-            &mut |v| {
-                reml(PriorParams {
-                    gust_sigma: v,
-                    ..params
-                })
-            },
-            0.0,
-            1.0,
-            n,
-            refine,
-        );
+        if cfg.layers {
+            params.layer_fraction = maximise(
+                &mut |v| {
+                    reml(PriorParams {
+                        layer_fraction: v,
+                        ..params
+                    })
+                },
+                0.0,
+                1.5,
+                n,
+                refine,
+            );
+            params.layer_height_scale = maximise(
+                &mut |v| {
+                    reml(PriorParams {
+                        layer_height_scale: v,
+                        ..params
+                    })
+                },
+                5.0,
+                500.0,
+                n,
+                refine,
+            );
+            params.layer_time_scale = maximise(
+                &mut |v| {
+                    reml(PriorParams {
+                        layer_time_scale: v,
+                        ..params
+                    })
+                },
+                10.0,
+                1000.0,
+                n,
+                refine,
+            );
+        }
+        if cfg.gust {
+            params.gust_sigma = maximise(
+                &mut |v| {
+                    reml(PriorParams {
+                        gust_sigma: v,
+                        ..params
+                    })
+                },
+                0.0,
+                1.0,
+                n,
+                refine,
+            );
+        }
     }
     // 1-sigma of L from the curvature of the likelihood in log L.
     let best = reml(params);

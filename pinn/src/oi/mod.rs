@@ -37,6 +37,15 @@ pub struct OiConfig {
     pub likelihood_sweeps: usize,
     /// Height bands of the sigma profile and the turbulence statistics, m. Default 100.
     pub band_m: f64,
+    /// Whether the prior has the horizontally uniform gust (estimated; off: zero). Default
+    /// off: a swarm climbing together sees each height at one time, so the gust is
+    /// confounded with the profile's structure in height and, applied to the whole column,
+    /// spoils the field away from the tracks (pinn/docs/oi.md).
+    pub gust: bool,
+    /// Whether the prior has the horizontally uniform layers (eddies larger than the patch),
+    /// with their height and time scales estimated. Default on: on the tuning seeds they
+    /// lowered (b) away from the tracks by 8 % against none (pinn/docs/oi.md).
+    pub layers: bool,
     /// Time scale of the gust's correlation, s. Default 60 (the truth's gust periods are
     /// 60-300 s; a sinusoid's correlation over a sixth of a period stays above 0.5).
     pub gust_time_scale_s: f64,
@@ -67,6 +76,8 @@ impl Default for OiConfig {
             likelihood_every_s: 4.0,
             likelihood_sweeps: 2,
             band_m: 100.0,
+            gust: false,
+            layers: true,
             gust_time_scale_s: 60.0,
             local_observations: 250,
             max_observations: 2500,

@@ -16,11 +16,19 @@ use super::vonkarman::VonKarmanTable;
 pub struct PriorParams {
     /// L of the von Karman spectrum, m (longitudinal integral scale 0.747 L).
     pub length_scale: f64,
-    /// Multiplies the sigma profile measured from the residuals.
+    /// Multiplies the horizontal sigma profile measured from the residuals.
     pub sigma_scale: f64,
+    /// Multiplies the vertical one (the layers take part of the horizontal residuals only,
+    /// so one scale for both would misplace the vertical level).
+    pub vertical_sigma_scale: f64,
     /// Standard deviation of the horizontally uniform layers, as a fraction of the local
-    /// horizontal turbulence sigma; their height correlation is exp(-|dz| / L).
+    /// horizontal turbulence sigma; their correlation is exp(-|dz| / H - |dt| / T).
     pub layer_fraction: f64,
+    /// H of the layers, m: their correlation length in height.
+    pub layer_height_scale: f64,
+    /// T of the layers, s: an eddy larger than the patch is advected out of it (without a
+    /// time scale a layer seen once would hold at its height for the whole mission).
+    pub layer_time_scale: f64,
     /// Standard deviation of the uniform gust on U_N and U_E, m/s.
     pub gust_sigma: f64,
     /// Time scale of the gust's squared-exponential correlation, s.
@@ -121,7 +129,9 @@ impl Prior {
 
     /// The point (north, east, height, t) as the covariance sees it.
     pub fn point(&self, p: [f64; 4]) -> PriorPoint {
-        let s = self.sigma.at(p[2]).map(|v| v * self.params.sigma_scale);
+        let s = self.sigma.at(p[2]);
+        let pr = &self.params;
+        let s = [s[0] * pr.sigma_scale, s[1] * pr.sigma_scale, s[2] * pr.vertical_sigma_scale];
         PriorPoint {
             advected: [
                 p[0] - self.advection[0] * p[3],
@@ -144,7 +154,7 @@ impl Prior {
             return c;
         }
         let r = self.correlation(p, q);
-        let layer = self.layer(q.height - p.height);
+        let layer = self.layer(q.height - p.height, p.t - q.t);
         for (i, row) in c.iter_mut().enumerate() {
             for (j, v) in row.iter_mut().enumerate() {
                 *v = p.sigma[i] * q.sigma[j] * r[i][j];
@@ -165,11 +175,14 @@ impl Prior {
             * (-0.5 * dt * dt / (pr.gust_time_scale * pr.gust_time_scale)).exp()
     }
 
-    /// The layers' correlation (before the two points' sigmas) at a height difference `dz`.
+    /// The layers' covariance (before the two points' sigmas) at a height difference `dz`
+    /// and a time lag `dt`.
     #[inline]
-    pub fn layer(&self, dz: f64) -> f64 {
+    pub fn layer(&self, dz: f64, dt: f64) -> f64 {
         let pr = &self.params;
-        pr.layer_fraction * pr.layer_fraction * (-dz.abs() / pr.length_scale).exp()
+        pr.layer_fraction
+            * pr.layer_fraction
+            * (-dz.abs() / pr.layer_height_scale - dt.abs() / pr.layer_time_scale).exp()
     }
 
     /// The turbulence's correlation tensor between `p` and `q` (before their sigmas), in the
@@ -223,7 +236,10 @@ mod tests {
             PriorParams {
                 length_scale: 100.0,
                 sigma_scale: 1.0,
+                vertical_sigma_scale: 1.0,
                 layer_fraction: 0.0,
+                layer_time_scale: 120.0,
+                layer_height_scale: 50.0,
                 gust_sigma: 0.0,
                 gust_time_scale: 60.0,
                 noise_scale: 1.0,
