@@ -76,7 +76,14 @@ fn standard_deviation(c: &mut Criterion) {
     let post = Posterior::new(prior(), basis(), &tracks(2000)).expect("SPD");
     // One height and time, a 16 x 16 plane: one block.
     let plane: Vec<[f64; 4]> = (0..256)
-        .map(|i| [-105.0 + 14.0 * (i / 16) as f64, -105.0 + 14.0 * (i % 16) as f64, 500.0, 200.0])
+        .map(|i| {
+            [
+                -105.0 + 14.0 * (i / 16) as f64,
+                -105.0 + 14.0 * (i % 16) as f64,
+                500.0,
+                200.0,
+            ]
+        })
         .collect();
     for local in [50usize, 100, 150, 250] {
         group.bench_with_input(BenchmarkId::from_parameter(local), &local, |b, &local| {

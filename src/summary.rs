@@ -111,7 +111,12 @@ pub fn print_summary(r: &PipelineReport) {
             "  turbulence the swarm measured per height band, sigma_u sigma_v sigma_w (swarm +- 1-sigma | truth), m/s:"
         );
         for b in &oi.turbulence.bands {
-            let cell = |k: usize| format!("{:.2}+-{:.2}|{:.2}", b.swarm[k], b.swarm_sigma[k], b.truth[k]);
+            let cell = |k: usize| {
+                format!(
+                    "{:.2}+-{:.2}|{:.2}",
+                    b.swarm[k], b.swarm_sigma[k], b.truth[k]
+                )
+            };
             println!(
                 "    {:>4.0}-{:<4.0} m  {:<16} {:<16} {:<16}",
                 b.height[0],

@@ -106,13 +106,13 @@ impl<'a> Blob<'a> {
             return Err(BlobError::BadMagic);
         }
         // The version first: an older header has other fields after it.
-        if let Ok((prefix, _)) = postcard::take_from_bytes::<Prefix>(bytes) {
-            if prefix.version != FORMAT_VERSION {
-                return Err(BlobError::UnsupportedVersion {
-                    found: prefix.version,
-                    supported: FORMAT_VERSION,
-                });
-            }
+        if let Ok((prefix, _)) = postcard::take_from_bytes::<Prefix>(bytes)
+            && prefix.version != FORMAT_VERSION
+        {
+            return Err(BlobError::UnsupportedVersion {
+                found: prefix.version,
+                supported: FORMAT_VERSION,
+            });
         }
         let (header, rest) = match postcard::take_from_bytes::<Header>(bytes) {
             Ok(v) => v,

@@ -94,8 +94,12 @@ impl TrainedFor {
             .into_iter()
             .find(|(_, trained, used)| {
                 let scale = libm::fmax(libm::fabs(*trained), libm::fabs(*used));
-                // `!(<=)`: a NaN on either side is a mismatch.
-                !(libm::fabs(used - trained) <= tolerance * scale)
+                // Within only when ordered and not above: a NaN on either side is a mismatch.
+                let within = matches!(
+                    libm::fabs(used - trained).partial_cmp(&(tolerance * scale)),
+                    Some(core::cmp::Ordering::Less | core::cmp::Ordering::Equal)
+                );
+                !within
             })
             .map(|(field, trained, used)| AirframeMismatch {
                 field,

@@ -15,8 +15,8 @@ use crate::io::{ReconGrid, truth_atmosphere, write_recon_netcdf};
 use crate::loss::LossTerms;
 use crate::method::Method;
 use crate::model::WindPinn;
-use crate::oi::report::{OiReport, oi_report};
 use crate::oi::grid::{EXACT_WITHIN_M, GridAxes, mean_on_grid, std_on_grid};
+use crate::oi::report::{OiReport, oi_report};
 use crate::oi::{Interpolation, OiConfig, interpolate};
 use crate::scores::{
     GridSpec, Metrics, NEAR_TRACKS_M, grid_points, metrics, near_tracks, plane_mean_of_truth,

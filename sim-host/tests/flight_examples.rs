@@ -38,7 +38,11 @@ fn example_missions_fly_on_a_3x3_grid() {
         .map(|p| Formation::resolve(p.to_str().unwrap()).unwrap())
         .unwrap();
     for path in examples("missions") {
-        let f = if path.ends_with("identify.toml") { &single } else { &grid };
+        let f = if path.ends_with("identify.toml") {
+            &single
+        } else {
+            &grid
+        };
         let m = Mission::from_toml_file(&path).unwrap();
         let tracks = m
             .tracks(f, Some(&domain()), &path.display().to_string())

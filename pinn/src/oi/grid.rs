@@ -121,7 +121,10 @@ pub fn std_on_grid(
     std_stride: usize,
     exact_within: f64,
 ) -> Vec<[f64; 3]> {
-    let (cx, cy) = (coarse(axes.x.len(), std_stride), coarse(axes.y.len(), std_stride));
+    let (cx, cy) = (
+        coarse(axes.x.len(), std_stride),
+        coarse(axes.y.len(), std_stride),
+    );
     let planes = axes.planes();
     let coarse_points: Vec<[f64; 4]> = planes
         .iter()
@@ -176,7 +179,6 @@ pub fn std_on_grid(
     out
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::super::fit::{Conditioning, MeanBasis};
@@ -209,7 +211,11 @@ mod tests {
             let t = i as f64;
             let h = 5.0 + 2.0 * t;
             c.points.push([30.0 * (t / 9.0).sin(), -10.0, h, t]);
-            c.wind.push([2.0 + 0.01 * h + 0.4 * (t / 7.0).sin(), -1.0, 0.1 * (t / 5.0).cos()]);
+            c.wind.push([
+                2.0 + 0.01 * h + 0.4 * (t / 7.0).sin(),
+                -1.0,
+                0.1 * (t / 5.0).cos(),
+            ]);
             c.noise.push([0.05, 0.05, 0.08]);
         }
         let basis = MeanBasis {
@@ -225,7 +231,12 @@ mod tests {
         let x: Vec<f64> = (0..9).map(|i| -30.0 + 6.5 * i as f64).collect();
         let y: Vec<f64> = (0..5).map(|i| -20.0 + 6.5 * i as f64).collect();
         let (z, t) = (vec![20.0, 90.0], vec![10.0, 40.0]);
-        let axes = GridAxes { x: &x, y: &y, z: &z, t: &t };
+        let axes = GridAxes {
+            x: &x,
+            y: &y,
+            z: &z,
+            t: &t,
+        };
         let mut points = Vec::new();
         for &tt in &t {
             for &zz in &z {

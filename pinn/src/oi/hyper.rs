@@ -206,6 +206,9 @@ pub fn advection_estimate(
     Some(advection_of(&basis, &beta, heights))
 }
 
+/// Observations the likelihood is evaluated on at most (5 UAS at one per 4 s: 500).
+pub const LIKELIHOOD_MAX: usize = 600;
+
 /// Estimates the prior from `data` (the observations at the interpolation's rate).
 pub fn estimate(data: &Conditioning, basis: &MeanBasis, cfg: &OiConfig) -> Option<Estimated> {
     let beta = least_squares_mean(data, basis)?;
@@ -216,7 +219,24 @@ pub fn estimate(data: &Conditioning, basis: &MeanBasis, cfg: &OiConfig) -> Optio
     ];
     let advection = advection_of(basis, &beta, heights);
     let sigma = sigma_profile(data, basis, &beta, cfg.band_m);
-    let sub = thin(data, cfg.likelihood_every_s);
+    // At most LIKELIHOOD_MAX observations: each of the ~90 evaluations factors their
+    // covariance, so a larger swarm is thinned further in time.
+    // Steps are whole multiples of the data's own interval, so each keeps one time in k.
+    let mut ts: Vec<f64> = data.points.iter().map(|p| p[3]).collect();
+    ts.sort_by(f64::total_cmp);
+    ts.dedup();
+    let interval = ts
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|d| *d > 1e-9)
+        .fold(f64::INFINITY, f64::min);
+    let interval = if interval.is_finite() { interval } else { 1.0 };
+    let mut k = (cfg.likelihood_every_s / interval).round().max(1.0);
+    let mut sub = thin(data, k * interval);
+    while sub.points.len() > LIKELIHOOD_MAX {
+        k += 1.0;
+        sub = thin(data, k * interval);
+    }
     let mut params = PriorParams {
         length_scale: 50.0,
         sigma_scale: 1.0,

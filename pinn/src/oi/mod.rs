@@ -31,7 +31,8 @@ pub struct OiConfig {
     /// 1 s: a 10 Hz estimate is strongly correlated with its neighbours.
     pub every_s: f64,
     /// The likelihood of the prior constants is evaluated on one observation every
-    /// `likelihood_every_s` s. Default 4.
+    /// `likelihood_every_s` s (longer where that exceeds [`hyper::LIKELIHOOD_MAX`]).
+    /// Default 4.
     pub likelihood_every_s: f64,
     /// Coordinate-ascent sweeps over the constants. Default 2.
     pub likelihood_sweeps: usize,

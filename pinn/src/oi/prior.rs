@@ -131,7 +131,11 @@ impl Prior {
     pub fn point(&self, p: [f64; 4]) -> PriorPoint {
         let s = self.sigma.at(p[2]);
         let pr = &self.params;
-        let s = [s[0] * pr.sigma_scale, s[1] * pr.sigma_scale, s[2] * pr.vertical_sigma_scale];
+        let s = [
+            s[0] * pr.sigma_scale,
+            s[1] * pr.sigma_scale,
+            s[2] * pr.vertical_sigma_scale,
+        ];
         PriorPoint {
             advected: [
                 p[0] - self.advection[0] * p[3],
@@ -160,8 +164,8 @@ impl Prior {
                 *v = p.sigma[i] * q.sigma[j] * r[i][j];
             }
         }
-        for k in 0..2 {
-            c[k][k] += layer * p.sigma[k] * q.sigma[k] + gust;
+        for (k, row) in c.iter_mut().enumerate().take(2) {
+            row[k] += layer * p.sigma[k] * q.sigma[k] + gust;
         }
         c
     }

@@ -204,7 +204,8 @@ fn resolve_lag(costs: &[f64], inflation: f64) -> Option<(f64, f64)> {
     let d1 = (y[1] - y[0]) / (x[1] - x[0]);
     let d2 = (y[2] - y[1]) / (x[2] - x[1]);
     let c2 = (d2 - d1) / (x[2] - x[0]);
-    if !(c2 > 0.0) {
+    // Not a minimum (or NaN): unresolved.
+    if c2.is_nan() || c2 <= 0.0 {
         return None;
     }
     let tau = 0.5 * (x[0] + x[1]) - d1 / (2.0 * c2);
