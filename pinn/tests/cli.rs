@@ -30,6 +30,8 @@ fn reconstruct(log: &Path, out: &Path, extra: &[&str]) -> Output {
             "--steps", "3", "--width", "8", "--depth", "1", "--batch", "128",
         ])
         .args(["--stride", "16", "--t-step", "30"])
+        // Both methods, the PINN first: its options are what most of these checks are about.
+        .args(["--method", "pinn,oi"])
         .args(extra)
         .output()
         .unwrap()
@@ -94,6 +96,11 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
             let v = &report()[field][m]["rms_over_components"];
             assert!(v.as_f64().is_some_and(f64::is_finite), "{field}.{m}: {v}");
         }
+    }
+    assert_eq!(report()["default_method"], "pinn");
+    for part in ["metrics", "mean_part"] {
+        let v = &report()["oi"][part]["b_full_truth"]["rms_over_components"];
+        assert!(v.as_f64().is_some_and(f64::is_finite), "oi.{part}: {v}");
     }
 
     // The turbulence prior (on by default) needs the mean branch it holds the field to: a
