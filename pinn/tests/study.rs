@@ -158,9 +158,11 @@ fn shards_skip_and_merge_agree_with_the_whole_study() {
     assert!(t_whole.contains("seeds [3, 4]"), "{t_whole}");
     assert!(t_whole.contains("paper Table 1"), "{t_whole}");
     let csv = std::fs::read_to_string(whole.join("summary.csv")).unwrap();
-    // Per cell: five fields (the PINN, two baselines, the plane-mean reference and the mean
-    // branch's least-squares fit alone) x three metrics.
-    assert_eq!(csv.lines().count(), 1 + 2 * 15, "{csv}");
+    // Per cell: the interpolation (five scores and three calibrations), then six fields (its
+    // mean part, the PINN, two baselines, the plane-mean reference and the mean branch's
+    // least-squares fit alone) x five scores ((a), (b) over the grid, near and far, (c)).
+    assert_eq!(csv.lines().count(), 1 + 2 * (8 + 6 * 5), "{csv}");
+    assert!(csv.contains(",oi,calibration_near,"), "{csv}");
     assert!(csv.contains(",plane_mean_of_truth,c_mean_truth,"), "{csv}");
     assert!(
         csv.contains(",mean_fit_of_estimates,c_mean_truth,"),

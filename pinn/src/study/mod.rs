@@ -211,11 +211,18 @@ impl CaseResult {
 
     /// Whether two results measured the same thing with the same outcome (wall times aside).
     pub fn same_measurement(&self, other: &Self) -> bool {
-        let timeless = |r: &Self| Self {
-            flight_s: 0.0,
-            train_s: 0.0,
-            wall_s: 0.0,
-            ..r.clone()
+        let timeless = |r: &Self| {
+            let mut t = Self {
+                flight_s: 0.0,
+                train_s: 0.0,
+                wall_s: 0.0,
+                ..r.clone()
+            };
+            if let Some(oi) = &mut t.oi {
+                oi.fit_s = 0.0;
+                oi.predict_s = 0.0;
+            }
+            t
         };
         timeless(self) == timeless(other)
     }
