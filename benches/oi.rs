@@ -55,6 +55,7 @@ fn basis() -> MeanBasis {
     MeanBasis {
         degree: 3,
         height: [0.0, 1000.0],
+        vertical: true,
     }
 }
 

@@ -28,6 +28,10 @@ pub struct PinnStageOptions {
     /// folds the advected track into the box, which no campaign can do).
     #[arg(long = "oi-periodic")]
     pub oi_periodic: bool,
+    /// Optimal interpolation: U_D's mean branch, `fitted` (the polynomial of U_N and U_E) or
+    /// `zero` (continuity over flat ground). Default: pinn::oi::OiConfig's.
+    #[arg(long = "oi-vertical-mean")]
+    pub oi_vertical_mean: Option<pinn::oi::VerticalMean>,
     /// PINN: Adam steps (default: pinn's).
     #[arg(long = "pinn-steps")]
     pub steps: Option<usize>,
@@ -167,6 +171,10 @@ pub fn reconstruct_estimates(
                     atmo.config().grid.length_east,
                 ]
             }),
+            vertical_mean: o.oi_vertical_mean.map_or(
+                OiConfig::default().vertical_mean,
+                pinn::oi::VerticalMean::fitted,
+            ),
             ..OiConfig::default()
         },
         train: o.train_config(),

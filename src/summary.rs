@@ -74,7 +74,7 @@ pub fn print_summary(r: &PipelineReport) {
     let c = &r.reconstruction.report;
     println!(
         "reconstruction ({} in recon.nc) from {} core estimates, PINN training {:.1} s; truth: {}",
-        c.default_method, c.n_observations, c.train_s, c.truth
+        c.default, c.n_observations, c.train_s, c.truth
     );
     println!(
         "  {:<40} {:>7} {:>7} {:>7}  {:>8}",

@@ -430,6 +430,27 @@ fn main_job_cli_writes_every_output_and_each_opens() {
         );
     }
     assert!(metrics["score"]["from_network"].as_u64().unwrap_or(0) > 1000);
+    // The default method (the interpolation) is named, and its block has every score and its
+    // calibration, in the shape the PINN's has.
+    assert_eq!(metrics["reconstruction"]["default"], "oi");
+    for m in [
+        "a_at_samples",
+        "b_full_truth",
+        "b_near_tracks",
+        "b_far_tracks",
+        "c_mean_truth",
+        "c_mean_part",
+    ] {
+        let s = &metrics["reconstruction"]["oi"][m];
+        assert!(
+            (0..3).all(|k| finite(&s["rmse"][k])),
+            "reconstruction.oi.{m}: {s}"
+        );
+    }
+    assert!(
+        (0..3).all(|k| finite(&metrics["reconstruction"]["oi"]["calibration"]["near_tracks"][k]))
+    );
+    assert!(metrics["reconstruction"]["pinn"]["calibration"].is_null());
     assert_eq!(metrics["reconstruction"]["paper_table1"]["vehicles"], 5);
     assert_eq!(
         metrics["reconstruction"]["paper_compares_to"],

@@ -19,8 +19,8 @@ use crate::oi::grid::{EXACT_WITHIN_M, GridAxes, mean_on_grid, std_on_grid};
 use crate::oi::report::{OiReport, oi_report};
 use crate::oi::{Interpolation, OiConfig, interpolate};
 use crate::scores::{
-    GridSpec, Metrics, NEAR_TRACKS_M, grid_points, metrics, near_tracks, plane_mean_of_truth,
-    predict, profile_at, truth_at,
+    Calibration, GridSpec, Metrics, NEAR_TRACKS_M, grid_points, metrics, near_tracks,
+    plane_mean_of_truth, predict, profile_at, truth_at,
 };
 use crate::training::{TrainConfig, train};
 use sim_host::atmosphere::WindNed;
@@ -71,8 +71,8 @@ pub struct ReconstructReport {
     /// The estimator blob behind `core` observations (none: the drag inversion alone, or
     /// `truth` observations): its name and identity ([`WeightsBlob::label`]).
     pub weights: Option<String>,
-    /// The method whose field the output file holds.
-    pub default_method: String,
+    /// The method whose field the output file holds (`oi` or `pinn`).
+    pub default: String,
     /// Observations trained on.
     pub n_observations: usize,
     /// Which truth the scores use.
@@ -87,11 +87,14 @@ pub struct ReconstructReport {
     pub wall_s: f64,
     /// Loss terms at the PINN's last step.
     pub final_loss: LossTerms,
-    /// PINN scores (absent when the PINN did not run).
+    /// PINN scores (absent when the PINN did not run). Written in the shape every method's
+    /// block has ([`method_block`]): its `calibration` is null, the PINN gives no uncertainty.
+    #[serde(serialize_with = "pinn_block")]
     pub pinn: Option<Metrics>,
     /// The optimal interpolation: scores, calibration, estimated prior and turbulence
-    /// statistics (absent when it did not run).
-    #[serde(default)]
+    /// statistics (absent when it did not run); its scores at the block's top
+    /// ([`method_block`]), beside `c_mean_part` and the rest of [`OiReport`].
+    #[serde(serialize_with = "oi_block")]
     pub oi: Option<OiReport>,
     /// Baseline 1: the swarm's average estimate per height, spread horizontally.
     pub profile_of_estimates: Metrics,
@@ -104,6 +107,56 @@ pub struct ReconstructReport {
     /// branch, and in reports from before this field.
     #[serde(default)]
     pub mean_fit_of_estimates: Option<Metrics>,
+}
+
+/// Every method's block in a report, in one shape: the scores `a_at_samples`,
+/// `b_full_truth`, `b_near_tracks`, `b_far_tracks`, `c_mean_truth` and `calibration` (null for
+/// a method without an uncertainty); `c_mean_part` (the interpolation's mean branch and gust
+/// against the mean truth, what its (c) compares) and the method's own facts beside them.
+pub fn method_block(
+    scores: &Metrics,
+    calibration: Option<&Calibration>,
+    c_mean_part: Option<&crate::scores::Scores>,
+) -> serde_json::Map<String, serde_json::Value> {
+    let mut block = match serde_json::to_value(scores) {
+        Ok(serde_json::Value::Object(m)) => m,
+        _ => serde_json::Map::new(),
+    };
+    block.insert(
+        "c_mean_part".into(),
+        serde_json::to_value(c_mean_part).unwrap_or_default(),
+    );
+    block.insert(
+        "calibration".into(),
+        serde_json::to_value(calibration).unwrap_or_default(),
+    );
+    block
+}
+
+fn pinn_block<S: serde::Serializer>(pinn: &Option<Metrics>, s: S) -> Result<S::Ok, S::Error> {
+    match pinn {
+        Some(m) => method_block(m, None, None).serialize(s),
+        None => s.serialize_none(),
+    }
+}
+
+fn oi_block<S: serde::Serializer>(oi: &Option<OiReport>, s: S) -> Result<S::Ok, S::Error> {
+    let Some(r) = oi else {
+        return s.serialize_none();
+    };
+    let mut block = method_block(
+        &r.metrics,
+        Some(&r.calibration),
+        Some(&r.mean_part.c_mean_truth),
+    );
+    if let Ok(serde_json::Value::Object(rest)) = serde_json::to_value(r) {
+        for (k, v) in rest {
+            if k != "metrics" && k != "calibration" {
+                block.insert(k, v);
+            }
+        }
+    }
+    block.serialize(s)
 }
 
 /// A finished reconstruction: its report, the trained network and the interpolation, and what
@@ -307,7 +360,7 @@ pub fn reconstruct_on(
             ObservationSource::Core => o.weights.as_ref().map(WeightsBlob::label),
             ObservationSource::Truth => None,
         },
-        default_method: default.to_string(),
+        default: default.to_string(),
         n_observations: obs.len(),
         truth: truth.to_string(),
         scaling,
@@ -323,7 +376,8 @@ pub fn reconstruct_on(
         mean_fit_of_estimates: mean_fit,
     };
     let json_path = PathBuf::from(format!("{}.json", stem.display()));
-    let json = serde_json::to_string_pretty(&report)?;
+    // Under `reconstruction`, as in the main job's metrics.json: one path to a score in both.
+    let json = serde_json::to_string_pretty(&serde_json::json!({ "reconstruction": &report }))?;
     write_atomic(&json_path, json.as_bytes())
         .with_context(|| format!("cannot write {}", json_path.display()))?;
     let (model, history) = match trained {

@@ -54,7 +54,9 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
     fly(&flight, &atmo, &area, &log).unwrap();
     let out = dir.path().join("recon.nc");
     let report = || -> serde_json::Value {
-        serde_json::from_slice(&std::fs::read(out.with_extension("json")).unwrap()).unwrap()
+        let v: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.with_extension("json")).unwrap()).unwrap();
+        v["reconstruction"].clone()
     };
 
     let o = reconstruct(&log, &out, &[]);
@@ -97,11 +99,37 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
             assert!(v.as_f64().is_some_and(f64::is_finite), "{field}.{m}: {v}");
         }
     }
-    assert_eq!(report()["default_method"], "pinn");
-    for part in ["metrics", "mean_part"] {
-        let v = &report()["oi"][part]["b_full_truth"]["rms_over_components"];
-        assert!(v.as_f64().is_some_and(f64::is_finite), "oi.{part}: {v}");
+    assert_eq!(report()["default"], "pinn");
+    // Every method's block has the same scores; only the interpolation has a calibration
+    // and a mean part.
+    for method in ["pinn", "oi"] {
+        for m in [
+            "a_at_samples",
+            "b_full_truth",
+            "b_near_tracks",
+            "b_far_tracks",
+            "c_mean_truth",
+        ] {
+            let v = &report()[method][m]["rms_over_components"];
+            assert!(v.as_f64().is_some_and(f64::is_finite), "{method}.{m}: {v}");
+        }
     }
+    assert!(report()["pinn"]["calibration"].is_null());
+    for k in 0..3 {
+        for part in ["grid", "near_tracks", "far_tracks"] {
+            let v = &report()["oi"]["calibration"][part][k];
+            assert!(
+                v.as_f64().is_some_and(|r| r > 0.0),
+                "oi.calibration.{part}: {v}"
+            );
+        }
+    }
+    let v = &report()["oi"]["mean_part"]["b_full_truth"]["rms_over_components"];
+    assert!(v.as_f64().is_some_and(f64::is_finite), "oi.mean_part: {v}");
+    assert_eq!(
+        report()["oi"]["c_mean_part"],
+        report()["oi"]["mean_part"]["c_mean_truth"]
+    );
 
     // The turbulence prior (on by default) needs the mean branch it holds the field to: a
     // cubic in height by default, or the MLP branch.

@@ -9,16 +9,25 @@ use super::dense::{Cholesky, NotPositiveDefinite};
 use super::prior::{Parts, Prior, PriorPoint};
 use crate::model::legendre_values;
 
-/// The mean branch: a Legendre polynomial of `degree` in height per component, over `height`.
+/// The mean branch: a Legendre polynomial of `degree` in height per horizontal component, over
+/// `height`, and for U_D either the same or zero.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MeanBasis {
     /// Polynomial degree (3: the cubic the PINN's default mean branch uses).
     pub degree: usize,
     /// Height range the polynomial's argument spans [-1, 1] over, m.
     pub height: [f64; 2],
+    /// Whether U_D has the polynomial too; false: its mean is zero, as continuity asks of a
+    /// mean that varies with height only above flat ground (dw/dz = 0 with w = 0 there).
+    pub vertical: bool,
 }
 
 impl MeanBasis {
+    /// Components with a polynomial: 3, or 2 (U_N, U_E) when U_D's mean is zero.
+    pub fn components(&self) -> usize {
+        if self.vertical { 3 } else { 2 }
+    }
+
     /// Coefficients per component.
     pub fn per_component(&self) -> usize {
         self.degree + 1
@@ -26,7 +35,7 @@ impl MeanBasis {
 
     /// Coefficients in all.
     pub fn len(&self) -> usize {
-        3 * self.per_component()
+        self.components() * self.per_component()
     }
 
     /// Always false: a basis has at least the constant.
@@ -129,7 +138,7 @@ impl Posterior {
         let mut z = vec![0.0; n * np];
         for (j, &h) in heights.iter().enumerate() {
             let v = design(&basis, h);
-            for c in 0..3 {
+            for c in 0..basis.components() {
                 for (a, &val) in v.iter().enumerate() {
                     z[(c * m + a) * n + 3 * j + c] = val;
                 }
@@ -203,11 +212,13 @@ impl Posterior {
     pub fn mean_branch(&self, height: f64) -> [f64; 3] {
         let v = self.basis.values(height);
         let m = self.basis.per_component();
-        std::array::from_fn(|c| {
-            v.iter()
+        std::array::from_fn(|c| match c < self.basis.components() {
+            true => v
+                .iter()
                 .enumerate()
                 .map(|(a, x)| x * self.beta[c * m + a])
-                .sum()
+                .sum(),
+            false => 0.0,
         })
     }
 
@@ -326,7 +337,7 @@ impl Posterior {
         let mut z = vec![0.0; n * np];
         for (j, &jj) in idx.iter().enumerate() {
             let hv = self.basis.values(self.heights[jj]);
-            for c in 0..3 {
+            for c in 0..self.basis.components() {
                 for (a, &h) in hv.iter().enumerate() {
                     z[(c * mc + a) * n + 3 * j + c] = h;
                 }
@@ -412,28 +423,57 @@ mod tests {
         MeanBasis {
             degree: 3,
             height: [0.0, 1000.0],
+            vertical: true,
         }
     }
 
     #[test]
     fn local_std_equals_the_exact_one_with_every_observation_and_widens_with_fewer() {
         let data = track(60);
-        let post = Posterior::new(prior(), basis(), &data).unwrap();
-        let pts = [[10.0, 5.0, 60.0, 20.0], [-40.0, 30.0, 60.0, 20.0]];
-        let all = post.std(&pts, usize::MAX);
-        // The exact posterior variance, by brute force on the joint prior (dense).
-        let exact = exact_var(&post, &data, &pts);
-        for (a, e) in all.iter().zip(&exact) {
-            for c in 0..3 {
-                let e = e[c].sqrt();
-                assert!((a[c] - e).abs() < 1e-6 * e, "{a:?} vs {e:?}");
+        // With U_D's mean branch and with it zero (no coefficients for U_D).
+        for vertical in [true, false] {
+            let bas = MeanBasis {
+                vertical,
+                ..basis()
+            };
+            let post = Posterior::new(prior(), bas, &data).unwrap();
+            let pts = [[10.0, 5.0, 60.0, 20.0], [-40.0, 30.0, 60.0, 20.0]];
+            let all = post.std(&pts, usize::MAX);
+            // The exact posterior variance, by brute force on the joint prior (dense).
+            let exact = exact_var(&post, &data, &pts);
+            for (a, e) in all.iter().zip(&exact) {
+                for c in 0..3 {
+                    let e = e[c].sqrt();
+                    assert!((a[c] - e).abs() < 1e-6 * e, "{vertical}: {a:?} vs {e:?}");
+                }
+            }
+            let few = post.std(&pts, 10);
+            for (f, a) in few.iter().zip(&all) {
+                for c in 0..3 {
+                    assert!(f[c] >= a[c] - 1e-9, "{f:?} < {a:?}");
+                }
             }
         }
-        let few = post.std(&pts, 10);
-        for (f, a) in few.iter().zip(&all) {
-            for c in 0..3 {
-                assert!(f[c] >= a[c] - 1e-9, "{f:?} < {a:?}");
-            }
+    }
+
+    #[test]
+    fn a_zero_vertical_mean_has_no_vertical_coefficients_and_answers_zero() {
+        let data = track(40);
+        let bas = MeanBasis {
+            vertical: false,
+            ..basis()
+        };
+        let post = Posterior::new(prior(), bas, &data).unwrap();
+        assert_eq!(post.beta.len(), 2 * bas.per_component());
+        for h in [0.0, 250.0, 900.0] {
+            assert_eq!(post.mean_branch(h)[2], 0.0);
+        }
+        // The field still honours precise observations of U_D: the turbulence carries them.
+        let mut precise = data.clone();
+        precise.noise.iter_mut().for_each(|s| *s = [1e-3; 3]);
+        let post = Posterior::new(prior(), bas, &precise).unwrap();
+        for (m, w) in post.mean(&precise.points).iter().zip(&precise.wind) {
+            assert!((m[2] - w[2]).abs() < 5e-3, "{m:?} vs {w:?}");
         }
     }
 
@@ -460,6 +500,9 @@ mod tests {
             }
             for c in 0..3 {
                 a[(3 * i + c, 3 * i + c)] += data.noise[i][c].powi(2);
+                if c >= bas.components() {
+                    continue;
+                }
                 for (k, v) in bas.values(data.points[i][2]).iter().enumerate() {
                     a[(3 * i + c, n + c * m + k)] = *v;
                     a[(n + c * m + k, 3 * i + c)] = *v;
@@ -478,8 +521,10 @@ mod tests {
                             rhs[(3 * j + ia, 0)] = blk[ia][c];
                         }
                     }
-                    for (k, v) in bas.values(p[2]).iter().enumerate() {
-                        rhs[(n + c * m + k, 0)] = *v;
+                    if c < bas.components() {
+                        for (k, v) in bas.values(p[2]).iter().enumerate() {
+                            rhs[(n + c * m + k, 0)] = *v;
+                        }
                     }
                     let sol = lu.solve(&rhs);
                     let own = pr.block(&pp, &pp, Parts::All)[c][c];

@@ -221,6 +221,7 @@ mod tests {
         let basis = MeanBasis {
             degree: 3,
             height: [0.0, 200.0],
+            vertical: true,
         };
         Posterior::new(prior, basis, &c).unwrap()
     }

@@ -62,7 +62,7 @@ fn least_squares_mean(data: &Conditioning, basis: &MeanBasis) -> Option<Vec<f64>
     let m = basis.per_component();
     let rows: Vec<Vec<f64>> = data.points.iter().map(|p| basis.values(p[2])).collect();
     let mut beta = Vec::with_capacity(basis.len());
-    for c in 0..3 {
+    for c in 0..basis.components() {
         let it = rows
             .iter()
             .zip(&data.wind)
@@ -76,7 +76,10 @@ fn least_squares_mean(data: &Conditioning, basis: &MeanBasis) -> Option<Vec<f64>
 fn eval_mean(basis: &MeanBasis, beta: &[f64], height: f64) -> [f64; 3] {
     let v = basis.values(height);
     let m = basis.per_component();
-    std::array::from_fn(|c| v.iter().enumerate().map(|(a, x)| x * beta[c * m + a]).sum())
+    std::array::from_fn(|c| match c < basis.components() {
+        true => v.iter().enumerate().map(|(a, x)| x * beta[c * m + a]).sum(),
+        false => 0.0,
+    })
 }
 
 /// The horizontal mean wind of the least-squares mean, averaged over the observed heights:
@@ -196,6 +199,7 @@ pub fn advection_estimate(
     let basis = MeanBasis {
         degree: cfg.degree,
         height: window.height,
+        vertical: cfg.vertical_mean,
     };
     let beta = least_squares_mean(&data, &basis)?;
     let hs = data.points.iter().map(|p| p[2]);

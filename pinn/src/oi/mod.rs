@@ -27,6 +27,10 @@ pub struct OiConfig {
     /// Degree of the mean branch's Legendre polynomial in height. Default 3 (the cubic of the
     /// PINN's default mean branch).
     pub degree: usize,
+    /// Whether U_D's mean branch is the polynomial too (`--oi-vertical-mean`); false: zero,
+    /// as continuity asks of a mean varying with height only above flat ground. Default:
+    /// see [`Default`] (chosen on the tuning seeds, pinn/docs/oi.md).
+    pub vertical_mean: bool,
     /// Observations conditioned on: one every `every_s` s of each vehicle's estimates. Default
     /// 1 s: a 10 Hz estimate is strongly correlated with its neighbours.
     pub every_s: f64,
@@ -73,6 +77,7 @@ impl Default for OiConfig {
     fn default() -> Self {
         Self {
             degree: 3,
+            vertical_mean: true,
             every_s: 1.0,
             likelihood_every_s: 4.0,
             likelihood_sweeps: 2,
@@ -87,6 +92,22 @@ impl Default for OiConfig {
             default_noise: 0.02,
             periodic: None,
         }
+    }
+}
+
+/// U_D's mean branch, as the command line names it ([`OiConfig::vertical_mean`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum VerticalMean {
+    /// The same polynomial in height as U_N and U_E.
+    Fitted,
+    /// Zero: continuity over flat ground.
+    Zero,
+}
+
+impl VerticalMean {
+    /// Whether the mean branch has a U_D polynomial.
+    pub fn fitted(self) -> bool {
+        self == Self::Fitted
     }
 }
 
@@ -136,15 +157,16 @@ pub fn interpolate(
         data = hyper::thin(&all, every_s);
     }
     anyhow::ensure!(
-        data.points.len() >= 3 * (cfg.degree + 1),
-        "optimal interpolation: {} observations at one per {} s, fewer than the mean branch's {} coefficients",
+        data.points.len() > cfg.degree,
+        "optimal interpolation: {} observations at one per {} s, fewer than the mean branch's {} coefficients per component",
         data.points.len(),
         every_s,
-        3 * (cfg.degree + 1)
+        cfg.degree + 1
     );
     let basis = MeanBasis {
         degree: cfg.degree,
         height: window.height,
+        vertical: cfg.vertical_mean,
     };
     let estimated = hyper::estimate(&data, &basis, cfg).ok_or_else(|| {
         anyhow::anyhow!(

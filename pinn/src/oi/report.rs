@@ -31,10 +31,18 @@ pub struct OiReport {
     /// Whether the prior was periodic with the synthetic box (analysis only, never a
     /// campaign's answer).
     pub periodic: bool,
+    /// Whether U_D had a mean branch (false: zero; [`OiConfig::vertical_mean`]). Reports from
+    /// before the option had one.
+    #[serde(default = "yes")]
+    pub vertical_mean: bool,
     /// Estimation and conditioning wall time, s.
     pub fit_s: f64,
     /// Prediction and standard deviation on the scoring grid, s.
     pub predict_s: f64,
+}
+
+fn yes() -> bool {
+    true
 }
 
 fn winds(v: Vec<[f64; 3]>) -> Vec<WindNed<f64>> {
@@ -67,6 +75,7 @@ pub fn oi_report(
         turbulence: turbulence_stats(oi, grid, 2.0 * cfg.band_m),
         n_conditioned: oi.conditioned.points.len(),
         periodic: cfg.periodic.is_some(),
+        vertical_mean: cfg.vertical_mean,
         fit_s: oi.fit_s,
         predict_s: started.elapsed().as_secs_f64(),
     })
@@ -76,12 +85,13 @@ pub fn oi_report(
 pub fn print_oi(r: &OiReport) {
     let p = &r.estimated.params;
     println!(
-        "optimal interpolation ({} prior): {} observations conditioned, fit {:.1} s, scoring {:.1} s",
+        "optimal interpolation ({} prior, U_D mean {}): {} observations conditioned, fit {:.1} s, scoring {:.1} s",
         if r.periodic {
             "PERIODIC-box"
         } else {
             "open-domain"
         },
+        if r.vertical_mean { "fitted" } else { "zero" },
         r.n_conditioned,
         r.fit_s,
         r.predict_s

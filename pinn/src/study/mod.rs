@@ -196,10 +196,10 @@ impl CaseResult {
     /// carry) and its `estimator` ([`estimator_label`]), so a rerun may keep it.
     pub fn matches(&self, spec: &RunSpec, estimator: &str) -> bool {
         let has = |m: &crate::method::Method| match m {
-            crate::method::Method::Oi => self
-                .oi
-                .as_ref()
-                .is_some_and(|o| o.periodic == spec.reconstruct.oi.periodic.is_some()),
+            crate::method::Method::Oi => self.oi.as_ref().is_some_and(|o| {
+                o.periodic == spec.reconstruct.oi.periodic.is_some()
+                    && o.vertical_mean == spec.reconstruct.oi.vertical_mean
+            }),
             crate::method::Method::Pinn => self.pinn.is_some(),
         };
         spec.reconstruct.methods.iter().all(has)

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use clap::{Parser, Subcommand};
 use pinn::data::ObservationSource;
 use pinn::method::Method;
-use pinn::oi::OiConfig;
+use pinn::oi::{OiConfig, VerticalMean};
 use pinn::options::TrainOptions;
 use pinn::reconstruct::{ReconstructOptions, print_report, reconstruct};
 use pinn::scores::GridSpec;
@@ -109,6 +109,10 @@ struct TrainArgs {
     /// the advected track into the box, which no campaign can do; labelled in every output).
     #[arg(long)]
     periodic: bool,
+    /// Optimal interpolation: U_D's mean branch, `fitted` (the same polynomial as U_N and U_E)
+    /// or `zero` (continuity over flat ground). Default: pinn::oi::OiConfig's.
+    #[arg(long = "oi-vertical-mean")]
+    oi_vertical_mean: Option<VerticalMean>,
     /// Observations: `core` (the estimator replayed over the log) or `truth` (the logged wind).
     #[arg(long, default_value = "core")]
     observations: ObservationSource,
@@ -256,6 +260,9 @@ impl TrainArgs {
             // The period is the truth box's, filled in where the truth is known.
             oi: OiConfig {
                 periodic: self.periodic.then_some([0.0, 0.0]),
+                vertical_mean: self
+                    .oi_vertical_mean
+                    .map_or(OiConfig::default().vertical_mean, VerticalMean::fitted),
                 ..OiConfig::default()
             },
             train: self.options.config(),
