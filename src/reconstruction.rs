@@ -32,6 +32,10 @@ pub struct PinnStageOptions {
     /// `zero` (continuity over flat ground). Default: pinn::oi::OiConfig's.
     #[arg(long = "oi-vertical-mean")]
     pub oi_vertical_mean: Option<pinn::oi::VerticalMean>,
+    /// Optimal interpolation: add the horizontally uniform gust in time to the prior (off by
+    /// default: a joint climb cannot tell it from height structure).
+    #[arg(long = "oi-gust")]
+    pub oi_gust: bool,
     /// PINN: Adam steps (default: pinn's).
     #[arg(long = "pinn-steps")]
     pub steps: Option<usize>,

@@ -185,4 +185,28 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
     assert_eq!(report()["config"]["model"]["power_law_mean"], true);
     let c = &report()["mean_fit_of_estimates"]["c_mean_truth"]["rms_over_components"];
     assert!(c.as_f64().is_some_and(f64::is_finite), "{c}");
+    assert_eq!(report()["oi"]["vertical_mean"], true);
+    assert_eq!(report()["oi"]["gust"], false);
+    assert_eq!(report()["oi"]["estimated"]["params"]["gust_sigma"], 0.0);
+
+    // The interpolation's options reach its prior: U_D's mean zero (the mean part's (c) on
+    // U_D is then exactly the truth's mean vertical wind, zero here), the gust estimated.
+    let o = reconstruct(
+        &log,
+        &out,
+        &[
+            "--weights",
+            "physics",
+            "--oi-vertical-mean",
+            "zero",
+            "--oi-gust",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(report()["oi"]["vertical_mean"], false);
+    assert_eq!(report()["oi"]["gust"], true);
+    let g = &report()["oi"]["estimated"]["params"]["gust_sigma"];
+    assert!(g.as_f64().is_some_and(|g| g > 0.0), "{g}");
+    let d = &report()["oi"]["c_mean_part"]["rmse"][2];
+    assert!(d.as_f64().is_some_and(|d| d < 1e-9), "{d}");
 }

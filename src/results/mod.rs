@@ -9,6 +9,7 @@
 //! check.
 
 mod blocks;
+mod campaign;
 mod estimation;
 pub mod network_every;
 mod oi;
@@ -87,6 +88,7 @@ pub fn generate(root: &Path) -> anyhow::Result<Vec<Table>> {
     let own: Vec<_> = reports.iter().map(|(_, m)| *m).collect();
     tables.push(network_every::table(root, &own)?);
     tables.push(oi::table(root)?);
+    tables.push(campaign::table(root)?);
     let summary = format!("{STUDY_DIR}/summary.csv");
     let path = root.join(&summary);
     if path.exists() {
@@ -109,6 +111,11 @@ pub fn inputs(root: &Path) -> Vec<PathBuf> {
         .chain(network_every::inputs().into_iter().map(PathBuf::from))
         .chain([PathBuf::from(STUDY_DIR).join("summary.csv")])
         .chain(oi::OI_STUDIES.iter().map(|s| PathBuf::from(s.1)))
+        .chain(
+            campaign::CAMPAIGN_STUDIES
+                .iter()
+                .map(|s| PathBuf::from(s.1)),
+        )
         .chain(READMES.iter().map(PathBuf::from))
         .collect();
     if let Ok(dir) = std::fs::read_dir(root.join(RESULTS_DIR)) {

@@ -7,9 +7,10 @@ use anyhow::Context;
 use std::path::Path;
 
 /// The studies the table reads: (label, summary.csv relative to the root).
-pub const OI_STUDIES: [(&str, &str); 2] = [
+pub const OI_STUDIES: [(&str, &str); 3] = [
     ("exact states", "pinn/results/oi-none/summary.csv"),
     ("typical noise", "pinn/results/oi-typical/summary.csv"),
+    ("exact states", "pinn/results/oi-wide/summary.csv"),
 ];
 
 const FIELDS: [&str; 4] = ["oi", "oi_mean_part", "pinn", "profile_of_true_wind"];
@@ -73,11 +74,12 @@ pub(super) fn table(root: &Path) -> anyhow::Result<Table> {
     } else {
         format!(
             "Optimal interpolation (open-domain prior) against the PINN and the true-wind \
-             profile, moderate regime, cross5, reporting seeds: RMSE in m/s (N / E / D), mean \
+             profile, moderate regime, cross5, reporting seeds (the 840 m box: the central 210 m scored): RMSE in m/s (N / E / D), mean \
              over seeds; calibration is achieved RMSE over mean predicted standard deviation. \
              From {}.\n\n{}",
             OI_STUDIES
                 .iter()
+                .filter(|s| root.join(s.1).exists())
                 .map(|s| format!("`{}`", s.1))
                 .collect::<Vec<_>>()
                 .join(" and "),

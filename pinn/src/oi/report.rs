@@ -35,6 +35,9 @@ pub struct OiReport {
     /// before the option had one.
     #[serde(default = "yes")]
     pub vertical_mean: bool,
+    /// Whether the prior had the horizontally uniform gust ([`OiConfig::gust`]).
+    #[serde(default)]
+    pub gust: bool,
     /// Estimation and conditioning wall time, s.
     pub fit_s: f64,
     /// Prediction and standard deviation on the scoring grid, s.
@@ -76,6 +79,7 @@ pub fn oi_report(
         n_conditioned: oi.conditioned.points.len(),
         periodic: cfg.periodic.is_some(),
         vertical_mean: cfg.vertical_mean,
+        gust: cfg.gust,
         fit_s: oi.fit_s,
         predict_s: started.elapsed().as_secs_f64(),
     })
@@ -85,13 +89,14 @@ pub fn oi_report(
 pub fn print_oi(r: &OiReport) {
     let p = &r.estimated.params;
     println!(
-        "optimal interpolation ({} prior, U_D mean {}): {} observations conditioned, fit {:.1} s, scoring {:.1} s",
+        "optimal interpolation ({} prior, U_D mean {}{}): {} observations conditioned, fit {:.1} s, scoring {:.1} s",
         if r.periodic {
             "PERIODIC-box"
         } else {
             "open-domain"
         },
         if r.vertical_mean { "fitted" } else { "zero" },
+        if r.gust { ", gust" } else { "" },
         r.n_conditioned,
         r.fit_s,
         r.predict_s

@@ -113,6 +113,11 @@ struct TrainArgs {
     /// or `zero` (continuity over flat ground). Default: pinn::oi::OiConfig's.
     #[arg(long = "oi-vertical-mean")]
     oi_vertical_mean: Option<VerticalMean>,
+    /// Optimal interpolation: add the horizontally uniform gust in time to the prior (off by
+    /// default: a joint climb cannot tell it from height structure; staggered and updown
+    /// missions see each height at several times).
+    #[arg(long = "oi-gust")]
+    oi_gust: bool,
     /// Observations: `core` (the estimator replayed over the log) or `truth` (the logged wind).
     #[arg(long, default_value = "core")]
     observations: ObservationSource,
@@ -263,6 +268,7 @@ impl TrainArgs {
                 vertical_mean: self
                     .oi_vertical_mean
                     .map_or(OiConfig::default().vertical_mean, VerticalMean::fitted),
+                gust: self.oi_gust || OiConfig::default().gust,
                 ..OiConfig::default()
             },
             train: self.options.config(),
