@@ -190,7 +190,8 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
     assert_eq!(report()["oi"]["estimated"]["params"]["gust_sigma"], 0.0);
 
     // The interpolation's options reach its prior: U_D's mean zero (the mean part's (c) on
-    // U_D is then exactly the truth's mean vertical wind, zero here), the gust estimated.
+    // U_D is then exactly the truth's mean vertical wind, zero here), the gust estimated
+    // (the likelihood may put it at zero on a joint climb; `oi::hyper`'s test finds one).
     let o = reconstruct(
         &log,
         &out,
@@ -206,7 +207,7 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
     assert_eq!(report()["oi"]["vertical_mean"], false);
     assert_eq!(report()["oi"]["gust"], true);
     let g = &report()["oi"]["estimated"]["params"]["gust_sigma"];
-    assert!(g.as_f64().is_some_and(|g| g > 0.0), "{g}");
+    assert!(g.as_f64().is_some_and(|g| (0.0..=1.0).contains(&g)), "{g}");
     let d = &report()["oi"]["c_mean_part"]["rmse"][2];
     assert!(d.as_f64().is_some_and(|d| d < 1e-9), "{d}");
 }

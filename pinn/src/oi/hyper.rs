@@ -413,6 +413,45 @@ mod tests {
     }
 
     #[test]
+    fn a_uniform_gust_in_the_data_is_found_when_the_prior_has_one() {
+        // Three vehicles 2 km apart (turbulence-free between them), each at its own height,
+        // all seeing one gust in time of 0.6 m/s amplitude on U_N, and a little noise.
+        let mut d = Conditioning::default();
+        let mut state = 1u64;
+        let mut noise = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.1
+        };
+        for k in 0..300 {
+            let t = 4.0 + k as f64;
+            for v in 0..3 {
+                let h = 100.0 + 400.0 * v as f64;
+                d.points.push([2000.0 * v as f64, 0.0, h, t]);
+                let gust = 0.6 * (std::f64::consts::TAU * t / 200.0).sin();
+                d.wind.push([3.0 + gust + noise(), -1.0 + noise(), noise()]);
+                d.noise.push([0.05; 3]);
+            }
+        }
+        let basis = MeanBasis {
+            degree: 1,
+            height: [0.0, 1000.0],
+            vertical: true,
+        };
+        let cfg = |gust| OiConfig {
+            gust,
+            layers: false,
+            likelihood_sweeps: 1,
+            ..OiConfig::default()
+        };
+        let with = estimate(&d, &basis, &cfg(true)).unwrap().params.gust_sigma;
+        let without = estimate(&d, &basis, &cfg(false)).unwrap().params.gust_sigma;
+        assert!(with > 0.2, "{with}");
+        assert_eq!(without, 0.0);
+    }
+
+    #[test]
     fn thinning_keeps_whole_seconds_of_a_10_hz_log() {
         let mut d = Conditioning::default();
         for k in 0..100 {
