@@ -58,7 +58,7 @@ fn standin(args: &ReplayArgs) -> anyhow::Result<PathBuf> {
 /// The stand-in's arguments: its mode, and the same flight config.
 fn standin_args(args: &ReplayArgs, mode: &str) -> Vec<String> {
     let mut v = vec![mode.to_string()];
-    if let Some(c) = &args.airframe.config.as_ref().filter(|_| false) {
+    if let Some(c) = &args.airframe.config {
         v.extend(["--config".to_string(), c.display().to_string()]);
     }
     v
