@@ -168,7 +168,9 @@ fn untimed(path: &Path) -> serde_json::Value {
     fn strip(v: &mut serde_json::Value) {
         match v {
             serde_json::Value::Object(m) => {
-                m.retain(|k, _| !["stages", "train_s", "wall_s"].contains(&k.as_str()));
+                m.retain(|k, _| {
+                    !["stages", "train_s", "wall_s", "fit_s", "predict_s"].contains(&k.as_str())
+                });
                 m.values_mut().for_each(strip);
             }
             serde_json::Value::Array(a) => a.iter_mut().for_each(strip),
