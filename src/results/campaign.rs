@@ -13,13 +13,6 @@ pub const CAMPAIGN_STUDIES: [(&str, &str); 2] = [
     ("with the gust", "pinn/results/campaign-gust/summary.csv"),
 ];
 
-fn score(c: &Case, field: &str, metric: &str) -> Option<[f64; 3]> {
-    c.scores
-        .iter()
-        .find(|s| s.0 == field && s.1 == metric)
-        .map(|s| s.2)
-}
-
 fn rms(v: [f64; 3]) -> f64 {
     (v.iter().map(|x| x * x).sum::<f64>() / 3.0).sqrt()
 }
@@ -38,7 +31,7 @@ const COLUMNS: [(&str, &str, &str); 6] = [
 fn lowest<'a>(cases: &[&'a (String, Case)], field: &str, metric: &str) -> Option<(&'a Case, f64)> {
     cases
         .iter()
-        .filter_map(|(_, c)| score(c, field, metric).map(|s| (c, rms(s))))
+        .filter_map(|(_, c)| c.score(field, metric).map(|s| (c, rms(s))))
         .min_by(|a, b| a.1.total_cmp(&b.1))
 }
 
@@ -69,12 +62,12 @@ pub(super) fn table(root: &Path) -> anyhow::Result<Table> {
             row.extend(
                 COLUMNS
                     .iter()
-                    .map(|(_, f, m)| score(c, f, m).map_or("-".into(), ned)),
+                    .map(|(_, f, m)| c.score(f, m).map_or("-".into(), ned)),
             );
             row.push(
                 match (
-                    score(c, "oi", "b_full_truth"),
-                    score(c, "profile_of_true_wind", "b_full_truth"),
+                    c.score("oi", "b_full_truth"),
+                    c.score("profile_of_true_wind", "b_full_truth"),
                 ) {
                     (Some(o), Some(p)) => ned(std::array::from_fn(|k| o[k] / p[k])),
                     _ => "-".into(),
@@ -125,8 +118,8 @@ pub(super) fn table(root: &Path) -> anyhow::Result<Table> {
             .find(|(_, d)| d.mission == g.mission && d.vehicles == g.vehicles);
         if let (Some((_, d)), Some(with), Some(without)) = (
             same,
-            score(g, "oi_mean_part", "c_mean_truth"),
-            same.and_then(|(_, d)| score(d, "oi_mean_part", "c_mean_truth")),
+            g.score("oi_mean_part", "c_mean_truth"),
+            same.and_then(|(_, d)| d.score("oi_mean_part", "c_mean_truth")),
         ) {
             gust.push(format!(
                 "{}: {} / {} with the gust against {} / {} without",

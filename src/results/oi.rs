@@ -1,7 +1,7 @@
 //! The optimal interpolation held against the PINN and the true-wind profile, from the
 //! `pinn study --method oi,pinn` summaries on reporting seeds (exact states, typical noise).
 
-use super::study::{Case, field_title, metric_title, parse};
+use super::study::{field_title, metric_title, parse};
 use super::{Table, markdown, ned};
 use anyhow::Context;
 use std::path::Path;
@@ -25,13 +25,6 @@ const METRICS: [&str; 8] = [
     "calibration_far",
 ];
 
-fn score(c: &Case, field: &str, metric: &str) -> Option<[f64; 3]> {
-    c.scores
-        .iter()
-        .find(|s| s.0 == field && s.1 == metric)
-        .map(|s| s.2)
-}
-
 /// The table, or a note naming the missing files.
 pub(super) fn table(root: &Path) -> anyhow::Result<Table> {
     let mut header = vec!["states".to_string(), "case".into(), "score".into()];
@@ -50,12 +43,8 @@ pub(super) fn table(root: &Path) -> anyhow::Result<Table> {
             let case = format!("{} box, {} UAS, {} seeds", c.box_kind, c.vehicles, c.seeds);
             for m in METRICS {
                 let mut row = vec![label.to_string(), case.clone(), metric_title(m)];
-                row.extend(
-                    FIELDS
-                        .iter()
-                        .map(|f| score(&c, f, m).map_or("-".into(), ned)),
-                );
-                let ratio = match (score(&c, "oi", m), score(&c, "profile_of_true_wind", m)) {
+                row.extend(FIELDS.iter().map(|f| c.score(f, m).map_or("-".into(), ned)));
+                let ratio = match (c.score("oi", m), c.score("profile_of_true_wind", m)) {
                     (Some(o), Some(p)) if m != "c_mean_truth" => {
                         ned(std::array::from_fn(|k| o[k] / p[k]))
                     }

@@ -21,6 +21,16 @@ pub(super) struct Case {
     pub(super) scores: Vec<(String, String, [f64; 3], [f64; 3])>,
 }
 
+impl Case {
+    /// The mean N / E / D of (`field`, `metric`), if the case has it.
+    pub(super) fn score(&self, field: &str, metric: &str) -> Option<[f64; 3]> {
+        self.scores
+            .iter()
+            .find(|s| s.0 == field && s.1 == metric)
+            .map(|s| s.2)
+    }
+}
+
 const COLUMNS: [&str; 17] = [
     "box",
     "mission",
