@@ -168,23 +168,30 @@ host_instructions() {
 # At least one M4F instruction per multiply-add of the default model
 # (Arch::DEFAULT.macs_per_inference() = 261 216): a count below it means the counting broke.
 MIN_PLAUSIBLE_INSNS=261216
-# The budget: the golden model's count with the Cortex-M kernels (issue 21: 899 477) and an
-# 11 % margin; it was 2 000 000 for the portable code (1 517 695).
-MAX_INSNS=1000000
+# The budgets: the golden model's count with the blocked layout and the table activations
+# (674 508 instructions, 1 379 160 estimated cycles) and an 11 % margin on the instructions;
+# the cycles at the M4F target of 1.5 M (9 % of a 168 MHz core at 10 Hz). The instruction
+# budget was 1 000 000 for the first Cortex-M kernels (899 477), 2 000 000 for the portable
+# code (1 517 695).
+MAX_INSNS=750000
+MAX_CYCLES=1500000
 
 # The budget gate on a count-instructions.sh output: fails on a missing, zero or implausibly
 # small instruction count (a plugin that prints nothing), and on any budget exceeded.
 budget_gate() { # counts-file
-    awk -v min="$MIN_PLAUSIBLE_INSNS" -v max="$MAX_INSNS" '
+    awk -v min="$MIN_PLAUSIBLE_INSNS" -v max="$MAX_INSNS" -v maxc="$MAX_CYCLES" '
         $1 == "infer-fast" { insns = $2 }
+        $1 == "cycles-infer-fast" { cycles = $3 }
         $1 == ".data" { ram += $2 } $1 == ".bss" { ram += $2 } $1 == ".uninit" { ram += $2 }
         $1 == "STACK" { ram += $2 }
         END {
             ok = 1
             if (insns == "" || insns + 0 < min) { print "no plausible instruction count (\"" insns "\" < " min "): the counting plugin printed nothing?"; ok = 0 }
             else if (insns + 0 > max) { print "default model: " insns " M4F instructions per inference > " max; ok = 0 }
+            if (cycles == "" || cycles + 0 < min) { print "no plausible cycle estimate (\"" cycles "\")"; ok = 0 }
+            else if (cycles + 0 > maxc) { print "default model: " cycles " estimated M4F cycles per inference > " maxc; ok = 0 }
             if (ram == 0 || ram > 32768) { print "RAM " ram " bytes > 32 KiB (or not measured)"; ok = 0 }
-            printf "default model: %.0f instructions per inference, RAM %d bytes (.data+.bss+stack)\n", insns, ram
+            printf "default model: %.0f instructions and %.0f estimated cycles per inference, RAM %d bytes (.data+.bss+stack)\n", insns, cycles, ram
             exit !ok
         }' "$1"
 }
@@ -194,11 +201,13 @@ gate_refuses_empty_counts() {
     printf 'infer-fast            0.0\n.data 9568\n.bss 12\nSTACK 2120 bytes used of 20000\n' >"$OUT/fake0.txt"
     # And a run where the line is missing altogether.
     printf '.data 9568\n.bss 12\nSTACK 2120 bytes used of 20000\n' >"$OUT/fake1.txt"
-    # The portable code's count, over the budget now.
-    printf 'infer-fast      1517695.0\n.data 9568\n.bss 12\nSTACK 2120 bytes used of 20000\n' >"$OUT/over.txt"
-    printf 'infer-fast       899477.2\n.data 9568\n.bss 12\nSTACK 2120 bytes used of 20000\n' >"$OUT/real.txt"
+    # The first Cortex-M kernels' counts, over both budgets now; then instructions within
+    # and cycles over.
+    printf 'infer-fast       899477.2\ncycles-infer-fast m4 1874001\n.data 9568\n.bss 12\nSTACK 2120 bytes used of 20000\n' >"$OUT/over.txt"
+    printf 'infer-fast       690000.0\ncycles-infer-fast m4 1600000\n.data 9568\n.bss 12\nSTACK 2120 bytes used of 20000\n' >"$OUT/over-cycles.txt"
+    printf 'infer-fast       674508.3\ncycles-infer-fast m4 1379160\n.data 9568\n.bss 12\nSTACK 2120 bytes used of 20000\n' >"$OUT/real.txt"
     ! budget_gate "$OUT/fake0.txt" && ! budget_gate "$OUT/fake1.txt" && ! budget_gate "$OUT/over.txt" &&
-        budget_gate "$OUT/real.txt"
+        ! budget_gate "$OUT/over-cycles.txt" && budget_gate "$OUT/real.txt"
 }
 
 m4f_budgets() {

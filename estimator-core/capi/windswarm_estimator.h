@@ -10,9 +10,11 @@
 
 /*
  Version of this interface; bumped on any incompatible change of a type or entry point
- (2: blobs of format 3, which record their airframe; `ws_estimator_init_airframe`).
+ (2: blobs of format 3, which record their airframe; `ws_estimator_init_airframe`. 3: blobs
+ of format 4, the weights in blocks of four rows; older blobs give `WS_ERR_BLOB`, and
+ `sim-host upgrade-blob` converts them).
  */
-#define WS_ABI_VERSION 2
+#define WS_ABI_VERSION 3
 
 /*
  Bytes of storage that always hold a [`WsEstimator`] on 32- and 64-bit targets (checked at

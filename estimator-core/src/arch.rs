@@ -252,6 +252,31 @@ impl Arch {
         })
     }
 
+    /// Rearranges `logical` (every tensor row-major, in [`Arch::tensors`] order) into the
+    /// stored layout ([`TensorSpec::stored_index`]); values past either slice are skipped.
+    pub fn to_stored(&self, logical: &[f32], stored: &mut [f32]) {
+        for t in self.tensors() {
+            for (i, v) in logical.iter().enumerate().skip(t.offset).take(t.len()) {
+                if let Some(d) = stored.get_mut(t.offset + t.stored_of(i - t.offset)) {
+                    *d = *v;
+                }
+            }
+        }
+    }
+
+    /// The inverse of [`Arch::to_stored`]: the stored layout back to row-major tensors.
+    pub fn to_logical(&self, stored: &[f32], logical: &mut [f32]) {
+        for t in self.tensors() {
+            for (i, v) in stored.iter().enumerate().skip(t.offset).take(t.len()) {
+                if let Some((r, c)) = t.element_at(i - t.offset)
+                    && let Some(d) = logical.get_mut(t.offset + r * t.cols + c)
+                {
+                    *d = *v;
+                }
+            }
+        }
+    }
+
     /// The tensor holding flat value index `index`, and the index within it.
     pub fn locate(&self, index: usize) -> Option<(TensorSpec, usize)> {
         self.tensors()
@@ -300,10 +325,49 @@ pub struct TensorSpec {
     pub offset: usize,
 }
 
+/// Rows per block of the stored weight layout (format 4).
+pub const ROW_BLOCK: usize = 4;
+
 impl TensorSpec {
     /// Number of f32 values.
     pub const fn len(&self) -> usize {
         self.rows * self.cols
+    }
+
+    /// Rows in the block that starts at row `first` (the last block holds the rows left).
+    const fn block_rows(&self, first: usize) -> usize {
+        if self.rows - first < ROW_BLOCK {
+            self.rows - first
+        } else {
+            ROW_BLOCK
+        }
+    }
+
+    /// Where element `(row, col)` is stored within the tensor (format 4): rows in blocks of
+    /// [`ROW_BLOCK`], each block column by column (the block's rows of column 0, then of
+    /// column 1, ...), the last block holding the rows left. So a kernel reads each block's
+    /// weights in the order it consumes them: one column of four rows per input value. A
+    /// bias (one column) is stored in order.
+    pub const fn stored_index(&self, row: usize, col: usize) -> usize {
+        let first = row / ROW_BLOCK * ROW_BLOCK;
+        first * self.cols + col * self.block_rows(first) + (row - first)
+    }
+
+    /// Where the value at row-major index `index` within the tensor is stored.
+    pub const fn stored_of(&self, index: usize) -> usize {
+        self.stored_index(index / self.cols, index % self.cols)
+    }
+
+    /// The `(row, col)` stored at `index` within the tensor: the inverse of
+    /// [`TensorSpec::stored_index`] (`None` outside the tensor).
+    pub const fn element_at(&self, index: usize) -> Option<(usize, usize)> {
+        if index >= self.len() {
+            return None;
+        }
+        let first = index / (ROW_BLOCK * self.cols) * ROW_BLOCK;
+        let in_block = self.block_rows(first);
+        let within = index - first * self.cols;
+        Some((first + within % in_block, within / in_block))
     }
 
     /// True for an empty tensor (never, for a validated architecture).
@@ -330,6 +394,31 @@ mod tests {
         // Paper model: about 2 M parameters (DESIGN.md).
         let n = Arch::PAPER.param_count();
         assert!((2_000_000..2_400_000).contains(&n), "{n}");
+    }
+
+    #[test]
+    fn the_stored_layout_is_a_permutation_with_its_inverse() {
+        use std::vec::Vec;
+        let mut a = Arch::DEFAULT;
+        a.head_hidden = 7; // a partial last block in the head's first matrix
+        let n = a.param_count();
+        let logical: Vec<f32> = (0..n).map(|i| i as f32).collect();
+        let mut stored = std::vec![f32::NAN; n];
+        a.to_stored(&logical, &mut stored);
+        let mut seen: Vec<usize> = stored.iter().map(|v| *v as usize).collect();
+        seen.sort_unstable();
+        assert!(seen.iter().enumerate().all(|(i, v)| i == *v));
+        let mut back = std::vec![f32::NAN; n];
+        a.to_logical(&stored, &mut back);
+        assert_eq!(back, logical);
+        // Four rows column by column: W_ih of layer 0 starts with column 0 of rows 0-3, then
+        // column 1; the head's 3-row output matrix is one block of 3.
+        let c = a.tensors().next().unwrap().cols as f32;
+        assert_eq!(stored[..5], [0.0, c, 2.0 * c, 3.0 * c, 1.0]);
+        let out = a.tensors().nth(8 * a.layers as usize + 2).unwrap();
+        assert_eq!(out.stored_index(2, 1), 5);
+        assert_eq!(out.element_at(5), Some((2, 1)));
+        assert_eq!(out.element_at(out.len()), None);
     }
 
     #[test]

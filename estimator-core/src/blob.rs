@@ -15,10 +15,11 @@ use crate::weights::{LeF32, WeightSlice};
 
 /// First 8 bytes of every blob.
 pub const MAGIC: [u8; 8] = *b"WSWINDNN";
-/// The format version this core reads and writes (3: feature names, target, label, training
-/// envelope and the airframe and log rate trained for in the header). Older versions are
-/// refused with [`BlobError::UnsupportedVersion`].
-pub const FORMAT_VERSION: u16 = 3;
+/// The format version this core reads and writes (4: the weights in blocks of four rows,
+/// column by column, [`crate::TensorSpec::stored_index`]; 3 had the same header with
+/// row-major weights; 3 added the airframe and log rate trained for). Older versions are
+/// refused with [`BlobError::UnsupportedVersion`]; `sim-host upgrade-blob` converts them.
+pub const FORMAT_VERSION: u16 = 4;
 /// Upper bound of the encoded header length (fixed-size fields, maximal varints, the
 /// longest feature list).
 pub const MAX_HEADER_LEN: usize = 768;
@@ -306,11 +307,13 @@ fn check_finite(arch: &Arch, tensors: LeF32<'_>) -> Result<(), BlobError> {
         found: i as u32,
         expected: arch.param_count() as u32,
     })?;
+    // Named by its row-major index, as the encoder was given it.
+    let (row, col) = spec.element_at(within).unwrap_or((0, within));
     Err(BlobError::NonFinite(ValueLocation::Tensor {
         kind: spec.kind,
         layer: spec.layer,
         reverse: spec.reverse,
-        index: within as u32,
+        index: (row * spec.cols + col) as u32,
     }))
 }
 
@@ -341,7 +344,8 @@ fn make_header(arch: &Arch, meta: &ModelMeta, norm: &NormStats) -> Header<'stati
 }
 
 /// Writes a blob for `arch`, `meta`, `norm` and the flat `tensors` (in [`Arch::tensors`]
-/// order) into `out`, returning the bytes written. Checks shapes and sizes, not values: run
+/// order, each tensor row-major) into `out`, returning the bytes written; the weights go to
+/// the stored layout ([`Arch::to_stored`]). Checks shapes and sizes, not values: run
 /// [`Blob::new_checked`] on the result before shipping it.
 pub fn encode(
     arch: &Arch,
@@ -371,8 +375,13 @@ pub fn encode(
     let lay = layout(header_len, tensors.len());
     let (body, crc) = out.split_at_mut(lay.crc_start.min(total));
     let dst = body.get_mut(lay.tensor_start..).unwrap_or(&mut []);
-    for (chunk, v) in dst.chunks_exact_mut(4).zip(tensors) {
-        chunk.copy_from_slice(&v.to_le_bytes());
+    let (values, _) = dst.as_chunks_mut::<4>();
+    for t in arch.tensors() {
+        for (i, v) in tensors.iter().enumerate().skip(t.offset).take(t.len()) {
+            if let Some(d) = values.get_mut(t.offset + t.stored_of(i - t.offset)) {
+                *d = v.to_le_bytes();
+            }
+        }
     }
     let c = crc32(body).to_le_bytes();
     for (d, s) in crc.iter_mut().zip(c) {

@@ -89,7 +89,11 @@ fn round_trip_keeps_header_and_every_value() {
         estimator_core::FeatureFrame::NAMES.join(",")
     );
     assert_eq!(*blob.meta(), ModelMeta::paper(Arch::DEFAULT.window));
-    let back: Vec<f32> = blob.tensors().values().collect();
+    // Stored in blocks of four rows, column by column; back to row-major, every value.
+    let stored: Vec<f32> = blob.tensors().values().collect();
+    assert_ne!(stored, t);
+    let mut back = vec![0.0f32; t.len()];
+    Arch::DEFAULT.to_logical(&stored, &mut back);
     assert_eq!(back, t);
     // Tensors start 4-byte aligned within the blob.
     assert_eq!((bytes.len() - 4 - 4 * t.len()) % 4, 0);
@@ -101,7 +105,7 @@ fn round_trip_keeps_header_and_every_value() {
     shifted.extend_from_slice(&bytes);
     let b2 = Blob::new_checked(&shifted[3..]).unwrap();
     let v: Vec<f32> = b2.tensors().values().collect();
-    assert_eq!(v, t);
+    assert_eq!(v, stored);
     let _ = LeF32::new(&shifted);
     // The aligned view needs a 4-byte-aligned blob: a shifted copy is refused by name.
     let mut buf = vec![0u8; bytes.len() + 8];
@@ -216,7 +220,7 @@ fn a_v2_blob_is_refused_with_its_version_and_how_to_convert_it() {
         e,
         BlobError::UnsupportedVersion {
             found: 2,
-            supported: 3
+            supported: 4
         }
     );
     assert!(e.to_string().contains("sim-host upgrade-blob"), "{e}");

@@ -1,20 +1,25 @@
-//! Converts a format-2 weight blob to the current format: the same weights, bit for bit, with
-//! the airframe and log rate it was trained for recorded (`sim-host upgrade-blob`).
+//! Converts a weight blob of an older format to the current one (`sim-host upgrade-blob`):
+//! the same weights, bit for bit, in the current layout, with the airframe and log rate it was
+//! trained for.
 //!
-//! Version 2 did not record the vehicle; version 3 does ([`estimator_core::TrainedFor`]). The
-//! core refuses v2 (`BlobError::UnsupportedVersion`), so its reader lives here, on the host,
-//! where the one conversion of a shipped or user blob happens.
+//! Version 2 did not record the vehicle (the caller names it); version 3 did, with the weights
+//! row-major; version 4 stores them in blocks of four rows, column by column
+//! ([`estimator_core::TensorSpec::stored_index`]). The core refuses older versions
+//! (`BlobError::UnsupportedVersion`), so their readers live here, on the host, where the one
+//! conversion of a shipped or user blob happens.
 
-use estimator_core::blob::{self, MAGIC, TrainedFor};
+use estimator_core::blob::{self, Header, MAGIC, TrainedFor};
 use estimator_core::crc::crc32;
 use estimator_core::{
-    Arch, Blob, FeatureSet, Label, ModelMeta, NormStats, Target, TrainingEnvelope,
+    Arch, Blob, FeatureSet, Label, ModelMeta, NormStats, Target, TrainingEnvelope, WeightSlice,
 };
 
-/// The version-2 header: the current one without `trained_for`.
+/// The version-2 header: version 3's without `trained_for`.
 #[derive(serde::Deserialize)]
 struct HeaderV2<'a> {
+    #[allow(dead_code)] // Read past, checked before.
     magic: [u8; 8],
+    #[allow(dead_code)]
     version: u16,
     arch: Arch,
     #[serde(borrow)]
@@ -26,42 +31,90 @@ struct HeaderV2<'a> {
     param_count: u32,
 }
 
+/// The fields of an old header the conversion needs.
+struct Old<'a> {
+    arch: Arch,
+    features: &'a str,
+    target: Target,
+    label: Label,
+    norm: NormStats,
+    envelope: TrainingEnvelope,
+    trained_for: TrainedFor,
+    param_count: u32,
+}
+
 /// Why a blob could not be converted.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum UpgradeError {
-    /// Not a v2 blob whose header decodes.
-    #[error("not a format-2 weight blob: {0}")]
-    NotV2(String),
-    /// The v2 blob is damaged (its CRC or length does not check).
-    #[error("format-2 weight blob damaged: {0}")]
+    /// Not a format-2 or format-3 blob whose header decodes.
+    #[error("not a format-2 or format-3 weight blob: {0}")]
+    NotOld(String),
+    /// The old blob is damaged (its CRC or length does not check).
+    #[error("weight blob damaged: {0}")]
     Damaged(String),
-    /// The core refused the converted blob (the v2 header held a value v3 refuses too).
+    /// The core refused the converted blob (the old header held a value it refuses).
     #[error("converted blob refused: {0}")]
     Refused(estimator_core::BlobError),
 }
 
-/// The v3 blob holding `v2`'s model and tensors, trained for `trained_for`. The tensor bytes
-/// are copied, not re-encoded, and compared after conversion.
-pub fn upgrade_v2(v2: &[u8], trained_for: TrainedFor) -> Result<Vec<u8>, UpgradeError> {
-    let (h, rest) = postcard::take_from_bytes::<HeaderV2>(v2)
-        .map_err(|e| UpgradeError::NotV2(format!("header: {e}")))?;
-    if h.magic != MAGIC || h.version != 2 {
-        return Err(UpgradeError::NotV2(format!(
-            "magic {:?}, version {}",
-            h.magic, h.version
+/// The header of a v2 blob (trained for `v2_trained_for`) or a v3 one (its own), and where
+/// the header ends.
+fn old_header(old: &[u8], v2_trained_for: TrainedFor) -> Result<(Old<'_>, usize), UpgradeError> {
+    let not_old = |e: postcard::Error| UpgradeError::NotOld(format!("header: {e}"));
+    let (magic, version) = postcard::take_from_bytes::<([u8; 8], u16)>(old)
+        .map(|(p, _)| p)
+        .map_err(not_old)?;
+    if magic != MAGIC || !matches!(version, 2 | 3) {
+        return Err(UpgradeError::NotOld(format!(
+            "magic {magic:?}, version {version}"
         )));
     }
-    let tensor_start = (v2.len() - rest.len()).next_multiple_of(4);
+    if version == 2 {
+        let (h, rest) = postcard::take_from_bytes::<HeaderV2>(old).map_err(not_old)?;
+        let old_h = Old {
+            arch: h.arch,
+            features: h.features,
+            target: h.target,
+            label: h.label,
+            norm: h.norm,
+            envelope: h.envelope,
+            trained_for: v2_trained_for,
+            param_count: h.param_count,
+        };
+        Ok((old_h, old.len() - rest.len()))
+    } else {
+        // Version 3's header has version 4's fields.
+        let (h, rest) = postcard::take_from_bytes::<Header>(old).map_err(not_old)?;
+        let old_h = Old {
+            arch: h.arch,
+            features: h.features,
+            target: h.target,
+            label: h.label,
+            norm: h.norm,
+            envelope: h.envelope,
+            trained_for: h.trained_for,
+            param_count: h.param_count,
+        };
+        Ok((old_h, old.len() - rest.len()))
+    }
+}
+
+/// The current-format blob holding an old blob's model and weights: a v2 blob is recorded as
+/// trained for `v2_trained_for`, a v3 blob keeps the vehicle it records. The weights are
+/// compared bit for bit after conversion.
+pub fn upgrade(old: &[u8], v2_trained_for: TrainedFor) -> Result<Vec<u8>, UpgradeError> {
+    let (h, header_end) = old_header(old, v2_trained_for)?;
+    let tensor_start = header_end.next_multiple_of(4);
     let n = h.param_count as usize;
-    if h.arch.param_count() != n || v2.len() != tensor_start + 4 * n + 4 {
+    if h.arch.param_count() != n || old.len() != tensor_start + 4 * n + 4 {
         return Err(UpgradeError::Damaged(format!(
             "{} bytes for {} parameters of {:?}",
-            v2.len(),
+            old.len(),
             n,
             h.arch
         )));
     }
-    let (body, crc) = v2.split_at(v2.len() - 4);
+    let (body, crc) = old.split_at(old.len() - 4);
     let stored = u32::from_le_bytes([crc[0], crc[1], crc[2], crc[3]]);
     if crc32(body) != stored {
         return Err(UpgradeError::Damaged(format!(
@@ -69,8 +122,8 @@ pub fn upgrade_v2(v2: &[u8], trained_for: TrainedFor) -> Result<Vec<u8>, Upgrade
             crc32(body)
         )));
     }
-    let tensor_bytes = &body[tensor_start..];
-    let tensors: Vec<f32> = tensor_bytes
+    // Versions 2 and 3 stored every tensor row-major, the encoder's input.
+    let tensors: Vec<f32> = body[tensor_start..]
         .chunks_exact(4)
         .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
         .collect();
@@ -80,14 +133,21 @@ pub fn upgrade_v2(v2: &[u8], trained_for: TrainedFor) -> Result<Vec<u8>, Upgrade
         target: h.target,
         label: h.label,
         envelope: h.envelope,
-        trained_for,
+        trained_for: h.trained_for,
     };
     let len = blob::encoded_len(&h.arch, &meta, &h.norm).map_err(UpgradeError::Refused)?;
     let mut out = vec![0u8; len];
     blob::encode(&h.arch, &meta, &h.norm, &tensors, &mut out).map_err(UpgradeError::Refused)?;
     let checked = Blob::new_checked(&out).map_err(UpgradeError::Refused)?;
-    // The weights' bits must not change: compare the tensor bytes themselves.
-    if checked.tensors().bytes() != tensor_bytes {
+    // The weights' bits must not change: back to row-major and compared.
+    let stored_values: Vec<f32> = checked.tensors().values().collect();
+    let mut back = vec![0.0f32; n];
+    h.arch.to_logical(&stored_values, &mut back);
+    if back
+        .iter()
+        .map(|v| v.to_bits())
+        .ne(tensors.iter().map(|v| v.to_bits()))
+    {
         return Err(UpgradeError::Damaged(
             "the converted tensors differ from the original's".into(),
         ));
@@ -112,7 +172,18 @@ mod tests {
         param_count: u32,
     }
 
-    /// A v2 blob as the old encoder wrote it.
+    /// A header, the row-major tensors and the CRC, as the format-2 and -3 encoders wrote.
+    fn old_blob(header: &[u8], tensors: &[f32]) -> Vec<u8> {
+        let mut bytes = header.to_vec();
+        while !bytes.len().is_multiple_of(4) {
+            bytes.push(0);
+        }
+        bytes.extend(tensors.iter().flat_map(|v| v.to_le_bytes()));
+        let c = crc32(&bytes);
+        bytes.extend(c.to_le_bytes());
+        bytes
+    }
+
     fn v2_blob(tensors: &[f32]) -> Vec<u8> {
         let arch = Arch::DEFAULT;
         let header = WriteV2 {
@@ -127,14 +198,33 @@ mod tests {
             param_count: arch.param_count() as u32,
         };
         let mut buf = [0u8; 1024];
-        let mut bytes = postcard::to_slice(&header, &mut buf).unwrap().to_vec();
-        while bytes.len() % 4 != 0 {
-            bytes.push(0);
-        }
-        bytes.extend(tensors.iter().flat_map(|v| v.to_le_bytes()));
-        let c = crc32(&bytes);
-        bytes.extend(c.to_le_bytes());
-        bytes
+        old_blob(postcard::to_slice(&header, &mut buf).unwrap(), tensors)
+    }
+
+    fn v3_blob(tensors: &[f32], trained_for: TrainedFor) -> Vec<u8> {
+        let arch = Arch::DEFAULT;
+        let header = Header {
+            magic: MAGIC,
+            version: 3,
+            arch,
+            features: FeatureSet::Paper.names(),
+            target: Target::Wind,
+            label: Label::paper(arch.window),
+            norm: NormStats::IDENTITY,
+            envelope: TrainingEnvelope::UNBOUNDED,
+            trained_for,
+            param_count: arch.param_count() as u32,
+        };
+        let mut buf = [0u8; 1024];
+        old_blob(postcard::to_slice(&header, &mut buf).unwrap(), tensors)
+    }
+
+    /// The current blob's weights, row-major.
+    fn logical(blob: &Blob) -> Vec<u32> {
+        let stored: Vec<f32> = blob.tensors().values().collect();
+        let mut back = vec![0.0f32; stored.len()];
+        blob.arch().to_logical(&stored, &mut back);
+        back.iter().map(|v| v.to_bits()).collect()
     }
 
     #[test]
@@ -148,33 +238,43 @@ mod tests {
                 _ => (i as f32 * 0.618_034).sin() / 3.0,
             })
             .collect();
-        let old = v2_blob(&tensors);
-        assert!(Blob::new_checked(&old).is_err());
+        let bits: Vec<u32> = tensors.iter().map(|v| v.to_bits()).collect();
         let mut airframe = estimator_core::AirframeParams::PAPER;
         airframe.cd_xy = 0.08;
         let trained_for = TrainedFor {
             airframe,
             sample_period: 0.05,
         };
-        let new = upgrade_v2(&old, trained_for).unwrap();
+        let paper = TrainedFor {
+            airframe: estimator_core::AirframeParams::PAPER,
+            sample_period: 0.1,
+        };
+        let old = v2_blob(&tensors);
+        assert!(Blob::new_checked(&old).is_err());
+        let new = upgrade(&old, trained_for).unwrap();
         let blob = Blob::new_checked(&new).unwrap();
         assert_eq!(blob.meta().trained_for, trained_for);
-        use estimator_core::WeightSlice;
-        let bits: Vec<u32> = blob.tensors().values().map(f32::to_bits).collect();
-        assert_eq!(
-            bits,
-            tensors.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
-        );
-        // A damaged v2 blob, and a v3 one, are refused.
+        assert_eq!(logical(&blob), bits);
+        // A v3 blob keeps its own vehicle; its weights move to the blocked layout.
+        let v3 = v3_blob(&tensors, trained_for);
+        assert!(matches!(
+            Blob::new_checked(&v3),
+            Err(estimator_core::BlobError::UnsupportedVersion { found: 3, .. })
+        ));
+        let from_v3 = upgrade(&v3, paper).unwrap();
+        assert_eq!(from_v3, new);
+        let stored: Vec<u32> = blob.tensors().values().map(f32::to_bits).collect();
+        assert_ne!(stored, bits, "the layout did not change");
+        // A damaged old blob, and a current one, are refused.
         let mut bad = old.clone();
         bad[200] ^= 1;
         assert!(matches!(
-            upgrade_v2(&bad, trained_for),
+            upgrade(&bad, trained_for),
             Err(UpgradeError::Damaged(_))
         ));
         assert!(matches!(
-            upgrade_v2(&new, trained_for),
-            Err(UpgradeError::NotV2(_))
+            upgrade(&new, trained_for),
+            Err(UpgradeError::NotOld(_))
         ));
     }
 }

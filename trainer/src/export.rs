@@ -179,7 +179,10 @@ pub fn model_from_blob(bytes: &[u8], config: &WindLstmConfig, device: &Device) -
     let blob = Blob::new_checked(bytes).map_err(|e| anyhow::anyhow!("weight blob: {e}"))?;
     let arch = *blob.arch();
     check_arch(&arch, &config.arch())?;
-    let flat: Vec<f32> = blob.tensors().values().collect();
+    // The blob stores its weights blocked (format 4); burn's tensors are row-major.
+    let stored: Vec<f32> = blob.tensors().values().collect();
+    let mut flat = vec![0.0f32; stored.len()];
+    arch.to_logical(&stored, &mut flat);
     let mut model = config.init(device);
     for spec in arch.tensors() {
         let v = flat[spec.offset..spec.offset + spec.len()].to_vec();

@@ -18,8 +18,10 @@ use estimator_core::{
 };
 
 /// Version of this interface; bumped on any incompatible change of a type or entry point
-/// (2: blobs of format 3, which record their airframe; `ws_estimator_init_airframe`).
-pub const WS_ABI_VERSION: u32 = 2;
+/// (2: blobs of format 3, which record their airframe; `ws_estimator_init_airframe`. 3: blobs
+/// of format 4, the weights in blocks of four rows; older blobs give `WS_ERR_BLOB`, and
+/// `sim-host upgrade-blob` converts them).
+pub const WS_ABI_VERSION: u32 = 3;
 
 /// Bytes of storage that always hold a [`WsEstimator`] on 32- and 64-bit targets (checked at
 /// compile time; [`ws_estimator_size`] gives the exact size of this build).
