@@ -26,6 +26,16 @@ pub mod stream {
     pub const TURBULENCE: u64 = 2;
     /// Sensor noise; vehicle `i` uses `SENSOR_NOISE + i`.
     pub const SENSOR_NOISE: u64 = 1 << 32;
+    /// A dataset's randomised airframe (`dataset::randomise`).
+    pub const AIRFRAME: u64 = 3;
+}
+
+/// Uniform draw in [lo, hi) from the top 53 bits: stable across crate versions, unlike
+/// library range samplers whose algorithms may change.
+pub fn uniform(rng: &mut rand_xoshiro::Xoshiro256PlusPlus, (lo, hi): (f64, f64)) -> f64 {
+    use rand::Rng;
+    let u = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+    lo + (hi - lo) * u
 }
 
 #[cfg(test)]

@@ -84,6 +84,7 @@ fn spec(dir: &Path) -> DatasetSpec<Strength> {
         realizations: 5,
         seed: 1000,
         plan,
+        randomise: None,
         out_dir: dir.to_path_buf(),
     }
 }
@@ -183,4 +184,46 @@ fn a_flight_outside_the_domain_fails_and_leaves_no_file() {
     assert!(e.contains("outside the wind domain"), "{e}");
     assert!(!dir.path().join(MANIFEST).exists());
     assert!(std::fs::read_dir(dir.path()).unwrap().next().is_none());
+}
+
+/// `--randomise-airframe`: each realization's vehicle is drawn from its seed, recorded in the
+/// manifest, and flown (the logs differ from the plan's vehicle's; the wind draw does not).
+#[test]
+fn a_randomised_dataset_records_and_flies_each_realizations_vehicle() {
+    use sim_host::dataset::AirframeRanges;
+    let (plain, rand) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let a = generate(spec(plain.path()), &Source, &|| ()).unwrap();
+    let ranges = AirframeRanges::ROBUSTNESS;
+    let b = generate(
+        DatasetSpec {
+            randomise: Some(ranges),
+            ..spec(rand.path())
+        },
+        &Source,
+        &|| (),
+    )
+    .unwrap();
+    let read = Manifest::<Ripples>::read(&rand.path().join(MANIFEST)).unwrap();
+    for ((fa, fb), fr) in a.flights.iter().zip(&b.flights).zip(&read.flights) {
+        assert!(fa.airframe.is_none());
+        assert_eq!(fb.airframe, Some(ranges.draw(fb.seed)));
+        assert_eq!(fr.airframe, fb.airframe);
+        let la = FlightLog::read(&plain.path().join(&fa.file)).unwrap();
+        let lb = FlightLog::read(&rand.path().join(&fb.file)).unwrap();
+        let moved = la
+            .rows
+            .iter()
+            .zip(&lb.rows)
+            .any(|(x, y)| x.thrust_cmd != y.thrust_cmd);
+        assert!(
+            moved,
+            "{}: the randomised vehicle flew as the plan's",
+            fb.file
+        );
+        assert_eq!(
+            serde_json::to_string(&fa.wind_params).unwrap(),
+            serde_json::to_string(&fb.wind_params).unwrap(),
+            "the wind is the seed's either way"
+        );
+    }
 }

@@ -130,3 +130,37 @@ fn results_round_trip_and_tabulate() {
     );
     assert!(md.contains("1.100 |"), "{md}");
 }
+
+/// A network scored beside the shipped ones (`--extra-weights`) gets its own column, right
+/// after the shipped network of its noise mode.
+#[test]
+fn an_extra_network_gets_a_column_beside_the_shipped_one() {
+    let row = |estimator: &str, noise: &str, h| ResultRow {
+        seed: 1,
+        cell: "mass +10 %".into(),
+        noise: noise.into(),
+        estimator: estimator.into(),
+        model: "paper".into(),
+        rmse: [h, h, 0.5],
+    };
+    let rows = vec![
+        row("default.bin", "none", 0.7),
+        row("randomised_airframe.bin", "none", 0.25),
+        row("typical.bin", "typical", 0.6),
+    ];
+    let md = summary_markdown(&rows, &["mass +10 %"]);
+    let head = md
+        .lines()
+        .find(|l| l.starts_with("| vehicle flown"))
+        .unwrap();
+    let (d, r, t) = (
+        head.find("default.bin, exact").unwrap(),
+        head.find("randomised_airframe.bin, exact").unwrap(),
+        head.find("physics, typical noise").unwrap(),
+    );
+    assert!(d < r && r < t, "{head}");
+    assert!(
+        md.contains("NaN / 0.700 / NaN | NaN / 0.250 / NaN |"),
+        "{md}"
+    );
+}

@@ -276,13 +276,7 @@ impl Default for TurbulenceConfig {
 /// Largest synthesis box accepted, in grid points (about 1.5 GiB of working memory).
 const MAX_SYNTHESIS_POINTS: usize = 1 << 25;
 
-/// Uniform draw in [lo, hi) from the top 53 bits: stable across crate versions, unlike
-/// library range samplers whose algorithms may change.
-fn uniform(rng: &mut Xoshiro256PlusPlus, (lo, hi): (f64, f64)) -> f64 {
-    use rand::Rng;
-    let u = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
-    lo + (hi - lo) * u
-}
+use crate::seed::uniform;
 
 impl WindConfig {
     /// Draws the parameters of `regime` uniformly from DESIGN.md's table, with the default grid

@@ -8,8 +8,10 @@
 //! the same bytes whatever the thread count.
 
 mod histogram;
+pub mod randomise;
 
 pub use histogram::write_wind_histogram;
+pub use randomise::{AirframeFactors, AirframeRanges};
 
 use crate::atmosphere::Domain;
 use crate::atmosphere::{Atmosphere, Regime, WindConfig, WindField, WindNed};
@@ -132,6 +134,9 @@ pub struct DatasetSpec<R> {
     pub seed: u64,
     /// What every realization flies.
     pub plan: FlightPlan,
+    /// Each realization's vehicle drawn from these ranges (domain randomisation), or the
+    /// plan's for all.
+    pub randomise: Option<AirframeRanges>,
     /// Output directory (created if missing).
     pub out_dir: PathBuf,
 }
@@ -176,8 +181,13 @@ pub fn generate<S: RealizationSource>(
                     message,
                 })?;
             let file = format!("flight_{index:0digits$}.csv");
+            let airframe = spec.randomise.map(|r| r.draw(seed));
+            let flown = airframe.map(|a| FlightPlan {
+                config: a.apply(&plan.config),
+                ..plan.clone()
+            });
             let summary = fly_to_csv(
-                plan,
+                flown.as_ref().unwrap_or(plan),
                 &r.field,
                 r.bounds.as_ref(),
                 seed,
@@ -196,6 +206,7 @@ pub fn generate<S: RealizationSource>(
                 seed,
                 regime: regime.to_string(),
                 wind_params: r.params,
+                airframe,
                 summary,
             })
         })

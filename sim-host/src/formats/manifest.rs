@@ -57,6 +57,10 @@ pub struct FlightEntry<P> {
     pub regime: String,
     /// The drawn wind parameters.
     pub wind_params: P,
+    /// The vehicle flown as factors of the plan's airframe, when the dataset randomised it
+    /// (`sim-host dataset --randomise-airframe`); absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub airframe: Option<crate::dataset::randomise::AirframeFactors>,
     /// Rows, vehicles, wind statistics, tracking errors.
     pub summary: FlightSummary,
 }

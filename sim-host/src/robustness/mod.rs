@@ -11,6 +11,7 @@ pub use table::{ResultRow, read_csv, summary_markdown, write_csv};
 
 use crate::atmosphere::Regime;
 use crate::blob_choice::WeightsBlob;
+use crate::dataset::AirframeFactors;
 use crate::estimator_setup::estimator_params;
 use crate::eval::replay::{ReplayedSample, replay, score};
 use crate::flight::config::FlightConfig;
@@ -74,24 +75,22 @@ const fn yaw(name: &'static str, yaw_deg: f64, yaw_rate_deg_s: f64) -> Cell {
 impl Cell {
     /// The flight configuration of the perturbed vehicle with `noise`.
     pub fn config(&self, noise: NoiseMode) -> FlightConfig {
-        let p = AirframeParams::PAPER;
-        FlightConfig {
-            airframe: AirframeParams {
-                cd_xy: p.cd_xy * self.drag,
-                cd_z: p.cd_z * self.drag,
-                mass: p.mass * self.mass,
-                motor_tau: p.motor_tau * self.motor_tau,
-                ..p
-            },
+        let base = FlightConfig {
             controller: crate::flight::control::ControllerParams {
                 yaw_deg: self.yaw_deg,
                 yaw_rate_deg_s: self.yaw_rate_deg_s,
                 ..crate::flight::control::ControllerParams::PAPER
             },
             noise_mode: noise,
-            thrust_scale: self.thrust,
             ..FlightConfig::default()
+        };
+        AirframeFactors {
+            drag: self.drag,
+            mass: self.mass,
+            motor_tau: self.motor_tau,
+            thrust: self.thrust,
         }
+        .apply(&base)
     }
 }
 
@@ -197,6 +196,7 @@ pub fn run_cell(
     cell: &Cell,
     seed: u64,
     identified: &Identification,
+    extra: Option<&WeightsBlob>,
 ) -> Result<Vec<ResultRow>, StudyError> {
     let mut out = Vec::new();
     for noise in [NoiseMode::None, NoiseMode::Typical] {
@@ -235,28 +235,37 @@ pub fn run_cell(
                 let smoothed = smooth(&physics);
                 row("physics smoothed", rmse(&physics, |i| smoothed[i]));
             }
-            let mut net = Box::new(HostEstimator::physics_only(&params));
-            net.set_model(blob.blob().model(), &params)
-                .map_err(|e| StudyError::Weights(e.to_string()))?;
-            let mut fresh = Some(net);
-            let network = replay(&log, 0.1, || {
-                fresh
-                    .take()
-                    .unwrap_or_else(|| unreachable!("one vehicle, one estimator"))
-            });
-            let name = blob
-                .name()
-                .rsplit('/')
-                .next()
-                .unwrap_or("network")
-                .to_string();
-            row(
-                &name,
-                score(&network, |_| true).vs_filtered_truth.rmse.to_array(),
-            );
+            let extra = extra.filter(|_| noise == NoiseMode::None);
+            for b in std::iter::once(&blob).chain(extra) {
+                let (name, rmse) = network_rmse(&log, b, &params)?;
+                row(&name, rmse);
+            }
         }
     }
     Ok(out)
+}
+
+/// The network of `blob` replayed over `log` with `params`: its file name and RMSE against the
+/// labels.
+fn network_rmse(
+    log: &FlightLog,
+    blob: &WeightsBlob,
+    params: &estimator_core::EstimatorParams,
+) -> Result<(String, [f64; 3]), StudyError> {
+    let mut net = Box::new(HostEstimator::physics_only(params));
+    net.set_model(blob.blob().model(), params)
+        .map_err(|e| StudyError::Weights(e.to_string()))?;
+    let mut fresh = Some(net);
+    let network = replay(log, 0.1, || {
+        fresh
+            .take()
+            .unwrap_or_else(|| unreachable!("one vehicle, one estimator"))
+    });
+    let name = blob.name().rsplit('/').next().unwrap_or("network");
+    Ok((
+        name.to_string(),
+        score(&network, |_| true).vs_filtered_truth.rmse.to_array(),
+    ))
 }
 
 /// Causal moving average of the drag inversion over the last [`SMOOTHING_SAMPLES`] finite

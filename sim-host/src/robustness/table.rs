@@ -75,6 +75,23 @@ const COLUMNS: [(&str, &str); 5] = [
     ("typical", "typical.bin"),
 ];
 
+/// [`COLUMNS`], then any other network the rows score (`sim-host robustness --extra-weights`),
+/// after the shipped one of its noise mode.
+fn columns(rows: &[ResultRow]) -> Vec<(&str, &str)> {
+    let mut cols: Vec<(&str, &str)> = COLUMNS.to_vec();
+    for r in rows {
+        let key = (r.noise.as_str(), r.estimator.as_str());
+        if !cols.contains(&key) {
+            let after = cols
+                .iter()
+                .rposition(|(n, _)| *n == key.0)
+                .map_or(cols.len(), |i| i + 1);
+            cols.insert(after, key);
+        }
+    }
+    cols
+}
+
 /// Mean over seeds of the horizontal (`horizontal`) or vertical RMSE, by (cell, noise,
 /// estimator, model).
 fn means(rows: &[ResultRow], horizontal: bool) -> BTreeMap<(String, String, String, String), f64> {
@@ -119,7 +136,7 @@ pub fn summary_markdown(rows: &[ResultRow], cells: &[&str]) -> String {
         );
         let mut head = "| vehicle flown |".to_string();
         let mut rule = "|---|".to_string();
-        for (noise, est) in COLUMNS {
+        for (noise, est) in columns(rows) {
             let states = if noise == "none" {
                 "exact"
             } else {
@@ -132,7 +149,7 @@ pub fn summary_markdown(rows: &[ResultRow], cells: &[&str]) -> String {
         for cell in cells {
             let mut line = format!("| {cell} |");
             let mut worst = f64::NAN;
-            for (noise, est) in COLUMNS {
+            for (noise, est) in columns(rows) {
                 let get = |model: &str| {
                     m.get(&(
                         cell.to_string(),

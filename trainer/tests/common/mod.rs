@@ -93,6 +93,7 @@ pub fn tiny_dataset(dir: &Path, seed: u64, realizations: usize) {
         realizations,
         seed,
         plan,
+        randomise: None,
         out_dir: dir.to_path_buf(),
     };
     generate(spec, &Source, &|| {}).expect("tiny dataset");

@@ -3,7 +3,9 @@
 
 use indicatif::{ProgressBar, ProgressStyle};
 use sim_host::atmosphere::Regime;
-use sim_host::dataset::{AtmosphereSource, DatasetSpec, HISTOGRAM, MANIFEST, generate};
+use sim_host::dataset::{
+    AirframeRanges, AtmosphereSource, DatasetSpec, HISTOGRAM, MANIFEST, generate,
+};
 use sim_host::flight::options::PlanOptions;
 use sim_host::protocol::SeedSets;
 use std::path::PathBuf;
@@ -25,6 +27,11 @@ pub struct DatasetArgs {
     seed_set: Option<String>,
     #[command(flatten)]
     plan: PlanOptions,
+    /// Domain randomisation: each realization flies its own vehicle, drag x0.7-1.3, mass
+    /// x0.9-1.1, motor lag x1-2 and thrust scale x0.9-1.1 of the configuration's, drawn from
+    /// its seed (recorded in the manifest); the estimator's airframe stays the configuration's.
+    #[arg(long)]
+    randomise_airframe: bool,
     /// Output directory (created if missing).
     #[arg(long)]
     out: PathBuf,
@@ -59,6 +66,9 @@ pub fn run(args: DatasetArgs) -> anyhow::Result<()> {
         realizations,
         seed,
         plan,
+        randomise: args
+            .randomise_airframe
+            .then_some(AirframeRanges::ROBUSTNESS),
         out_dir: args.out.clone(),
     };
     let manifest = generate(spec, &AtmosphereSource, &|| bar.inc(1))?;

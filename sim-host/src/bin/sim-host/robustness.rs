@@ -2,6 +2,7 @@
 //! true, the paper's and the identified airframe) into result files and tables.
 
 use rayon::prelude::*;
+use sim_host::blob_choice::WeightsBlob;
 use sim_host::output::write_atomic;
 use sim_host::protocol::SeedSets;
 use sim_host::robustness::{
@@ -21,6 +22,10 @@ pub struct RobustnessArgs {
     /// Folder for results.csv, identification.csv and summary.md.
     #[arg(long)]
     out_dir: PathBuf,
+    /// Another exact-state blob to score beside `default.bin` (e.g. one trained with the
+    /// airframe randomised: `sim-host dataset --randomise-airframe`).
+    #[arg(long)]
+    extra_weights: Option<PathBuf>,
 }
 
 pub fn run(args: RobustnessArgs) -> anyhow::Result<()> {
@@ -31,6 +36,11 @@ pub fn run(args: RobustnessArgs) -> anyhow::Result<()> {
         .iter()
         .flat_map(|&s| (0..CELLS.len()).map(move |c| (s, c)))
         .collect();
+    let extra = args
+        .extra_weights
+        .as_deref()
+        .map(WeightsBlob::read)
+        .transpose()?;
     let started = std::time::Instant::now();
     let results: Vec<(String, Vec<_>)> = jobs
         .par_iter()
@@ -38,7 +48,7 @@ pub fn run(args: RobustnessArgs) -> anyhow::Result<()> {
             let cell = &CELLS[c];
             let id = identify_cell(cell, seed)
                 .map_err(|e| anyhow::anyhow!("seed {seed}, {}: {e}", cell.name))?;
-            let rows = run_cell(cell, seed, &id)
+            let rows = run_cell(cell, seed, &id, extra.as_ref())
                 .map_err(|e| anyhow::anyhow!("seed {seed}, {}: {e}", cell.name))?;
             Ok((identification_row(seed, cell, &id), rows))
         })
