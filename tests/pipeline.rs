@@ -293,10 +293,13 @@ fn a_blob_beyond_the_host_capacity_is_an_error_naming_the_limit() {
 }
 
 /// The figures every run draws, besides pinn's loss curve.
-const FIGURES: [&str; 9] = [
+const FIGURES: [&str; 12] = [
     "slice_xy.png",
     "slice_yz.png",
     "slice_xz.png",
+    "slice_xy_un.png",
+    "slice_xz_ud.png",
+    "series_ue.png",
     "profile_speed.png",
     "profile_direction.png",
     "estimates_un.png",

@@ -126,12 +126,13 @@ fn shards_skip_and_merge_agree_with_the_whole_study() {
     assert_eq!(run_study(&b, &cases, s2, &with_figures).unwrap(), (2, 0));
     let fig_dir = a.join(cases[0].name());
     for f in [
-        "fig11_xy_U_N.png",
-        "fig11_yz_U_E.png",
-        "fig11_xz_U_D.png",
-        "fig12_series_U_N.png",
-        "fig13_profile_speed.png",
-        "fig13_profile_direction.png",
+        "slice_xy.png",
+        "slice_xy_un.png",
+        "slice_yz_ue.png",
+        "slice_xz_ud.png",
+        "series_un.png",
+        "profile_speed.png",
+        "profile_direction.png",
     ] {
         let bytes = std::fs::read(fig_dir.join(f)).unwrap();
         assert!(bytes.starts_with(b"\x89PNG"), "{f} is not a PNG");

@@ -295,7 +295,9 @@ pub fn run_case(dir: &Path, case: &Case, spec: &RunSpec) -> anyhow::Result<CaseR
     let obs = read_observations(&log, o.observations, o.weights.as_ref(), o.config.as_ref())?;
     let r = reconstruct_on(&o, &obs, &atmo, &area, &truth_label(&o), started)?;
     if spec.figures {
-        crate::figures::write_figures(&case_dir, &atmo, &r)?;
+        let top = obs.iter().map(|o| o.height).reduce(f64::max);
+        let cuts = crate::figures::FigureCuts::paper(&r.scaling.window, top);
+        crate::figures::write_figures(&case_dir, &atmo, &r, cuts)?;
     }
     let t_end = r.scaling.window.t[1];
     let result = CaseResult {
