@@ -10,7 +10,10 @@ use std::time::Instant;
 use pinn::data::{ObservationSource, observations_of};
 use pinn::oi::OiConfig;
 use pinn::options::TrainOptions;
-use pinn::reconstruct::{ReconstructOptions, Reconstruction, reconstruct_on};
+use pinn::reconstruct::{
+    ReconstructConfig, ReconstructInput, ReconstructOptions, ReconstructOutput, Reconstruction,
+    reconstruct_on,
+};
 use pinn::scores::GridSpec;
 use pinn::training::TrainConfig;
 use sim_host::atmosphere::{Atmosphere, Regime};
@@ -131,6 +134,17 @@ impl PinnStageOptions {
         };
         options.config()
     }
+
+    /// How to reconstruct: the methods, the prior (as `pinn reconstruct` builds it from the
+    /// same flags), the training, the scoring grid.
+    pub fn config(&self) -> ReconstructConfig {
+        ReconstructConfig {
+            methods: self.methods.clone(),
+            oi: OiConfig::from_flags(self.oi_periodic, self.oi_vertical_mean, self.oi_gust),
+            train: self.train_config(),
+            grid: GridSpec::default(),
+        }
+    }
 }
 
 /// Where the reconstruction is written and on which grid (the truth export's).
@@ -158,35 +172,60 @@ pub fn reconstruct_estimates(
     let started = Instant::now();
     let obs = observations_of(samples);
     let opts = ReconstructOptions {
-        flight_log: target.flight_log.to_path_buf(),
-        out: target.out.to_path_buf(),
-        // Not read: the observations and the atmosphere are passed in; these describe them.
-        weights: None,
-        config: None,
-        truth: None,
-        regime: atmo.config().regime.unwrap_or(Regime::Moderate),
-        seed: atmo.config().turbulence.seed,
-        observations: ObservationSource::Core,
-        methods: o.methods.clone(),
-        oi: OiConfig {
-            periodic: o.oi_periodic.then(|| {
-                [
-                    atmo.config().grid.length_north,
-                    atmo.config().grid.length_east,
-                ]
-            }),
-            vertical_mean: o.oi_vertical_mean.map_or(
-                OiConfig::default().vertical_mean,
-                pinn::oi::VerticalMean::fitted,
-            ),
-            ..OiConfig::default()
+        // Read only to name the flight and the source: the observations and the atmosphere
+        // are passed in.
+        input: ReconstructInput {
+            flight_log: target.flight_log.to_path_buf(),
+            observations: ObservationSource::Core,
+            weights: None,
+            vehicle: None,
+            truth: None,
+            regime: atmo.config().regime.unwrap_or(Regime::Moderate),
+            seed: atmo.config().turbulence.seed,
         },
-        train: o.train_config(),
-        grid: GridSpec::default(),
-        stride: target.stride,
-        t_step: target.t_step,
-        progress: !o.quiet,
+        config: o.config(),
+        output: ReconstructOutput {
+            out: target.out.to_path_buf(),
+            stride: target.stride,
+            t_step: target.t_step,
+            progress: !o.quiet,
+        },
     };
     let truth = "the flight's atmosphere (in memory, exact)";
     reconstruct_on(&opts, &obs, atmo, atmo.domain(), truth, started)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(clap::Parser)]
+    struct Cli {
+        #[command(flatten)]
+        pinn: PinnStageOptions,
+    }
+
+    /// Every prior flag of `windswarm run` reaches the configuration (`--oi-gust` once did not).
+    #[test]
+    fn the_prior_flags_reach_the_configuration() {
+        let a = Cli::parse_from([
+            "run",
+            "--oi-gust",
+            "--oi-periodic",
+            "--oi-vertical-mean",
+            "zero",
+        ]);
+        let c = a.pinn.config();
+        assert!(c.oi.gust && c.oi.periodic.is_some() && !c.oi.vertical_mean);
+        let d = Cli::parse_from(["run"]).pinn.config();
+        assert_eq!(
+            (d.oi.gust, d.oi.periodic, d.oi.vertical_mean),
+            (false, None, true)
+        );
+        assert_eq!(
+            d.methods,
+            vec![pinn::method::Method::Oi, pinn::method::Method::Pinn]
+        );
+    }
 }

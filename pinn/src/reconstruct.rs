@@ -27,25 +27,37 @@ use sim_host::atmosphere::WindNed;
 use sim_host::blob_choice::WeightsBlob;
 use sim_host::flight::config::FlightConfig;
 
-/// What to reconstruct and how.
+/// What to reconstruct and how: what it reads, how it reconstructs, what it writes.
 pub struct ReconstructOptions {
+    pub input: ReconstructInput,
+    pub config: ReconstructConfig,
+    pub output: ReconstructOutput,
+}
+
+/// What a reconstruction reads: the flight, where its observations come from, and the truth
+/// it is scored against.
+#[derive(Clone)]
+pub struct ReconstructInput {
     /// Flight log (the mission's frames).
     pub flight_log: PathBuf,
-    /// Output NetCDF; the run's JSON and loss curve go beside it.
-    pub out: PathBuf,
+    /// Observation source.
+    pub observations: ObservationSource,
     /// Estimator blob for `--observations core` (physics estimator alone without).
     pub weights: Option<WeightsBlob>,
     /// The vehicle that flew (`--config`): its airframe and log rate are the core's for `core`
     /// observations (without it, the blob's trained-for airframe), and a study flies it.
-    pub config: Option<FlightConfig>,
+    pub vehicle: Option<FlightConfig>,
     /// Truth file whose configuration rebuilds the atmosphere (else `regime` and `seed`).
     pub truth: Option<PathBuf>,
     /// Regime of the truth when no truth file is given.
     pub regime: Regime,
     /// Seed of the truth when no truth file is given.
     pub seed: u64,
-    /// Observation source.
-    pub observations: ObservationSource,
+}
+
+/// How to reconstruct: the methods, their configurations, and the grid the scores use.
+#[derive(Clone)]
+pub struct ReconstructConfig {
     /// The methods to run; the first is the default, written to the output file.
     pub methods: Vec<Method>,
     /// The optimal interpolation's configuration; a `periodic` given is replaced by the truth
@@ -55,6 +67,13 @@ pub struct ReconstructOptions {
     pub train: TrainConfig,
     /// Held-out grid of metrics (b) and (c).
     pub grid: GridSpec,
+}
+
+/// What a reconstruction writes: recon.nc, with its JSON report and loss curve beside it.
+#[derive(Clone)]
+pub struct ReconstructOutput {
+    /// Output NetCDF; the run's JSON and loss curve go beside it.
+    pub out: PathBuf,
     /// recon.nc: every n-th node of the truth grid.
     pub stride: usize,
     /// recon.nc: time between records, s.
@@ -185,31 +204,31 @@ pub struct Reconstruction {
 pub fn reconstruct(o: &ReconstructOptions) -> anyhow::Result<ReconstructReport> {
     let started = Instant::now();
     let obs = read_observations(
-        &o.flight_log,
-        o.observations,
-        o.weights.as_ref(),
-        o.config.as_ref(),
+        &o.input.flight_log,
+        o.input.observations,
+        o.input.weights.as_ref(),
+        o.input.vehicle.as_ref(),
     )?;
-    let atmo = truth_atmosphere(o.truth.as_deref(), o.regime, o.seed)?;
+    let atmo = truth_atmosphere(o.input.truth.as_deref(), o.input.regime, o.input.seed)?;
     let truth = truth_label(o);
     Ok(reconstruct_on(o, &obs, &atmo, atmo.domain(), &truth, started)?.report)
 }
 
 /// Which truth `o` scores against, as the report says it.
 pub fn truth_label(o: &ReconstructOptions) -> String {
-    match &o.truth {
+    match &o.input.truth {
         Some(p) => format!("atmosphere rebuilt from {} (in memory, exact)", p.display()),
         None => format!(
             "atmosphere drawn from regime {} seed {} (in memory, exact)",
-            o.regime, o.seed
+            o.input.regime, o.input.seed
         ),
     }
 }
 
 /// Reconstructs from `obs` over `area` (the truth's domain, or a part of it such as the
 /// central 210 m of a wider box), scored against `atmo` there (described by `truth` in the
-/// report), and writes `o.out` with its JSON and loss curve. `o.flight_log` only names the
-/// source; `o.truth`, `o.regime`, `o.seed` and `o.weights` are not read. `started` is when the
+/// report), and writes `o.output.out` with its JSON and loss curve. Of `o.input`, only the
+/// flight log's name (for messages) and the observation source are read. `started` is when the
 /// caller's run began (the report's wall time).
 pub fn reconstruct_on(
     o: &ReconstructOptions,
@@ -222,7 +241,7 @@ pub fn reconstruct_on(
     anyhow::ensure!(
         !obs.is_empty(),
         "{}: no usable observations",
-        o.flight_log.display()
+        o.input.flight_log.display()
     );
     let t0 = obs.iter().map(|p| p.t).fold(f64::INFINITY, f64::min);
     let t1 = obs.iter().map(|p| p.t).fold(f64::NEG_INFINITY, f64::max);
@@ -230,23 +249,27 @@ pub fn reconstruct_on(
     let scaling = Scaling::new(window);
 
     anyhow::ensure!(
-        !o.methods.is_empty(),
+        !o.config.methods.is_empty(),
         "no reconstruction method given (expected oi and/or pinn)"
     );
-    let stem = o.out.with_extension("");
+    let stem = o.output.out.with_extension("");
     let floor = window.height[0];
-    let bin = o.train.profile_bin_m;
+    let bin = o.config.train.profile_bin_m;
     let p_est = HeightProfile::new(obs, ProfileOf::Observed, floor, bin);
     let p_true = HeightProfile::new(obs, ProfileOf::Truth, floor, bin);
-    let mut grid = truth_at(atmo, &grid_points(&window, &o.grid));
+    let mut grid = truth_at(atmo, &grid_points(&window, &o.config.grid));
 
     // A periodic prior is periodic with the truth's own box (analysis only).
     let g = &atmo.config().grid;
     let oi_cfg = OiConfig {
-        periodic: o.oi.periodic.map(|_| [g.length_north, g.length_east]),
-        ..o.oi.clone()
+        periodic: o
+            .config
+            .oi
+            .periodic
+            .map(|_| [g.length_north, g.length_east]),
+        ..o.config.oi.clone()
     };
-    let interp = match o.methods.contains(&Method::Oi) {
+    let interp = match o.config.methods.contains(&Method::Oi) {
         true => Some(interpolate(obs, &window, &oi_cfg)?),
         false => None,
     };
@@ -254,20 +277,28 @@ pub fn reconstruct_on(
     // interpolation's advection, or the same estimate from the observations alone.
     let advection = match &interp {
         Some(i) => i.estimated.advection,
-        None => crate::oi::hyper::advection_estimate(obs, &window, &o.oi).unwrap_or([0.0, 0.0]),
+        None => {
+            crate::oi::hyper::advection_estimate(obs, &window, &o.config.oi).unwrap_or([0.0, 0.0])
+        }
     };
     let tracks: Vec<[f64; 4]> = crate::oi::hyper::thin(
-        &crate::oi::conditioning(obs, o.oi.default_noise),
-        o.oi.every_s,
+        &crate::oi::conditioning(obs, o.config.oi.default_noise),
+        o.config.oi.every_s,
     )
     .points;
     grid.near = near_tracks(&grid.points, &tracks, advection, NEAR_TRACKS_M);
 
     let (mut trained, mut train_s) = (None, 0.0);
-    if o.methods.contains(&Method::Pinn) {
+    if o.config.methods.contains(&Method::Pinn) {
         let loss_csv = PathBuf::from(format!("{}.loss.csv", stem.display()));
         let t_train = Instant::now();
-        trained = Some(train(obs, &scaling, &o.train, Some(&loss_csv), o.progress)?);
+        trained = Some(train(
+            obs,
+            &scaling,
+            &o.config.train,
+            Some(&loss_csv),
+            o.output.progress,
+        )?);
         train_s = t_train.elapsed().as_secs_f64();
     }
     let pinn = trained
@@ -287,13 +318,13 @@ pub fn reconstruct_on(
             metrics(at, obs, &grid)
         });
     let plane_mean = metrics(
-        |p| plane_mean_of_truth(atmo, &window, &o.grid, p),
+        |p| plane_mean_of_truth(atmo, &window, &o.config.grid, p),
         obs,
         &grid,
     );
 
-    let default = o.methods[0];
-    let rg = ReconGrid::of_truth(atmo, area, o.stride, o.t_step, t1);
+    let default = o.config.methods[0];
+    let rg = ReconGrid::of_truth(atmo, area, o.output.stride, o.output.t_step, t1);
     let points = rg.points();
     let (winds, std, note) = match (default, &trained, &interp) {
         (Method::Pinn, Some(t), _) => (
@@ -302,8 +333,8 @@ pub fn reconstruct_on(
             format!(
                 "PINN trained on {} observations ({}) from {}",
                 obs.len(),
-                o.observations,
-                o.flight_log.display()
+                o.input.observations,
+                o.input.flight_log.display()
             ),
         ),
         (Method::Oi, _, Some(i)) => (
@@ -341,30 +372,30 @@ pub fn reconstruct_on(
                 },
                 i.conditioned.points.len(),
                 obs.len(),
-                o.observations,
-                o.flight_log.display(),
+                o.input.observations,
+                o.input.flight_log.display(),
                 oi_cfg.grid_std_stride
             ),
         ),
         _ => anyhow::bail!("the default method {default} did not run"),
     };
-    write_recon_netcdf(&o.out, atmo, &rg, &winds, std.as_deref(), &note)?;
+    write_recon_netcdf(&o.output.out, atmo, &rg, &winds, std.as_deref(), &note)?;
 
     let last = trained
         .as_ref()
         .and_then(|t| t.history.last().copied())
         .unwrap_or(LossTerms::default());
     let report = ReconstructReport {
-        observations: o.observations.to_string(),
-        weights: match o.observations {
-            ObservationSource::Core => o.weights.as_ref().map(WeightsBlob::label),
+        observations: o.input.observations.to_string(),
+        weights: match o.input.observations {
+            ObservationSource::Core => o.input.weights.as_ref().map(WeightsBlob::label),
             ObservationSource::Truth => None,
         },
         default: default.to_string(),
         n_observations: obs.len(),
         truth: truth.to_string(),
         scaling,
-        config: serde_json::from_str(&o.train.to_string()).unwrap_or_default(),
+        config: serde_json::from_str(&o.config.train.to_string()).unwrap_or_default(),
         train_s,
         wall_s: started.elapsed().as_secs_f64(),
         final_loss: last,

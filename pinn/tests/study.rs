@@ -9,7 +9,7 @@ use pinn::loss::LossConfig;
 use pinn::method::Method;
 use pinn::model::PinnConfig;
 use pinn::oi::OiConfig;
-use pinn::reconstruct::ReconstructOptions;
+use pinn::reconstruct::{ReconstructConfig, ReconstructOutput};
 use pinn::scores::GridSpec;
 use pinn::study::case::{BoxKind, MissionKind};
 use pinn::study::summary::write_summary;
@@ -36,15 +36,10 @@ fn tiny() -> (StudySpec, RunSpec) {
     let run = RunSpec {
         regime: Regime::Moderate,
         noise: NoiseMode::None,
-        reconstruct: ReconstructOptions {
-            flight_log: PathBuf::new(),
-            out: PathBuf::new(),
-            weights: None,
-            config: None,
-            truth: None,
-            regime: Regime::Moderate,
-            seed: 0,
-            observations: ObservationSource::Truth,
+        observations: ObservationSource::Truth,
+        weights: None,
+        vehicle: None,
+        reconstruct: ReconstructConfig {
             methods: vec![Method::Oi, Method::Pinn],
             oi: OiConfig::default(),
             train,
@@ -53,6 +48,9 @@ fn tiny() -> (StudySpec, RunSpec) {
                 levels: 8,
                 t_step: 20.0,
             },
+        },
+        output: ReconstructOutput {
+            out: PathBuf::new(),
             stride: 4,
             t_step: 20.0,
             progress: false,

@@ -104,6 +104,21 @@ pub enum VerticalMean {
     Zero,
 }
 
+impl OiConfig {
+    /// The prior as a command line sets it (`--periodic`, `--oi-vertical-mean`, `--oi-gust`;
+    /// `pinn` and `windswarm run` both), the defaults otherwise. A periodic prior's periods are
+    /// the truth box's, filled in where the truth is known (`reconstruct_on`).
+    pub fn from_flags(periodic: bool, vertical_mean: Option<VerticalMean>, gust: bool) -> Self {
+        let d = Self::default();
+        Self {
+            periodic: periodic.then_some([0.0, 0.0]),
+            vertical_mean: vertical_mean.map_or(d.vertical_mean, VerticalMean::fitted),
+            gust: gust || d.gust,
+            ..d
+        }
+    }
+}
+
 impl VerticalMean {
     /// Whether the mean branch has a U_D polynomial.
     pub fn fitted(self) -> bool {

@@ -16,10 +16,15 @@ use sim_host::atmosphere::{Atmosphere, Regime};
 use sim_host::flight::sensors::NoiseMode;
 use sim_host::output::write_atomic;
 
-use crate::data::read_observations;
-use crate::reconstruct::{ReconstructOptions, reconstruct_on, truth_label};
+use crate::data::{ObservationSource, read_observations};
+use crate::reconstruct::{
+    ReconstructConfig, ReconstructInput, ReconstructOptions, ReconstructOutput, reconstruct_on,
+    truth_label,
+};
 use crate::scores::Metrics;
 use case::{BoxKind, CaseFlight, MissionKind, fly, preset_of_size, repeat_period_s};
+use sim_host::blob_choice::WeightsBlob;
+use sim_host::flight::config::FlightConfig;
 
 /// One case of a study.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -132,9 +137,16 @@ pub struct RunSpec {
     pub regime: Regime,
     /// Sensor noise on the vehicles' logged states.
     pub noise: NoiseMode,
-    /// Reconstruction options shared by every case (observation source, training, grids);
-    /// the per-case paths and seeds are filled in per case.
-    pub reconstruct: ReconstructOptions,
+    /// Where every case's observations come from, and the estimator behind `core` ones.
+    pub observations: ObservationSource,
+    pub weights: Option<WeightsBlob>,
+    /// The vehicle every case flies and the estimator inverts (`--config`; the paper's
+    /// without).
+    pub vehicle: Option<FlightConfig>,
+    /// How every case is reconstructed.
+    pub reconstruct: ReconstructConfig,
+    /// recon.nc's density and the progress bar; each case writes its own `recon.nc`.
+    pub output: ReconstructOutput,
     /// Overrides the truth grid's points (nx = ny, nz): a coarse truth for quick checks.
     pub coarse_grid: Option<(usize, usize)>,
     /// Overrides the mission length, s: a short mission for quick checks.
@@ -205,7 +217,7 @@ impl CaseResult {
         spec.reconstruct.methods.iter().all(has)
             && self.regime == spec.regime.to_string()
             && self.noise == spec.noise
-            && self.observations == spec.reconstruct.observations.to_string()
+            && self.observations == spec.observations.to_string()
             && self.estimator == estimator
     }
 
@@ -232,11 +244,10 @@ impl CaseResult {
 /// ([`sim_host::blob_choice::WeightsBlob::label`], what the HIL link reports for a loaded blob),
 /// `physics` for the drag inversion alone, or `truth` for the logged wind.
 pub fn estimator_label(spec: &RunSpec) -> anyhow::Result<String> {
-    let o = &spec.reconstruct;
-    if o.observations == crate::data::ObservationSource::Truth {
+    if spec.observations == ObservationSource::Truth {
         return Ok("truth".into());
     }
-    let Some(w) = &o.weights else {
+    let Some(w) = &spec.weights else {
         return Ok("physics".into());
     };
     Ok(w.label())
@@ -269,30 +280,29 @@ pub fn run_case(dir: &Path, case: &Case, spec: &RunSpec) -> anyhow::Result<CaseR
         noise: spec.noise,
         seed: case.seed,
         duration_s: spec.duration_s,
-        config: spec.reconstruct.config,
+        config: spec.vehicle,
     };
     fly(&flight, &atmo, &area, &log)?;
     let flight_s = started.elapsed().as_secs_f64();
 
-    let base = &spec.reconstruct;
     let o = ReconstructOptions {
-        flight_log: log.clone(),
-        out: case_dir.join("recon.nc"),
-        weights: base.weights.clone(),
-        config: base.config,
-        truth: None,
-        regime: spec.regime,
-        seed: case.seed,
-        observations: base.observations,
-        methods: base.methods.clone(),
-        oi: base.oi.clone(),
-        train: base.train.clone(),
-        grid: base.grid,
-        stride: base.stride,
-        t_step: base.t_step,
-        progress: base.progress,
+        input: ReconstructInput {
+            flight_log: log.clone(),
+            observations: spec.observations,
+            weights: spec.weights.clone(),
+            vehicle: spec.vehicle,
+            truth: None,
+            regime: spec.regime,
+            seed: case.seed,
+        },
+        config: spec.reconstruct.clone(),
+        output: ReconstructOutput {
+            out: case_dir.join("recon.nc"),
+            ..spec.output.clone()
+        },
     };
-    let obs = read_observations(&log, o.observations, o.weights.as_ref(), o.config.as_ref())?;
+    let i = &o.input;
+    let obs = read_observations(&log, i.observations, i.weights.as_ref(), i.vehicle.as_ref())?;
     let r = reconstruct_on(&o, &obs, &atmo, &area, &truth_label(&o), started)?;
     if spec.figures {
         let top = obs.iter().map(|o| o.height).reduce(f64::max);
@@ -303,7 +313,7 @@ pub fn run_case(dir: &Path, case: &Case, spec: &RunSpec) -> anyhow::Result<CaseR
     let result = CaseResult {
         case: case.clone(),
         regime: spec.regime.to_string(),
-        observations: o.observations.to_string(),
+        observations: o.input.observations.to_string(),
         noise: spec.noise,
         estimator: estimator_label(spec)?,
         n_observations: r.report.n_observations,
@@ -369,7 +379,7 @@ pub fn run_study(
                 done.estimator,
                 spec.regime,
                 spec.noise,
-                spec.reconstruct.observations,
+                spec.observations,
                 estimator
             );
             skipped += 1;

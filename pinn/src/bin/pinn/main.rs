@@ -7,15 +7,17 @@ use pinn::data::ObservationSource;
 use pinn::method::Method;
 use pinn::oi::{OiConfig, VerticalMean};
 use pinn::options::TrainOptions;
-use pinn::reconstruct::{ReconstructOptions, print_report, reconstruct};
+use pinn::reconstruct::{
+    ReconstructConfig, ReconstructInput, ReconstructOptions, ReconstructOutput, print_report,
+    reconstruct,
+};
 use pinn::scores::GridSpec;
 use pinn::study::case::{BoxKind, MissionKind};
 use pinn::study::summary::write_summary;
 use pinn::study::{RunSpec, Shard, StudySpec, run_study};
 use sim_host::atmosphere::Regime;
-use sim_host::blob_choice::{LogWeightsArgs, WeightsBlob, WeightsChoice};
+use sim_host::blob_choice::{LogWeightsArgs, WeightsChoice};
 use sim_host::estimator_setup::AirframeArgs;
-use sim_host::flight::config::FlightConfig;
 use sim_host::flight::sensors::NoiseMode;
 use sim_host::protocol::SeedSets;
 
@@ -171,12 +173,17 @@ fn main() -> anyhow::Result<()> {
                 ObservationSource::Truth => None,
             };
             let opts = ReconstructOptions {
-                flight_log: a.mission,
-                out: a.out,
-                truth: a.truth,
-                regime: a.regime,
-                seed: a.seed,
-                ..a.train.options(weights, a.airframe.load()?, a.quiet)?
+                input: ReconstructInput {
+                    flight_log: a.mission,
+                    observations: a.train.observations,
+                    weights,
+                    vehicle: a.airframe.load()?,
+                    truth: a.truth,
+                    regime: a.regime,
+                    seed: a.seed,
+                },
+                config: a.train.config(),
+                output: a.train.output(a.out, a.quiet),
             };
             let report = reconstruct(&opts)?;
             print_report(&report);
@@ -222,11 +229,12 @@ fn study(a: StudyArgs) -> anyhow::Result<()> {
     let run = RunSpec {
         regime: a.regime,
         noise: a.noise,
-        // The study fills in each case's paths and seed.
-        reconstruct: ReconstructOptions {
-            regime: a.regime,
-            ..a.train.options(weights, a.airframe.load()?, a.quiet)?
-        },
+        observations: a.train.observations,
+        weights,
+        vehicle: a.airframe.load()?,
+        reconstruct: a.train.config(),
+        // The study names each case's recon.nc.
+        output: a.train.output(PathBuf::new(), a.quiet),
         coarse_grid: a.coarse_grid.as_deref().map(|g| (g[0], g[1])),
         duration_s: a.duration,
         figures: a.figures,
@@ -244,38 +252,59 @@ fn study(a: StudyArgs) -> anyhow::Result<()> {
 }
 
 impl TrainArgs {
-    /// Reconstruction options from these training options, with `weights` for `core`
-    /// observations; paths, truth, regime and seed are the caller's to fill in.
-    fn options(
-        &self,
-        weights: Option<WeightsBlob>,
-        config: Option<FlightConfig>,
-        quiet: bool,
-    ) -> anyhow::Result<ReconstructOptions> {
-        Ok(ReconstructOptions {
-            flight_log: PathBuf::new(),
-            out: PathBuf::new(),
-            weights,
-            config,
-            truth: None,
-            regime: Regime::Moderate,
-            seed: 0,
-            observations: self.observations,
+    /// How to reconstruct, from these options.
+    fn config(&self) -> ReconstructConfig {
+        ReconstructConfig {
             methods: self.methods.clone(),
-            // The period is the truth box's, filled in where the truth is known.
-            oi: OiConfig {
-                periodic: self.periodic.then_some([0.0, 0.0]),
-                vertical_mean: self
-                    .oi_vertical_mean
-                    .map_or(OiConfig::default().vertical_mean, VerticalMean::fitted),
-                gust: self.oi_gust || OiConfig::default().gust,
-                ..OiConfig::default()
-            },
+            oi: OiConfig::from_flags(self.periodic, self.oi_vertical_mean, self.oi_gust),
             train: self.options.config(),
             grid: GridSpec::default(),
+        }
+    }
+
+    /// What to write: recon.nc at `out` (with its report and loss curve beside it).
+    fn output(&self, out: PathBuf, quiet: bool) -> ReconstructOutput {
+        ReconstructOutput {
+            out,
             stride: self.stride,
             t_step: self.t_step,
             progress: !quiet,
-        })
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every prior flag reaches the configuration (the OI's from `OiConfig::from_flags`).
+    #[test]
+    fn the_prior_flags_reach_the_configuration() {
+        let cli = Cli::parse_from([
+            "pinn",
+            "reconstruct",
+            "--mission",
+            "m.csv",
+            "--out",
+            "r.nc",
+            "--method",
+            "oi,pinn",
+            "--periodic",
+            "--oi-vertical-mean",
+            "zero",
+            "--oi-gust",
+        ]);
+        let Command::Reconstruct(a) = cli.command else {
+            panic!("not reconstruct");
+        };
+        let c = a.train.config();
+        assert_eq!(c.methods, vec![Method::Oi, Method::Pinn]);
+        assert!(c.oi.gust && c.oi.periodic.is_some() && !c.oi.vertical_mean);
+        let plain = Cli::parse_from(["pinn", "reconstruct", "--mission", "m", "--out", "r"]);
+        let Command::Reconstruct(p) = plain.command else {
+            panic!("not reconstruct");
+        };
+        let d = p.train.config().oi;
+        assert_eq!((d.gust, d.periodic, d.vertical_mean), (false, None, true));
     }
 }
