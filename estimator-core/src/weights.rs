@@ -160,10 +160,9 @@ fn products<W: WeightSlice>(add: bool, w: W, b: W, x: &[f32], out: &mut [f32]) {
 /// The summation order itself, block by block (the last block may hold fewer rows).
 #[inline(always)]
 fn portable<W: WeightSlice>(add: bool, w: W, b: W, x: &[f32], out: &mut [f32]) {
-    let mut base = 0;
     let mut row = 0;
     for block in out.chunks_mut(ROW_BLOCK) {
-        let nb = block.len();
+        let (nb, base) = (block.len(), row * x.len());
         let mut acc = [0.0f32; ROW_BLOCK];
         for ((a, o), j) in acc.iter_mut().zip(block.iter()).zip(0..) {
             let bias = b.value(row + j);
@@ -177,7 +176,6 @@ fn portable<W: WeightSlice>(add: bool, w: W, b: W, x: &[f32], out: &mut [f32]) {
         for (o, a) in block.iter_mut().zip(acc) {
             *o = a;
         }
-        base += nb * x.len();
         row += nb;
     }
 }

@@ -17,9 +17,7 @@ use estimator_core::{
 /// The version-2 header: version 3's without `trained_for`.
 #[derive(serde::Deserialize)]
 struct HeaderV2<'a> {
-    #[allow(dead_code)] // Read past, checked before.
     magic: [u8; 8],
-    #[allow(dead_code)]
     version: u16,
     arch: Arch,
     #[serde(borrow)]
@@ -28,18 +26,6 @@ struct HeaderV2<'a> {
     label: Label,
     norm: NormStats,
     envelope: TrainingEnvelope,
-    param_count: u32,
-}
-
-/// The fields of an old header the conversion needs.
-struct Old<'a> {
-    arch: Arch,
-    features: &'a str,
-    target: Target,
-    label: Label,
-    norm: NormStats,
-    envelope: TrainingEnvelope,
-    trained_for: TrainedFor,
     param_count: u32,
 }
 
@@ -57,9 +43,9 @@ pub enum UpgradeError {
     Refused(estimator_core::BlobError),
 }
 
-/// The header of a v2 blob (trained for `v2_trained_for`) or a v3 one (its own), and where
-/// the header ends.
-fn old_header(old: &[u8], v2_trained_for: TrainedFor) -> Result<(Old<'_>, usize), UpgradeError> {
+/// The header of a v2 blob (recorded as trained for `v2_trained_for`) or a v3 one (its own,
+/// with version 4's fields), and where the header ends.
+fn old_header(old: &[u8], v2_trained_for: TrainedFor) -> Result<(Header<'_>, usize), UpgradeError> {
     let not_old = |e: postcard::Error| UpgradeError::NotOld(format!("header: {e}"));
     let (magic, version) = postcard::take_from_bytes::<([u8; 8], u16)>(old)
         .map(|(p, _)| p)
@@ -69,9 +55,11 @@ fn old_header(old: &[u8], v2_trained_for: TrainedFor) -> Result<(Old<'_>, usize)
             "magic {magic:?}, version {version}"
         )));
     }
-    if version == 2 {
+    let (h, rest) = if version == 2 {
         let (h, rest) = postcard::take_from_bytes::<HeaderV2>(old).map_err(not_old)?;
-        let old_h = Old {
+        let h = Header {
+            magic: h.magic,
+            version: h.version,
             arch: h.arch,
             features: h.features,
             target: h.target,
@@ -81,22 +69,11 @@ fn old_header(old: &[u8], v2_trained_for: TrainedFor) -> Result<(Old<'_>, usize)
             trained_for: v2_trained_for,
             param_count: h.param_count,
         };
-        Ok((old_h, old.len() - rest.len()))
+        (h, rest)
     } else {
-        // Version 3's header has version 4's fields.
-        let (h, rest) = postcard::take_from_bytes::<Header>(old).map_err(not_old)?;
-        let old_h = Old {
-            arch: h.arch,
-            features: h.features,
-            target: h.target,
-            label: h.label,
-            norm: h.norm,
-            envelope: h.envelope,
-            trained_for: h.trained_for,
-            param_count: h.param_count,
-        };
-        Ok((old_h, old.len() - rest.len()))
-    }
+        postcard::take_from_bytes::<Header>(old).map_err(not_old)?
+    };
+    Ok((h, old.len() - rest.len()))
 }
 
 /// The current-format blob holding an old blob's model and weights: a v2 blob is recorded as
