@@ -1,37 +1,14 @@
-//! The pipeline's figures: the paper's Figures 11-13 from pinn's one figure module, and one
-//! vehicle's local estimates against time. The loss curve is pinn's (`recon.loss.png`).
+//! The pipeline's own figure: one vehicle's local estimates against time. Figures 11-13 are
+//! drawn by pinn's case runner (`pinn::case_run`), the loss curve by its training.
 
 use std::path::Path;
 
-use pinn::figures::{FigureCuts, write_figures};
-use pinn::reconstruct::Reconstruction;
-use sim_host::atmosphere::Atmosphere;
 use sim_host::eval::replay::ReplayedSample;
 use sim_host::figure::{Curve, LineChart, write_line_chart};
-use sim_host::ned::height_of_down;
-
-/// Draws every figure into `out_dir`; returns the file names. `network` says whether the
-/// estimates came from a network (its series is drawn) or from the drag inversion alone.
-pub fn draw_all(
-    out_dir: &Path,
-    atmo: &Atmosphere,
-    recon: &Reconstruction,
-    samples: &[ReplayedSample],
-    network: bool,
-) -> anyhow::Result<Vec<String>> {
-    let top = samples
-        .iter()
-        .map(|s| height_of_down(s.pos[2]))
-        .reduce(f64::max);
-    let cuts = FigureCuts::paper(&recon.scaling.window, top);
-    let mut files = write_figures(out_dir, atmo, recon, cuts)?;
-    files.extend(estimate_series(out_dir, samples, network)?);
-    Ok(files)
-}
 
 /// The first vehicle's local estimates against time, one figure per component: the network's
 /// answers (where it answered), the drag inversion, the label (filtered truth) and the truth.
-fn estimate_series(
+pub fn estimate_series(
     out_dir: &Path,
     samples: &[ReplayedSample],
     network: bool,

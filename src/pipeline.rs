@@ -12,23 +12,22 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
-use estimator_core::{LeF32, WindEstimator};
+use pinn::case_run::CaseRun;
+use pinn::data::ObservationSource;
+use pinn::reconstruct::ReconstructOutput;
 use pinn::reconstruct::ReconstructReport;
 use serde::Serialize;
 use sim_host::atmosphere::{Atmosphere, WindConfig, describe};
-use sim_host::estimator_setup::{estimator_params, host_estimator};
-use sim_host::eval::replay::{ReplayScore, ReplayedSample, replay, score};
-use sim_host::flight::fly_to_csv;
+use sim_host::eval::replay::{ReplayScore, score};
 use sim_host::flight::options::FlightOptions;
 use sim_host::formats::estimates::{self, EstimateRow};
-use sim_host::formats::flight_log::FlightLog;
 use sim_host::formats::reference::{
     LocalEstimationReference, ReconstructionReference, paper_local_estimation, paper_reconstruction,
 };
 use sim_host::output::write_atomic;
 
 use crate::figures;
-use crate::reconstruction::{PinnStageOptions, ReconTarget, reconstruct_estimates};
+use crate::reconstruction::PinnStageOptions;
 use crate::summary::print_summary;
 use sim_host::blob_choice::{WeightsBlob, WeightsChoice};
 use sim_host::protocol::SeedSets;
@@ -134,30 +133,20 @@ impl Estimator {
         })
     }
 
-    /// Replays `log` through the core; returns the samples and a description.
-    fn replay(
-        &self,
-        log: &FlightLog,
-        params: &estimator_core::EstimatorParams,
-        period: f64,
-    ) -> anyhow::Result<(Vec<ReplayedSample>, String)> {
-        let Some(weights) = &self.blob else {
-            let samples = replay(log, period, || {
-                WindEstimator::<1, 1, LeF32<'static>>::physics_only(params)
-            });
-            return Ok((samples, "drag inversion (physics, no network)".into()));
-        };
-        let arch = weights.blob().header().arch;
-        // Any refusal (a bad parameter) is an error naming the blob, never a physics fallback.
-        let proto = host_estimator(Some(weights), params)?;
-        let samples = replay(log, period, || proto.clone());
-        let name = format!(
-            "Bi-LSTM {} (h = {}, {} layers) with drag-inversion fallback",
-            weights.label(),
-            arch.hidden,
-            arch.layers
-        );
-        Ok((samples, name))
+    /// What answers, in words.
+    fn describe(&self) -> String {
+        match &self.blob {
+            None => "drag inversion (physics, no network)".into(),
+            Some(w) => {
+                let arch = w.blob().header().arch;
+                format!(
+                    "Bi-LSTM {} (h = {}, {} layers) with drag-inversion fallback",
+                    w.label(),
+                    arch.hidden,
+                    arch.layers
+                )
+            }
+        }
     }
 }
 
@@ -215,10 +204,21 @@ pub fn run(cfg: &PipelineConfig) -> anyhow::Result<PipelineReport> {
         ),
     );
 
+    // 2-5: the case, flown, estimated, reconstructed and drawn by the runner `pinn study`
+    // uses, over the whole domain.
+    let run = CaseRun {
+        atmo: &atmo,
+        area: *atmo.domain(),
+        plan: &plan,
+        seed,
+        dir: &cfg.out_dir,
+        observations: ObservationSource::Core,
+        weights: estimator.blob.as_ref(),
+    };
+
     // 2. Flight.
     let started = Instant::now();
-    let flight = path("flight.csv");
-    let summary = fly_to_csv(&plan, &atmo, Some(atmo.domain()), seed, &flight, false)?;
+    let summary = run.fly()?;
     stages.flight_s = stage_done(
         started,
         &format!(
@@ -229,7 +229,7 @@ pub fn run(cfg: &PipelineConfig) -> anyhow::Result<PipelineReport> {
             plan.config.noise_mode,
             plan.mission.duration_s,
             summary.rows,
-            flight.display(),
+            run.flight_log().display(),
             summary.max_horizontal_error_m
         ),
     );
@@ -240,23 +240,21 @@ pub fn run(cfg: &PipelineConfig) -> anyhow::Result<PipelineReport> {
     // 3. Onboard estimation, replayed from the log file as firmware would see it, with the
     // airframe that flew at the rate it was logged.
     let started = Instant::now();
-    let log = FlightLog::read(&flight)?;
-    let params = estimator_params(Some(&plan.config), estimator.blob.as_ref());
-    let period = 1.0 / plan.config.integration.log_rate_hz;
-    let (samples, estimator_name) = estimator.replay(&log, &params, period)?;
+    let est = run.estimate()?;
+    let estimator_name = estimator.describe();
     let estimates = path("estimates.csv");
     estimates::write_file(
         &estimates,
-        samples
+        est.samples
             .iter()
             .map(|s| EstimateRow::from_estimate(s.t, s.uas, &s.estimate)),
     )?;
-    let score = score(&samples, |_| true);
+    let score = score(&est.samples, |_| true);
     stages.estimation_s = stage_done(
         started,
         &format!(
             "estimation: {estimator_name}: {} samples to {}",
-            samples.len(),
+            est.samples.len(),
             estimates.display()
         ),
     );
@@ -264,13 +262,14 @@ pub fn run(cfg: &PipelineConfig) -> anyhow::Result<PipelineReport> {
     // 4. Reconstruction on the truth's grid.
     let started = Instant::now();
     let recon_nc = path("recon.nc");
-    let target = ReconTarget {
-        out: &recon_nc,
-        flight_log: Path::new("flight.csv"),
+    let output = ReconstructOutput {
+        out: recon_nc.clone(),
         stride: export.stride,
         t_step: export.t_step,
+        progress: !cfg.pinn.quiet,
     };
-    let recon = reconstruct_estimates(&samples, &atmo, &target, &cfg.pinn)?;
+    let truth = "the flight's atmosphere (in memory, exact)";
+    let recon = run.reconstruct(&est, &cfg.pinn.config(), output, truth, started)?;
     stages.reconstruction_s = stage_done(
         started,
         &format!(
@@ -294,10 +293,15 @@ pub fn run(cfg: &PipelineConfig) -> anyhow::Result<PipelineReport> {
         ),
     );
 
-    // 5. Figures.
+    // 5. Figures: the runner's Figures 11-13, then one vehicle's estimates.
     let started = Instant::now();
     let network = estimator.blob.is_some();
-    let figure_files = figures::draw_all(&cfg.out_dir, &atmo, &recon, &samples, network)?;
+    let mut figure_files = run.figures(&recon, &est)?;
+    figure_files.extend(figures::estimate_series(
+        &cfg.out_dir,
+        &est.samples,
+        network,
+    )?);
     stages.figures_s = stage_done(
         started,
         &format!(

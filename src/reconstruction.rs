@@ -1,23 +1,14 @@
-//! The pipeline's reconstruction stage: its size options (`--pinn-*`) and the one call into
-//! pinn's library that trains on the core's estimates and scores the field.
+//! The pipeline's reconstruction options (`--method`, `--oi-*`, `--pinn-*`), laid over pinn's
+//! configurations as `pinn reconstruct` lays its own.
 //!
 //! Every option left out keeps pinn's `TrainConfig` default, declared once there (1500 Adam
 //! steps); README, "The main job", gives the measured time of the default run.
 
-use std::path::Path;
-use std::time::Instant;
-
-use pinn::data::{ObservationSource, observations_of};
 use pinn::oi::OiConfig;
 use pinn::options::TrainOptions;
-use pinn::reconstruct::{
-    ReconstructConfig, ReconstructInput, ReconstructOptions, ReconstructOutput, Reconstruction,
-    reconstruct_on,
-};
+use pinn::reconstruct::ReconstructConfig;
 use pinn::scores::GridSpec;
 use pinn::training::TrainConfig;
-use sim_host::atmosphere::{Atmosphere, Regime};
-use sim_host::eval::replay::ReplayedSample;
 
 /// Methods, size and physics of the reconstruction stage.
 #[derive(Clone, Debug, clap::Args)]
@@ -66,15 +57,10 @@ pub struct PinnStageOptions {
     /// PINN: weight of the Taylor frozen-advection residual, 0 for off (default: pinn's).
     #[arg(long = "pinn-lambda-taylor")]
     pub lambda_taylor: Option<f64>,
-    /// PINN: width of the height-only mean branch M(z) of U = M(z) + u', 0 for none (default: pinn's).
-    #[arg(long = "pinn-mean-width")]
-    pub mean_width: Option<usize>,
-    /// PINN: degree of a Legendre-polynomial mean branch in height, replacing the MLP branch; 0 for the MLP (default: pinn's).
-    #[arg(long = "pinn-mean-degree")]
-    pub mean_degree: Option<usize>,
-    /// PINN: the paper's mean-wind model (power law with linear veer) as M(z), replacing the degree's branch.
-    #[arg(long = "pinn-power-law-mean")]
-    pub power_law_mean: bool,
+    /// PINN: the height-only mean branch M(z) of U = M(z) + u', as `pinn reconstruct
+    /// --mean-branch` takes it: legendre:D, mlp:W[xD], power-law or none (default: pinn's).
+    #[arg(long = "pinn-mean-branch", value_parser = pinn::options::parse_mean_branch)]
+    pub mean_branch: Option<pinn::options::MeanBranchArg>,
     /// PINN: weight of the turbulent part's mean square, 0 for off (default: pinn's).
     #[arg(long = "pinn-lambda-turbulence")]
     pub lambda_turbulence: Option<f64>,
@@ -123,9 +109,7 @@ impl PinnStageOptions {
             lambda_smooth: self.lambda_smooth,
             lambda_taylor: self.lambda_taylor,
             taylor_advection_height: None,
-            mean_width: self.mean_width,
-            mean_degree: self.mean_degree,
-            power_law_mean: self.power_law_mean,
+            mean_branch: self.mean_branch,
             lambda_turbulence: self.lambda_turbulence,
             lbfgs_iters: self.lbfgs_iters,
             batch: self.batch,
@@ -145,54 +129,6 @@ impl PinnStageOptions {
             grid: GridSpec::default(),
         }
     }
-}
-
-/// Where the reconstruction is written and on which grid (the truth export's).
-pub struct ReconTarget<'a> {
-    /// recon.nc; `recon.json`, `recon.loss.csv` and `recon.loss.png` go beside it.
-    pub out: &'a Path,
-    /// The flight log the estimates came from, as the file names it (relative to the output
-    /// folder, so the same seed gives the same bytes wherever the folder is).
-    pub flight_log: &'a Path,
-    /// The truth export's stride along x, y, z.
-    pub stride: usize,
-    /// The truth export's time between records, s.
-    pub t_step: f64,
-}
-
-/// Trains the PINN on the core's fresh estimates (physics estimates weighted by their own
-/// sigma, as `pinn reconstruct --observations core` does), scores it and both baselines
-/// against `atmo`, and writes the field on the truth's grid.
-pub fn reconstruct_estimates(
-    samples: &[ReplayedSample],
-    atmo: &Atmosphere,
-    target: &ReconTarget<'_>,
-    o: &PinnStageOptions,
-) -> anyhow::Result<Reconstruction> {
-    let started = Instant::now();
-    let obs = observations_of(samples);
-    let opts = ReconstructOptions {
-        // Read only to name the flight and the source: the observations and the atmosphere
-        // are passed in.
-        input: ReconstructInput {
-            flight_log: target.flight_log.to_path_buf(),
-            observations: ObservationSource::Core,
-            weights: None,
-            vehicle: None,
-            truth: None,
-            regime: atmo.config().regime.unwrap_or(Regime::Moderate),
-            seed: atmo.config().turbulence.seed,
-        },
-        config: o.config(),
-        output: ReconstructOutput {
-            out: target.out.to_path_buf(),
-            stride: target.stride,
-            t_step: target.t_step,
-            progress: !o.quiet,
-        },
-    };
-    let truth = "the flight's atmosphere (in memory, exact)";
-    reconstruct_on(&opts, &obs, atmo, atmo.domain(), truth, started)
 }
 
 #[cfg(test)]
@@ -227,5 +163,14 @@ mod tests {
             d.methods,
             vec![pinn::method::Method::Oi, pinn::method::Method::Pinn]
         );
+        // The mean branch as `pinn reconstruct --mean-branch` spells it; pinn's default without.
+        let m = |args: &[&str]| Cli::parse_from(args).pinn.train_config().model.mean;
+        assert_eq!(
+            m(&["run", "--pinn-mean-branch", "power-law"]),
+            Some(pinn::model::MeanBranch::PowerLaw)
+        );
+        assert_eq!(m(&["run", "--pinn-mean-branch", "none"]), None);
+        assert_eq!(m(&["run"]), pinn::model::PinnConfig::new().mean);
+        assert!(Cli::try_parse_from(["run", "--pinn-mean-branch", "legendre:0"]).is_err());
     }
 }

@@ -9,7 +9,7 @@
 //! one time only: a bin per height is also the profile "per height and time".
 
 use crate::data::{Observation, Scaling};
-use crate::model::{PinnConfig, legendre_values, weighted_least_squares};
+use crate::model::{MeanBranch, PinnConfig, legendre_values, weighted_least_squares};
 use crate::power_law::PowerLawProfile;
 use crate::training::observation_weights;
 use sim_host::atmosphere::WindNed;
@@ -111,13 +111,13 @@ impl MeanFit {
         let weight = observation_weights(obs);
         let wind: Vec<[f64; 3]> = obs.iter().map(|o| o.wind.to_array()).collect();
         let height: Vec<f64> = obs.iter().map(|o| o.height).collect();
-        if model.power_law_mean {
-            return PowerLawProfile::fit(&height, &wind, &weight).map(Self::PowerLaw);
-        }
-        let d = model.mean_degree;
-        if d == 0 {
-            return None;
-        }
+        let d = match model.mean? {
+            MeanBranch::PowerLaw => {
+                return PowerLawProfile::fit(&height, &wind, &weight).map(Self::PowerLaw);
+            }
+            MeanBranch::Mlp { .. } => return None,
+            MeanBranch::Legendre { degree } => degree,
+        };
         let height_scaling = [scaling.mean[2], scaling.std[2]];
         let basis: Vec<Vec<f64>> = height
             .iter()
@@ -220,7 +220,8 @@ mod tests {
                 obs(z, cubic(z), [0.0; 3])
             })
             .collect();
-        let cfg = PinnConfig::new().with_mean_degree(3);
+        let legendre = |degree| PinnConfig::new().with_mean(Some(MeanBranch::Legendre { degree }));
+        let cfg = legendre(3);
         let fit = MeanFit::of(&v, &cfg, &scaling).expect("a cubic fit");
         for z in [0.0, 123.0, 640.0, 995.0] {
             let (a, b) = (fit.at(z).to_array(), cubic(z));
@@ -230,11 +231,16 @@ mod tests {
             );
         }
         // A quadratic cannot hold the cubic term.
-        let quad = MeanFit::of(&v, &cfg.clone().with_mean_degree(2), &scaling).unwrap();
+        let quad = MeanFit::of(&v, &legendre(2), &scaling).unwrap();
         assert!((quad.at(995.0).n - cubic(995.0)[0]).abs() > 1e-3);
         // The MLP branch has no fit; the power-law branch fits its own family.
         assert_eq!(
-            MeanFit::of(&v, &cfg.clone().with_mean_degree(0), &scaling),
+            MeanFit::of(
+                &v,
+                &cfg.clone()
+                    .with_mean(Some(MeanBranch::Mlp { width: 8, depth: 2 })),
+                &scaling
+            ),
             None
         );
         let law = PowerLawProfile {
@@ -247,7 +253,7 @@ mod tests {
         let v: Vec<_> = (0..200)
             .map(|i| obs(5.0 * i as f64, law.at(5.0 * i as f64), [0.0; 3]))
             .collect();
-        let fit = MeanFit::of(&v, &cfg.with_power_law_mean(true), &scaling).unwrap();
+        let fit = MeanFit::of(&v, &cfg.with_mean(Some(MeanBranch::PowerLaw)), &scaling).unwrap();
         assert!(matches!(fit, MeanFit::PowerLaw(_)));
         assert!((fit.at(700.0).e - law.at(700.0)[1]).abs() < 1e-6);
     }

@@ -6,14 +6,13 @@ use std::path::Path;
 use std::str::FromStr;
 
 use anyhow::Context;
-use estimator_core::{LeF32, WindEstimator};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 use sim_host::atmosphere::{Domain, WindNed};
 use sim_host::blob_choice::WeightsBlob;
-use sim_host::estimator_setup::{estimator_params, host_estimator};
-use sim_host::eval::replay::{ReplayedSample, replay};
+use sim_host::estimator_setup::{estimator_params, replay_log};
+use sim_host::eval::replay::ReplayedSample;
 use sim_host::flight::config::FlightConfig;
 use sim_host::formats::flight_log::FlightLog;
 use sim_host::ned::height_of_down;
@@ -81,37 +80,31 @@ pub fn read_observations(
     let log = FlightLog::read(log_path)?;
     let period = log_period(&log)
         .with_context(|| format!("{}: fewer than two rows per vehicle", log_path.display()))?;
-    let obs = match source {
-        ObservationSource::Truth => log
-            .rows
-            .iter()
-            .map(|r| Observation {
-                north: r.pos.x,
-                east: r.pos.y,
-                height: height_of_down(r.pos.z),
-                t: r.t,
-                wind: r.wind,
-                sigma: None,
-                truth: r.wind,
-            })
-            .collect(),
+    match source {
+        ObservationSource::Truth => Ok(observations_of_truth(&log)),
         ObservationSource::Core => {
             let params = estimator_params(config, weights);
-            let samples = match weights {
-                Some(w) => {
-                    // Every blob the format accepts fits the host estimator; a refusal (a bad
-                    // parameter) is an error, never a silent physics-only run.
-                    let proto = host_estimator(Some(w), &params)?;
-                    replay(&log, period, || proto.clone())
-                }
-                None => replay(&log, period, || {
-                    WindEstimator::<1, 1, LeF32<'static>>::physics_only(&params)
-                }),
-            };
-            observations_of(&samples)
+            Ok(observations_of(&replay_log(
+                &log, period, weights, &params,
+            )?))
         }
-    };
-    Ok(obs)
+    }
+}
+
+/// The true wind logged along the tracks, every row an observation with no sigma of its own.
+pub fn observations_of_truth(log: &FlightLog) -> Vec<Observation> {
+    log.rows
+        .iter()
+        .map(|r| Observation {
+            north: r.pos.x,
+            east: r.pos.y,
+            height: height_of_down(r.pos.z),
+            t: r.t,
+            wind: r.wind,
+            sigma: None,
+            truth: r.wind,
+        })
+        .collect()
 }
 
 /// The observations of replayed estimates: every fresh estimate (not warming up, not held),

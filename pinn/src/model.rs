@@ -33,6 +33,81 @@ pub enum Activation {
     Silu,
 }
 
+/// The height-only mean branch M(z): what the mean wind profile may look like.
+#[derive(Config, Debug, Copy, PartialEq, Eq)]
+pub enum MeanBranch {
+    /// A small MLP of z and its Fourier features.
+    Mlp {
+        /// Hidden width (at least 1).
+        width: usize,
+        /// Hidden layers (0: a linear map of the features).
+        depth: usize,
+    },
+    /// A Legendre polynomial in height; the output layer's bias is the P_0 term.
+    Legendre {
+        /// Degree (at least 1).
+        degree: usize,
+    },
+    /// The paper's mean-wind model, a power law with linear veer (`crate::power_law`): the
+    /// synthetic truth's own family (pinn/docs/defaults.md, "Power-law mean profile").
+    PowerLaw,
+}
+
+impl MeanBranch {
+    /// Parses the command line's spelling: `legendre:D`, `mlp:W` or `mlp:WxD` (depth 2 when
+    /// left out), `power-law`; `none` is no branch.
+    pub fn parse(s: &str) -> Result<Option<Self>, String> {
+        let bad = |why: &str| {
+            format!(
+                "--mean-branch {s:?}: {why}; expected none, legendre:D (D >= 1), mlp:W or \
+                 mlp:WxD (W >= 1), or power-law"
+            )
+        };
+        let number = |v: &str, what: &str| {
+            v.trim()
+                .parse::<usize>()
+                .map_err(|_| bad(&format!("{what} {v:?} is not a whole number")))
+        };
+        let (kind, arg) = s.split_once(':').unwrap_or((s, ""));
+        let branch = match (kind.trim(), arg.trim()) {
+            ("none", "") => None,
+            ("power-law", "") => Some(Self::PowerLaw),
+            ("legendre", d) if !d.is_empty() => Some(Self::Legendre {
+                degree: number(d, "degree")?,
+            }),
+            ("mlp", a) if !a.is_empty() => {
+                let (w, d) = a.split_once('x').unwrap_or((a, "2"));
+                Some(Self::Mlp {
+                    width: number(w, "width")?,
+                    depth: number(d, "depth")?,
+                })
+            }
+            _ => return Err(bad("unknown branch")),
+        };
+        branch.map(|b| b.check()).transpose().map_err(|e| bad(&e))?;
+        Ok(branch)
+    }
+
+    /// Whether the branch can be built: a Legendre degree and an MLP width of at least 1.
+    pub fn check(self) -> Result<Self, String> {
+        match self {
+            Self::Legendre { degree: 0 } => Err("a Legendre branch needs degree >= 1".into()),
+            Self::Mlp { width: 0, .. } => Err("an MLP branch needs width >= 1".into()),
+            b => Ok(b),
+        }
+    }
+
+    /// The command line's spelling of `branch` (`none` for no branch).
+    pub fn name(branch: Option<Self>) -> String {
+        match branch {
+            None => "none".into(),
+            Some(Self::PowerLaw) => "power-law".into(),
+            Some(Self::Legendre { degree }) => format!("legendre:{degree}"),
+            Some(Self::Mlp { width, depth }) => format!("mlp:{width}x{depth}"),
+        }
+    }
+}
+
 /// Shape of the network.
 #[derive(Config, Debug)]
 pub struct PinnConfig {
@@ -54,25 +129,12 @@ pub struct PinnConfig {
     /// Whether the network sees time at all (false: a steady 3-D field).
     #[config(default = true)]
     pub use_time: bool,
-    /// Width of the height-only MLP mean branch M(z), used when `mean_degree` is 0 (0 there:
-    /// no branch, U is one network). Any branch goes with the loss's turbulence prior
-    /// (pinn/docs/defaults.md, "Turbulence prior").
-    #[config(default = 32)]
-    pub mean_width: usize,
-    /// Hidden layers of the mean branch.
-    #[config(default = 2)]
-    pub mean_depth: usize,
-    /// Degree of a Legendre-polynomial mean branch in height (0: the MLP branch of
-    /// `mean_width`; above 0 it replaces that MLP, whatever `mean_width` says). Cubic by
-    /// default: the degree that scored best against the mean truth (pinn/docs/defaults.md, "Smooth
-    /// mean profile").
-    #[config(default = 3)]
-    pub mean_degree: usize,
-    /// The paper's mean-wind model as the mean branch, a power law with linear veer
-    /// (`crate::power_law`), in place of the polynomial or MLP branch. Off by default: it is
-    /// the synthetic truth's own family (pinn/docs/defaults.md, "Power-law mean profile").
-    #[config(default = false)]
-    pub power_law_mean: bool,
+    /// The height-only mean branch M(z) of U = M(z) + u' (None: U is one network). Any
+    /// branch goes with the loss's turbulence prior (pinn/docs/defaults.md, "Turbulence
+    /// prior"). Default: the cubic Legendre polynomial, the degree that scored best against the
+    /// mean truth (pinn/docs/defaults.md, "Smooth mean profile").
+    #[config(default = "Some(MeanBranch::Legendre { degree: 3 })")]
+    pub mean: Option<MeanBranch>,
 }
 
 impl PinnConfig {
@@ -84,7 +146,15 @@ impl PinnConfig {
 
     /// Whether U = M(z) + u' (a mean branch of either kind).
     pub fn has_mean_branch(&self) -> bool {
-        self.mean_width > 0 || self.mean_degree > 0 || self.power_law_mean
+        self.mean.is_some()
+    }
+
+    /// The polynomial branch's degree (0 for any other branch or none).
+    pub fn legendre_degree(&self) -> usize {
+        match self.mean {
+            Some(MeanBranch::Legendre { degree }) => degree,
+            _ => 0,
+        }
     }
 
     /// A fresh network on `device` (weights drawn from the device's seeded generator).
@@ -103,23 +173,18 @@ impl PinnConfig {
         let layers = stack(self.features(), self.width, self.depth);
         // The mean branch reads z and its Fourier features only, or the Legendre
         // polynomials P_1..P_d of height (the output layer's bias is the P_0 term).
-        let mean_layers = match (self.power_law_mean, self.mean_degree, self.mean_width) {
-            (true, _, _) | (false, 0, 0) => Vec::new(),
-            (false, 0, w) => stack(1 + 2 * self.z_modes, w, self.mean_depth),
-            (false, d, _) => stack(d, 0, 0),
+        let mean_layers = match self.mean {
+            None | Some(MeanBranch::PowerLaw) => Vec::new(),
+            Some(MeanBranch::Mlp { width, depth }) => stack(1 + 2 * self.z_modes, width, depth),
+            Some(MeanBranch::Legendre { degree }) => stack(degree, 0, 0),
         };
         // A calm placeholder until `start_mean_at_power_law` sets the fitted profile.
-        let power_law = self
-            .power_law_mean
+        let power_law = (self.mean == Some(MeanBranch::PowerLaw))
             .then(|| Param::from_tensor(Tensor::from_floats([0.0f32, 0.2, 0.0, 0.0, 0.0], device)));
         WindPinn {
             layers,
             mean_layers,
-            mean_degree: if self.power_law_mean {
-                0
-            } else {
-                self.mean_degree
-            },
+            mean_degree: self.legendre_degree(),
             power_law,
             height_scaling: [0.0, 1.0],
             activation: self.activation,

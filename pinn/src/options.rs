@@ -5,7 +5,7 @@
 //! options convert into it.
 
 use crate::loss::LossConfig;
-use crate::model::{Activation, PinnConfig};
+use crate::model::{Activation, MeanBranch, PinnConfig};
 use crate::training::TrainConfig;
 
 /// Network, loss and training options (unset: the configuration's default).
@@ -46,18 +46,13 @@ pub struct TrainOptions {
     /// m; 0 for each height's own (default: `TrainConfig::taylor_advection_height_m`).
     #[arg(long)]
     pub taylor_advection_height: Option<f64>,
-    /// Width of the height-only MLP mean branch M(z) of U = M(z) + u', used with
-    /// --mean-degree 0; 0 there for one network (default: `PinnConfig::mean_width`).
-    #[arg(long)]
-    pub mean_width: Option<usize>,
-    /// Degree of a Legendre-polynomial mean branch M(z) in height, replacing the MLP branch;
-    /// 0 for the MLP of --mean-width (default: `PinnConfig::mean_degree`).
-    #[arg(long)]
-    pub mean_degree: Option<usize>,
-    /// The paper's mean-wind model (power law with linear veer) as M(z), replacing
-    /// --mean-degree's branch; the truth's own family (pinn/docs/defaults.md).
-    #[arg(long)]
-    pub power_law_mean: bool,
+    /// The height-only mean branch M(z) of U = M(z) + u': `legendre:D` (a polynomial of
+    /// degree D in height), `mlp:W` or `mlp:WxD` (an MLP of z, width W, D hidden layers, 2 when
+    /// left out), `power-law` (the paper's mean-wind model, the truth's own family,
+    /// pinn/docs/defaults.md), or `none` (one network; needs --lambda-turbulence 0) (default:
+    /// `PinnConfig::mean`, legendre:3).
+    #[arg(long, value_parser = parse_mean_branch)]
+    pub mean_branch: Option<MeanBranchArg>,
     /// Weight of the turbulent part's mean square, the prior that returns the field to M(z)
     /// away from the tracks; 0 for off, needs a mean branch (default:
     /// `LossConfig::lambda_turbulence`).
@@ -88,9 +83,6 @@ impl TrainOptions {
         if self.steady {
             model = model.with_use_time(false);
         }
-        if self.power_law_mean {
-            model = model.with_power_law_mean(true);
-        }
         if let Some(v) = self.width {
             model = model.with_width(v);
         }
@@ -103,11 +95,8 @@ impl TrainOptions {
         if let Some(v) = self.t_modes {
             model = model.with_t_modes(v);
         }
-        if let Some(v) = self.mean_width {
-            model = model.with_mean_width(v);
-        }
-        if let Some(v) = self.mean_degree {
-            model = model.with_mean_degree(v);
+        if let Some(MeanBranchArg(b)) = self.mean_branch {
+            model = model.with_mean(b);
         }
         let mut loss = LossConfig::new();
         for (v, f) in [
@@ -146,6 +135,15 @@ impl TrainOptions {
     }
 }
 
+/// `--mean-branch`'s value: a branch or none.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MeanBranchArg(pub Option<MeanBranch>);
+
+/// `--mean-branch`'s values ([`MeanBranch::parse`]).
+pub fn parse_mean_branch(s: &str) -> Result<MeanBranchArg, String> {
+    MeanBranch::parse(s).map(MeanBranchArg)
+}
+
 /// `--activation`'s values.
 fn parse_activation(s: &str) -> Result<Activation, String> {
     match s {
@@ -180,5 +178,48 @@ mod tests {
         assert_eq!(some.model.activation, Activation::Silu);
         assert!(!some.model.use_time);
         assert!(parse_activation("relu").unwrap_err().contains("relu"));
+    }
+
+    #[test]
+    fn mean_branches_parse_from_their_names_and_bad_ones_are_named() {
+        for b in [
+            None,
+            Some(MeanBranch::PowerLaw),
+            Some(MeanBranch::Legendre { degree: 5 }),
+            Some(MeanBranch::Mlp {
+                width: 32,
+                depth: 2,
+            }),
+            Some(MeanBranch::Mlp { width: 8, depth: 0 }),
+        ] {
+            assert_eq!(parse_mean_branch(&MeanBranch::name(b)).unwrap().0, b);
+        }
+        assert_eq!(
+            parse_mean_branch("mlp:16").unwrap().0,
+            Some(MeanBranch::Mlp {
+                width: 16,
+                depth: 2
+            })
+        );
+        for bad in [
+            "legendre:0",
+            "mlp:0",
+            "legendre",
+            "cubic",
+            "mlp:ax2",
+            "power-law:3",
+        ] {
+            let e = parse_mean_branch(bad).unwrap_err();
+            assert!(e.contains("--mean-branch") && e.contains(bad), "{e}");
+        }
+        let set = TrainOptions {
+            mean_branch: Some(parse_mean_branch("power-law").unwrap()),
+            ..TrainOptions::default()
+        };
+        assert_eq!(set.config().model.mean, Some(MeanBranch::PowerLaw));
+        assert_eq!(
+            TrainOptions::default().config().model.mean,
+            Some(MeanBranch::Legendre { degree: 3 })
+        );
     }
 }

@@ -22,7 +22,7 @@ use sim_host::output::AtomicFile;
 use crate::baseline::{HeightProfile, MeanFit, ProfileOf};
 use crate::data::{CollocationSampler, Observation, Scaling, unit};
 use crate::loss::{Batch, LossConfig, LossTerms, loss};
-use crate::model::{PinnConfig, WindPinn, input_tensor};
+use crate::model::{MeanBranch, PinnConfig, WindPinn, input_tensor};
 
 /// Everything a training run is made of; saved with the run.
 #[derive(Config, Debug)]
@@ -95,11 +95,14 @@ pub fn train(
     anyhow::ensure!(!obs.is_empty(), "no observations to train on");
     anyhow::ensure!(
         cfg.loss.lambda_turbulence == 0.0 || cfg.model.has_mean_branch(),
-        "lambda_turbulence {} needs the model's mean branch (mean_width > 0, `--mean-width`, \
-         mean_degree > 0, `--mean-degree`, or power_law_mean, `--power-law-mean`): \
+        "lambda_turbulence {} needs the model's mean branch (`--mean-branch` other than none): \
          without one the prior would pull the whole field to zero",
         cfg.loss.lambda_turbulence
     );
+    if let Some(b) = cfg.model.mean {
+        b.check()
+            .map_err(|e| anyhow::anyhow!("mean branch {b:?}: {e}"))?;
+    }
     let device = device().autodiff();
     device.seed(cfg.seed);
     let (mean, scale) = output_scaling(obs);
@@ -107,13 +110,13 @@ pub fn train(
     // The mean branch alone at its least-squares fit: the power law's start, and the
     // report's reference for what training adds.
     let mean_fit = MeanFit::of(obs, &cfg.model, scaling);
-    if cfg.model.power_law_mean {
+    if cfg.model.mean == Some(MeanBranch::PowerLaw) {
         let fit = match &mean_fit {
             Some(MeanFit::PowerLaw(p)) => Some(p),
             _ => None,
         };
         model = model.start_mean_at_power_law([scaling.mean[2], scaling.std[2]], fit);
-    } else if cfg.model.mean_degree > 0 {
+    } else if cfg.model.legendre_degree() > 0 {
         let z: Vec<f32> = obs
             .iter()
             .map(|o| scaling.input(o.north, o.east, o.height, o.t)[2])

@@ -5,7 +5,9 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
-use pinn::study::case::{BoxKind, CaseFlight, MissionKind, fly};
+use pinn::case_run::CaseRun;
+use pinn::data::ObservationSource;
+use pinn::study::case::{BoxKind, CaseFlight, MissionKind};
 use sim_host::atmosphere::{Atmosphere, Regime};
 use sim_host::blob_choice::WeightsBlob;
 use sim_host::flight::mission::FormationPreset;
@@ -41,8 +43,6 @@ fn reconstruct(log: &Path, out: &Path, extra: &[&str]) -> Output {
 fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default() {
     let dir = tempfile::tempdir().unwrap();
     let atmo = Atmosphere::new(&BoxKind::Paper.wind(Regime::Moderate, 7)).unwrap();
-    let area = BoxKind::Paper.scored_area(&atmo);
-    let log = dir.path().join("flight.csv");
     let flight = CaseFlight {
         preset: FormationPreset::Cross5,
         mission: MissionKind::Profile,
@@ -51,7 +51,18 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
         duration_s: Some(60.0),
         config: None,
     };
-    fly(&flight, &atmo, &area, &log).unwrap();
+    let plan = flight.plan();
+    let run = CaseRun {
+        atmo: &atmo,
+        area: BoxKind::Paper.scored_area(&atmo),
+        plan: &plan,
+        seed: 7,
+        dir: dir.path(),
+        observations: ObservationSource::Core,
+        weights: None,
+    };
+    run.fly().unwrap();
+    let log = run.flight_log();
     let out = dir.path().join("recon.nc");
     let report = || -> serde_json::Value {
         let v: serde_json::Value =
@@ -133,25 +144,18 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
 
     // The turbulence prior (on by default) needs the mean branch it holds the field to: a
     // cubic in height by default, or the MLP branch.
-    assert_eq!(report()["config"]["model"]["mean_degree"], 3);
+    assert_eq!(report()["config"]["model"]["mean"]["Legendre"]["degree"], 3);
     assert_eq!(report()["config"]["loss"]["lambda_turbulence"], 10.0);
     std::fs::remove_file(&out).unwrap();
     let o = reconstruct(
         &log,
         &out,
-        &[
-            "--weights",
-            "physics",
-            "--mean-degree",
-            "0",
-            "--mean-width",
-            "0",
-        ],
+        &["--weights", "physics", "--mean-branch", "none"],
     );
     assert!(!o.status.success());
     let t = text(&o);
     assert!(
-        t.contains("--mean-width") && t.contains("--mean-degree"),
+        t.contains("--mean-branch") && t.contains("lambda_turbulence"),
         "{t}"
     );
     assert!(
@@ -166,23 +170,25 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
             "physics",
             "--lambda-turbulence",
             "1",
-            "--mean-degree",
-            "0",
-            "--mean-width",
-            "8",
+            "--mean-branch",
+            "mlp:8",
         ],
     );
     assert!(o.status.success(), "{}", text(&o));
-    assert_eq!(report()["config"]["model"]["mean_degree"], 0);
-    assert_eq!(report()["config"]["model"]["mean_width"], 8);
+    let mlp = &report()["config"]["model"]["mean"]["Mlp"];
+    assert_eq!((&mlp["width"], &mlp["depth"]), (&8.into(), &2.into()));
     assert!(report()["final_loss"]["turbulence"].as_f64().unwrap() > 0.0);
     // An MLP branch has no least-squares fit to report.
     assert!(report()["mean_fit_of_estimates"].is_null());
 
     // The power-law branch: recorded in the config, its fit alone reported beside the PINN.
-    let o = reconstruct(&log, &out, &["--weights", "physics", "--power-law-mean"]);
+    let o = reconstruct(
+        &log,
+        &out,
+        &["--weights", "physics", "--mean-branch", "power-law"],
+    );
     assert!(o.status.success(), "{}", text(&o));
-    assert_eq!(report()["config"]["model"]["power_law_mean"], true);
+    assert_eq!(report()["config"]["model"]["mean"], "PowerLaw");
     let c = &report()["mean_fit_of_estimates"]["c_mean_truth"]["rms_over_components"];
     assert!(c.as_f64().is_some_and(f64::is_finite), "{c}");
     assert_eq!(report()["oi"]["vertical_mean"], true);

@@ -7,7 +7,7 @@ use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::{Tensor, TensorData};
 use pinn::data::{Observation, Scaling, Window};
 use pinn::loss::{Batch, LossConfig, divergence, loss};
-use pinn::model::{Activation, PinnConfig, input_tensor, weighted_least_squares};
+use pinn::model::{Activation, MeanBranch, PinnConfig, input_tensor, weighted_least_squares};
 use pinn::power_law::PowerLawProfile;
 use pinn::scores::{GridSpec, grid_points, predict, score};
 use pinn::training::{TrainConfig, device, train};
@@ -31,21 +31,23 @@ fn forward_tangents_match_finite_differences() {
     let s = Scaling::new(window());
     let dev = device();
     // The two activations, and the network split U = M(z) + u' with each mean branch.
-    for (act, mean_width, mean_degree, power_law) in [
-        (Activation::Tanh, 0, 0, false),
-        (Activation::Silu, 0, 0, false),
-        (Activation::Tanh, 8, 0, false),
-        (Activation::Tanh, 0, 5, false),
-        (Activation::Tanh, 0, 0, true),
+    for (act, mean) in [
+        (Activation::Tanh, None),
+        (Activation::Silu, None),
+        (
+            Activation::Tanh,
+            Some(MeanBranch::Mlp { width: 8, depth: 2 }),
+        ),
+        (Activation::Tanh, Some(MeanBranch::Legendre { degree: 5 })),
+        (Activation::Tanh, Some(MeanBranch::PowerLaw)),
     ] {
+        let power_law = mean == Some(MeanBranch::PowerLaw);
         dev.seed(11);
         let cfg = PinnConfig::new()
             .with_activation(act)
             .with_width(32)
             .with_depth(3)
-            .with_mean_width(mean_width)
-            .with_mean_degree(mean_degree)
-            .with_power_law_mean(power_law);
+            .with_mean(mean);
         let mut model = cfg.init([0.5, -1.0, 0.0], [2.0, 1.5, 0.5], &dev);
         if power_law {
             // A sheared, veering profile with a vertical wind, so every derivative is live.
@@ -127,8 +129,7 @@ fn the_mean_branch_reads_height_only() {
     let model = PinnConfig::new()
         .with_width(16)
         .with_depth(2)
-        .with_mean_width(8)
-        .with_mean_degree(0)
+        .with_mean(Some(MeanBranch::Mlp { width: 8, depth: 2 }))
         .init([1.0, -2.0, 0.0], [2.0, 1.0, 0.5], &dev);
     // Same height, different place and time: M(z) = U - u' must agree, U must not.
     let pts = [[10.0, -30.0, 120.0, 40.0], [-70.0, 55.0, 120.0, 90.0]];
@@ -155,8 +156,7 @@ fn the_mean_branch_reads_height_only() {
     let plain = PinnConfig::new()
         .with_width(16)
         .with_depth(2)
-        .with_mean_width(0)
-        .with_mean_degree(0)
+        .with_mean(None)
         .init([0.0; 3], [1.0; 3], &dev);
     let jet = plain.forward_jet(input_tensor(&s, &pts, &dev), &s.input_tangents(), &[]);
     assert!(jet.turbulent.is_none());
@@ -192,8 +192,7 @@ fn the_polynomial_mean_branch_is_a_polynomial_of_its_degree_in_height() {
     let model = PinnConfig::new()
         .with_width(16)
         .with_depth(2)
-        .with_mean_width(32)
-        .with_mean_degree(degree)
+        .with_mean(Some(MeanBranch::Legendre { degree }))
         .init([1.0, -2.0, 0.0], [2.0, 1.0, 0.5], &dev);
     // M(z) = U - u' at 21 heights through the window, each at a different place and time.
     let heights: Vec<f64> = (0..21).map(|i| 10.0 + 24.0 * i as f64).collect();
@@ -420,7 +419,7 @@ fn the_network_alone_recovers_a_linear_shear() {
     // each height is seen at one time: with time as an input nothing pins U at other times
     // (measured: RMSE 0.20 m/s on U_N after 300 steps), so the steady model is the one that
     // must recover it. No mean branch: its least-squares start would fit a line exactly.
-    let alone = PinnConfig::new().with_mean_degree(0).with_mean_width(0);
+    let alone = PinnConfig::new().with_mean(None);
     recover(|z| [1.0 + 0.004 * z, -2.0 + 0.002 * z, 0.0], alone, 0.05);
 }
 
@@ -449,7 +448,10 @@ fn an_lbfgs_finish_lowers_its_fixed_batch_loss_with_the_turbulence_prior() {
             .with_width(16)
             .with_depth(2)
             .with_use_time(false)
-            .with_mean_width(16),
+            .with_mean(Some(MeanBranch::Mlp {
+                width: 16,
+                depth: 2,
+            })),
         LossConfig::new().with_lambda_turbulence(1.0),
     )
     .with_steps(100)
@@ -520,12 +522,16 @@ fn the_turbulence_prior_returns_the_field_to_the_profile_away_from_the_columns()
         .collect();
     // (MLP branch width, polynomial branch degree, prior weight).
     let corner_rmse = |mean_width: usize, mean_degree: usize, lambda: f64| {
+        let mean = match (mean_width, mean_degree) {
+            (0, 0) => None,
+            (w, 0) => Some(MeanBranch::Mlp { width: w, depth: 2 }),
+            (_, degree) => Some(MeanBranch::Legendre { degree }),
+        };
         let cfg = TrainConfig::new(
             PinnConfig::new()
                 .with_width(32)
                 .with_depth(3)
-                .with_mean_width(mean_width)
-                .with_mean_degree(mean_degree),
+                .with_mean(mean),
             LossConfig::new().with_lambda_turbulence(lambda),
         )
         .with_steps(300)

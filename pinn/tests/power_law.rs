@@ -4,7 +4,7 @@
 
 use pinn::data::{Observation, Scaling, Window};
 use pinn::loss::LossConfig;
-use pinn::model::PinnConfig;
+use pinn::model::{MeanBranch, PinnConfig};
 use pinn::power_law::PowerLawProfile;
 use pinn::scores::{GridSpec, grid_points, predict, score};
 use pinn::training::{TrainConfig, train};
@@ -137,8 +137,8 @@ fn mean_error(model_cfg: PinnConfig) -> [f64; 3] {
 #[test]
 fn a_power_law_reconstruction_keeps_the_mean_where_a_cubic_follows_the_turbulence() {
     let small = || PinnConfig::new().with_width(16).with_depth(2);
-    let power = mean_error(small().with_power_law_mean(true));
-    let cubic = mean_error(small().with_mean_degree(3));
+    let power = mean_error(small().with_mean(Some(MeanBranch::PowerLaw)));
+    let cubic = mean_error(small().with_mean(Some(MeanBranch::Legendre { degree: 3 })));
     eprintln!("against the mean profile: power law {power:?}, cubic {cubic:?}");
     for c in 0..2 {
         assert!(

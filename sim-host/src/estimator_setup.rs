@@ -11,7 +11,9 @@ use std::path::PathBuf;
 use estimator_core::{EstimatorParams, HostEstimator, TrainedFor};
 
 use crate::blob_choice::WeightsBlob;
+use crate::eval::replay::{ReplayedSample, replay};
 use crate::flight::config::{ConfigError, FlightConfig};
+use crate::formats::flight_log::FlightLog;
 
 /// The airframe and log period of `config`.
 pub fn trained_for(config: &FlightConfig) -> TrainedFor {
@@ -54,6 +56,19 @@ pub fn host_estimator<'a>(
             .map_err(|e| anyhow::anyhow!("{}: cannot run this model: {e}", w.name()))?;
     }
     Ok(est)
+}
+
+/// Replays `log` (rows every `period` s) through the estimator of `blob` (the drag inversion
+/// alone when `None`) with `params`: what the flight computer would have estimated. The one
+/// replay of a whole log that the main job, `pinn` and the study share.
+pub fn replay_log(
+    log: &FlightLog,
+    period: f64,
+    blob: Option<&WeightsBlob>,
+    params: &EstimatorParams,
+) -> anyhow::Result<Vec<ReplayedSample>> {
+    let proto = host_estimator(blob, params)?;
+    Ok(replay(log, period, || proto.clone()))
 }
 
 /// `--config` of the commands that run the estimator over a log.

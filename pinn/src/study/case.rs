@@ -1,17 +1,16 @@
 //! One case of the swarm-size study: which box the truth is synthesised on, which mission the
 //! swarm flies, and the flight that makes its observations.
 
-use std::path::Path;
 use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 use sim_host::atmosphere::{Atmosphere, Domain, Regime, WindConfig};
+use sim_host::flight::FlightPlan;
 use sim_host::flight::config::FlightConfig;
 use sim_host::flight::mission::{
     Formation, FormationPreset, Mission, Pattern, Profile, UpDown, VehicleOverride,
 };
 use sim_host::flight::sensors::NoiseMode;
-use sim_host::flight::{FlightPlan, fly_to_csv};
 
 /// The horizontal extent of the paper's box, m: the swarm and the scored grid stay in it.
 pub const PAPER_BOX_M: f64 = 210.0;
@@ -195,36 +194,24 @@ pub struct CaseFlight {
     pub config: Option<FlightConfig>,
 }
 
-/// Flies `f` through `atmo` into `log`; the mission must stay inside `area`.
-pub fn fly(f: &CaseFlight, atmo: &Atmosphere, area: &Domain, log: &Path) -> anyhow::Result<()> {
-    let CaseFlight {
-        preset,
-        mission,
-        noise,
-        seed,
-        duration_s,
-        config,
-    } = *f;
-    let formation = Formation::preset(preset);
-    let mut m = mission.mission(formation.len());
-    if let Some(d) = duration_s {
-        m.duration_s = d;
+impl CaseFlight {
+    /// The flight plan: the preset's formation flying the mission with the vehicle and its
+    /// sensors.
+    pub fn plan(&self) -> FlightPlan {
+        let formation = Formation::preset(self.preset);
+        let mut m = self.mission.mission(formation.len());
+        if let Some(d) = self.duration_s {
+            m.duration_s = d;
+        }
+        let mut plan = FlightPlan::paper(formation);
+        if let Some(c) = self.config {
+            plan.config = c;
+        }
+        plan.config.noise_mode = self.noise;
+        plan.mission = m;
+        plan.mission_source = format!("study mission {}", self.mission.name());
+        plan
     }
-    let mut plan = FlightPlan::paper(formation);
-    if let Some(c) = config {
-        plan.config = c;
-    }
-    plan.config.noise_mode = noise;
-    plan.mission = m;
-    plan.mission_source = format!("study mission {}", mission.name());
-    // The mission is checked against the scored area; the flight against the whole domain.
-    plan.mission
-        .tracks(&plan.formation, Some(area), &plan.mission_source)?;
-    let summary = fly_to_csv(&plan, atmo, Some(atmo.domain()), seed, log, false)?;
-    for w in summary.warnings() {
-        eprintln!("  {w}");
-    }
-    Ok(())
 }
 
 #[cfg(test)]

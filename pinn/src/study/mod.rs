@@ -16,13 +16,11 @@ use sim_host::atmosphere::{Atmosphere, Regime};
 use sim_host::flight::sensors::NoiseMode;
 use sim_host::output::write_atomic;
 
-use crate::data::{ObservationSource, read_observations};
-use crate::reconstruct::{
-    ReconstructConfig, ReconstructInput, ReconstructOptions, ReconstructOutput, reconstruct_on,
-    truth_label,
-};
+use crate::case_run::CaseRun;
+use crate::data::ObservationSource;
+use crate::reconstruct::{ReconstructConfig, ReconstructOutput};
 use crate::scores::Metrics;
-use case::{BoxKind, CaseFlight, MissionKind, fly, preset_of_size, repeat_period_s};
+use case::{BoxKind, CaseFlight, MissionKind, preset_of_size, repeat_period_s};
 use sim_host::blob_choice::WeightsBlob;
 use sim_host::flight::config::FlightConfig;
 
@@ -271,49 +269,48 @@ pub fn run_case(dir: &Path, case: &Case, spec: &RunSpec) -> anyhow::Result<CaseR
         wind.grid.nz = nz;
     }
     let atmo = Atmosphere::new(&wind)?;
-    let area = case.box_kind.scored_area(&atmo);
-    let log = case_dir.join("flight.csv");
-    let preset = preset_of_size(case.vehicles).map_err(anyhow::Error::msg)?;
     let flight = CaseFlight {
-        preset,
+        preset: preset_of_size(case.vehicles).map_err(anyhow::Error::msg)?,
         mission: case.mission,
         noise: spec.noise,
         seed: case.seed,
         duration_s: spec.duration_s,
         config: spec.vehicle,
     };
-    fly(&flight, &atmo, &area, &log)?;
-    let flight_s = started.elapsed().as_secs_f64();
-
-    let o = ReconstructOptions {
-        input: ReconstructInput {
-            flight_log: log.clone(),
-            observations: spec.observations,
-            weights: spec.weights.clone(),
-            vehicle: spec.vehicle,
-            truth: None,
-            regime: spec.regime,
-            seed: case.seed,
-        },
-        config: spec.reconstruct.clone(),
-        output: ReconstructOutput {
-            out: case_dir.join("recon.nc"),
-            ..spec.output.clone()
-        },
+    let plan = flight.plan();
+    let run = CaseRun {
+        atmo: &atmo,
+        area: case.box_kind.scored_area(&atmo),
+        plan: &plan,
+        seed: case.seed,
+        dir: &case_dir,
+        observations: spec.observations,
+        weights: spec.weights.as_ref(),
     };
-    let i = &o.input;
-    let obs = read_observations(&log, i.observations, i.weights.as_ref(), i.vehicle.as_ref())?;
-    let r = reconstruct_on(&o, &obs, &atmo, &area, &truth_label(&o), started)?;
-    if spec.figures {
-        let top = obs.iter().map(|o| o.height).reduce(f64::max);
-        let cuts = crate::figures::FigureCuts::paper(&r.scaling.window, top);
-        crate::figures::write_figures(&case_dir, &atmo, &r, cuts)?;
+    let summary = run.fly()?;
+    for w in summary.warnings() {
+        eprintln!("  {w}");
     }
+    let flight_s = started.elapsed().as_secs_f64();
+    let estimates = run.estimate()?;
+    let output = ReconstructOutput {
+        out: case_dir.join("recon.nc"),
+        ..spec.output.clone()
+    };
+    let truth = format!(
+        "atmosphere drawn from regime {} seed {} (in memory, exact)",
+        spec.regime, case.seed
+    );
+    let r = run.reconstruct(&estimates, &spec.reconstruct, output, &truth, started)?;
+    if spec.figures {
+        run.figures(&r, &estimates)?;
+    }
+    let area = run.area;
     let t_end = r.scaling.window.t[1];
     let result = CaseResult {
         case: case.clone(),
         regime: spec.regime.to_string(),
-        observations: o.input.observations.to_string(),
+        observations: spec.observations.to_string(),
         noise: spec.noise,
         estimator: estimator_label(spec)?,
         n_observations: r.report.n_observations,
