@@ -21,6 +21,7 @@ fn prior() -> Prior {
             gust_sigma: 0.1,
             gust_time_scale: 60.0,
             noise_scale: 1.0,
+            vertical_noise_scale: 1.0,
         },
         SigmaProfile {
             heights: vec![0.0, 1000.0],

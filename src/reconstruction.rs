@@ -4,8 +4,7 @@
 //! Every option left out keeps pinn's `TrainConfig` default, declared once there (1500 Adam
 //! steps); README, "The main job", gives the measured time of the default run.
 
-use pinn::oi::OiConfig;
-use pinn::options::TrainOptions;
+use pinn::options::{OiArgs, TrainOptions};
 use pinn::reconstruct::ReconstructConfig;
 use pinn::scores::GridSpec;
 use pinn::training::TrainConfig;
@@ -18,18 +17,9 @@ pub struct PinnStageOptions {
     /// with the PINN scored beside it.
     #[arg(long = "method", value_delimiter = ',', default_value = "oi,pinn")]
     pub methods: Vec<pinn::method::Method>,
-    /// Optimal interpolation: a prior periodic with the synthetic box (analysis only: it
-    /// folds the advected track into the box, which no campaign can do).
-    #[arg(long = "oi-periodic")]
-    pub oi_periodic: bool,
-    /// Optimal interpolation: U_D's mean branch, `fitted` (the polynomial of U_N and U_E) or
-    /// `zero` (continuity over flat ground). Default: pinn::oi::OiConfig's.
-    #[arg(long = "oi-vertical-mean")]
-    pub oi_vertical_mean: Option<pinn::oi::VerticalMean>,
-    /// Optimal interpolation: add the horizontally uniform gust in time to the prior (off by
-    /// default: a joint climb cannot tell it from height structure).
-    #[arg(long = "oi-gust")]
-    pub oi_gust: bool,
+    /// The optimal interpolation's prior (`--oi-*`, as `pinn reconstruct` takes them).
+    #[command(flatten)]
+    pub oi: OiArgs,
     /// PINN: Adam steps (default: pinn's).
     #[arg(long = "pinn-steps")]
     pub steps: Option<usize>,
@@ -124,7 +114,7 @@ impl PinnStageOptions {
     pub fn config(&self) -> ReconstructConfig {
         ReconstructConfig {
             methods: self.methods.clone(),
-            oi: OiConfig::from_flags(self.oi_periodic, self.oi_vertical_mean, self.oi_gust),
+            oi: self.oi.config(),
             train: self.train_config(),
             grid: GridSpec::default(),
         }
@@ -135,6 +125,7 @@ impl PinnStageOptions {
 mod tests {
     use super::*;
     use clap::Parser;
+    use pinn::oi::OiConfig;
 
     #[derive(clap::Parser)]
     struct Cli {
@@ -151,14 +142,14 @@ mod tests {
             "--oi-periodic",
             "--oi-vertical-mean",
             "zero",
+            "--oi-layer-time-scale",
+            "90",
         ]);
         let c = a.pinn.config();
         assert!(c.oi.gust && c.oi.periodic.is_some() && !c.oi.vertical_mean);
+        assert_eq!(c.oi.layer_time_scale_s, Some(90.0));
         let d = Cli::parse_from(["run"]).pinn.config();
-        assert_eq!(
-            (d.oi.gust, d.oi.periodic, d.oi.vertical_mean),
-            (false, None, true)
-        );
+        assert_eq!(d.oi, OiConfig::default());
         assert_eq!(
             d.methods,
             vec![pinn::method::Method::Oi, pinn::method::Method::Pinn]

@@ -11,12 +11,11 @@ use std::time::Instant;
 
 use sim_host::atmosphere::{Atmosphere, Domain};
 use sim_host::blob_choice::WeightsBlob;
-use sim_host::estimator_setup::{estimator_params, replay_log};
 use sim_host::eval::replay::ReplayedSample;
 use sim_host::flight::{FlightPlan, FlightSummary, fly_to_csv};
 use sim_host::formats::flight_log::FlightLog;
 
-use crate::data::{Observation, ObservationSource, observations_of, observations_of_truth};
+use crate::data::{Observation, ObservationSource, estimate_log};
 use crate::figures::{FigureCuts, write_figures};
 use crate::reconstruct::{
     ReconstructConfig, ReconstructInput, ReconstructOptions, ReconstructOutput, Reconstruction,
@@ -84,17 +83,10 @@ impl CaseRun<'_> {
     pub fn estimate(&self) -> anyhow::Result<Estimates> {
         let started = Instant::now();
         let log = FlightLog::read(&self.flight_log())?;
-        let (samples, observations) = match self.observations {
-            ObservationSource::Truth => (Vec::new(), observations_of_truth(&log)),
-            ObservationSource::Core => {
-                let config = &self.plan.config;
-                let params = estimator_params(Some(config), self.weights);
-                let period = 1.0 / config.integration.log_rate_hz;
-                let samples = replay_log(&log, period, self.weights, &params)?;
-                let observations = observations_of(&samples);
-                (samples, observations)
-            }
-        };
+        let config = &self.plan.config;
+        let period = 1.0 / config.integration.log_rate_hz;
+        let (samples, observations) =
+            estimate_log(&log, period, self.observations, self.weights, Some(config))?;
         Ok(Estimates {
             samples,
             observations,

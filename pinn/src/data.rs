@@ -80,13 +80,25 @@ pub fn read_observations(
     let log = FlightLog::read(log_path)?;
     let period = log_period(&log)
         .with_context(|| format!("{}: fewer than two rows per vehicle", log_path.display()))?;
+    Ok(estimate_log(&log, period, source, weights, config)?.1)
+}
+
+/// The observations of `log` (rows `period` s apart) from `source`, with the replayed samples
+/// they came from (none for the true wind): the one branch between the truth and the core.
+pub fn estimate_log(
+    log: &FlightLog,
+    period: f64,
+    source: ObservationSource,
+    weights: Option<&WeightsBlob>,
+    config: Option<&FlightConfig>,
+) -> anyhow::Result<(Vec<ReplayedSample>, Vec<Observation>)> {
     match source {
-        ObservationSource::Truth => Ok(observations_of_truth(&log)),
+        ObservationSource::Truth => Ok((Vec::new(), observations_of_truth(log))),
         ObservationSource::Core => {
             let params = estimator_params(config, weights);
-            Ok(observations_of(&replay_log(
-                &log, period, weights, &params,
-            )?))
+            let samples = replay_log(log, period, weights, &params)?;
+            let observations = observations_of(&samples);
+            Ok((samples, observations))
         }
     }
 }

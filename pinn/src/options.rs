@@ -2,10 +2,12 @@
 //! an `Option` (or an off switch), and one left out keeps the default documented on
 //! [`PinnConfig`], [`LossConfig`] or [`TrainConfig`], so every default lives in one place.
 //! `pinn reconstruct` and `pinn study` flatten [`TrainOptions`]; the main job's `--pinn-*`
-//! options convert into it.
+//! options convert into it. The optimal interpolation's prior flags are [`OiArgs`], flattened
+//! by both command lines.
 
 use crate::loss::LossConfig;
 use crate::model::{Activation, MeanBranch, PinnConfig};
+use crate::oi::{OiConfig, VerticalMean};
 use crate::training::TrainConfig;
 
 /// Network, loss and training options (unset: the configuration's default).
@@ -144,6 +146,67 @@ pub fn parse_mean_branch(s: &str) -> Result<MeanBranchArg, String> {
     MeanBranch::parse(s).map(MeanBranchArg)
 }
 
+/// The optimal interpolation's prior flags, the same in `pinn` and `windswarm run` (unset:
+/// [`OiConfig`]'s default).
+#[derive(clap::Args, Clone, Debug, Default, PartialEq)]
+pub struct OiArgs {
+    /// Optimal interpolation: a prior periodic with the synthetic box (analysis only: it
+    /// folds the advected track into the box, which no campaign can do; labelled in every
+    /// output).
+    #[arg(long = "oi-periodic", alias = "periodic")]
+    pub periodic: bool,
+    /// Optimal interpolation: U_D's mean branch, `fitted` (the same polynomial as U_N and U_E)
+    /// or `zero` (continuity over flat ground).
+    #[arg(long = "oi-vertical-mean")]
+    pub vertical_mean: Option<VerticalMean>,
+    /// Optimal interpolation: add the horizontally uniform gust in time to the prior (off by
+    /// default: a joint climb cannot tell it from height structure; staggered and updown
+    /// missions see each height at several times).
+    #[arg(long = "oi-gust")]
+    pub gust: bool,
+    /// Optimal interpolation: the layers' time scale, seconds or `estimate` (by the
+    /// likelihood, with the other constants; identifiable only where a height is seen at
+    /// several times). Default: held for the mission (OiConfig::layer_time_scale_s).
+    #[arg(long = "oi-layer-time-scale", value_parser = parse_layer_time_scale)]
+    pub layer_time_scale: Option<LayerTimeScaleArg>,
+}
+
+impl OiArgs {
+    /// The prior's configuration. A periodic prior's periods are the truth box's, filled in
+    /// where the truth is known (`reconstruct_on`).
+    pub fn config(&self) -> OiConfig {
+        let d = OiConfig::default();
+        OiConfig {
+            periodic: self.periodic.then_some([0.0, 0.0]),
+            vertical_mean: self
+                .vertical_mean
+                .map_or(d.vertical_mean, VerticalMean::fitted),
+            gust: self.gust || d.gust,
+            layer_time_scale_s: self
+                .layer_time_scale
+                .map_or(d.layer_time_scale_s, |LayerTimeScaleArg(t)| t),
+            ..d
+        }
+    }
+}
+
+/// `--oi-layer-time-scale`'s value: seconds, or None to estimate it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LayerTimeScaleArg(pub Option<f64>);
+
+/// `--oi-layer-time-scale`'s values: `estimate` or a positive number of seconds.
+pub fn parse_layer_time_scale(s: &str) -> Result<LayerTimeScaleArg, String> {
+    if s == "estimate" {
+        return Ok(LayerTimeScaleArg(None));
+    }
+    match s.parse::<f64>() {
+        Ok(t) if t.is_finite() && t > 0.0 => Ok(LayerTimeScaleArg(Some(t))),
+        _ => Err(format!(
+            "{s:?} is not a time scale: expected `estimate` or a positive number of seconds"
+        )),
+    }
+}
+
 /// `--activation`'s values.
 fn parse_activation(s: &str) -> Result<Activation, String> {
     match s {
@@ -221,5 +284,28 @@ mod tests {
             TrainOptions::default().config().model.mean,
             Some(MeanBranch::Legendre { degree: 3 })
         );
+    }
+
+    #[test]
+    fn the_layer_time_scale_parses_seconds_or_estimate_and_refuses_the_rest() {
+        assert_eq!(
+            parse_layer_time_scale("estimate"),
+            Ok(LayerTimeScaleArg(None))
+        );
+        assert_eq!(
+            parse_layer_time_scale("90"),
+            Ok(LayerTimeScaleArg(Some(90.0)))
+        );
+        for bad in ["0", "-5", "inf", "NaN", "soon"] {
+            let e = parse_layer_time_scale(bad).unwrap_err();
+            assert!(e.contains(bad) && e.contains("estimate"), "{e}");
+        }
+        let held = OiArgs::default().config();
+        assert_eq!(held, OiConfig::default());
+        let est = OiArgs {
+            layer_time_scale: Some(LayerTimeScaleArg(None)),
+            ..OiArgs::default()
+        };
+        assert_eq!(est.config().layer_time_scale_s, None);
     }
 }

@@ -194,10 +194,16 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
     assert_eq!(report()["oi"]["vertical_mean"], true);
     assert_eq!(report()["oi"]["gust"], false);
     assert_eq!(report()["oi"]["estimated"]["params"]["gust_sigma"], 0.0);
+    // The layers held for the mission by default.
+    assert_eq!(
+        report()["oi"]["estimated"]["params"]["layer_time_scale"],
+        1e6
+    );
 
     // The interpolation's options reach its prior: U_D's mean zero (the mean part's (c) on
     // U_D is then exactly the truth's mean vertical wind, zero here), the gust estimated
-    // (the likelihood may put it at zero on a joint climb; `oi::hyper`'s test finds one).
+    // (the likelihood may put it at zero on a joint climb; `oi::hyper`'s test finds one), the
+    // layers' time scale given.
     let o = reconstruct(
         &log,
         &out,
@@ -207,9 +213,15 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
             "--oi-vertical-mean",
             "zero",
             "--oi-gust",
+            "--oi-layer-time-scale",
+            "90",
         ],
     );
     assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(
+        report()["oi"]["estimated"]["params"]["layer_time_scale"],
+        90.0
+    );
     assert_eq!(report()["oi"]["vertical_mean"], false);
     assert_eq!(report()["oi"]["gust"], true);
     let g = &report()["oi"]["estimated"]["params"]["gust_sigma"];

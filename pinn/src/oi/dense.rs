@@ -87,6 +87,13 @@ impl Cholesky {
     pub fn log_det(&self) -> f64 {
         (0..self.n()).map(|i| 2.0 * self.l[(i, i)].ln()).sum()
     }
+
+    /// L z: a draw from N(0, K) for z of independent standard normals.
+    pub fn lower_times(&self, z: &[f64]) -> Vec<f64> {
+        (0..self.n())
+            .map(|i| (0..=i).map(|j| self.l[(i, j)] * z[j]).sum())
+            .collect()
+    }
 }
 
 #[cfg(test)]

@@ -88,7 +88,12 @@ fn design(basis: &MeanBasis, height: f64) -> Vec<f64> {
 }
 
 /// Fills the 3n x 3n column-major covariance of `pts` (prior plus the diagonal noise).
-fn covariance(prior: &Prior, pts: &[PriorPoint], noise_var: &[f64], parallel: bool) -> Vec<f64> {
+pub fn covariance(
+    prior: &Prior,
+    pts: &[PriorPoint],
+    noise_var: &[f64],
+    parallel: bool,
+) -> Vec<f64> {
     let n = 3 * pts.len();
     let mut k = vec![0.0; n * n];
     let fill = |(col_obs, cols): (usize, &mut [f64])| {
@@ -122,11 +127,11 @@ impl Posterior {
     ) -> Result<Self, NotPositiveDefinite> {
         let obs: Vec<PriorPoint> = data.points.iter().map(|&p| prior.point(p)).collect();
         let heights: Vec<f64> = data.points.iter().map(|p| p[2]).collect();
-        let nu = prior.params.noise_scale;
+        let nu = prior.params.noise_scales();
         let noise_var: Vec<f64> = data
             .noise
             .iter()
-            .flat_map(|s| s.map(|v| (nu * v).powi(2)))
+            .flat_map(|s| std::array::from_fn::<f64, 3, _>(|c| (nu[c] * s[c]).powi(2)))
             .collect();
         let n = 3 * obs.len();
         let k = covariance(&prior, &obs, &noise_var, true);
@@ -391,6 +396,7 @@ mod tests {
                 gust_sigma: 0.1,
                 gust_time_scale: 60.0,
                 noise_scale: 1.0,
+                vertical_noise_scale: 1.0,
             },
             SigmaProfile {
                 heights: vec![0.0, 1000.0],

@@ -197,6 +197,7 @@ mod tests {
                 gust_sigma: 0.2,
                 gust_time_scale: 60.0,
                 noise_scale: 1.0,
+                vertical_noise_scale: 1.0,
             },
             SigmaProfile {
                 heights: vec![0.0, 200.0],

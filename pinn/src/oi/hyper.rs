@@ -210,6 +210,9 @@ pub fn advection_estimate(
     Some(advection_of(&basis, &beta, heights))
 }
 
+/// Noise scales the likelihood's coordinate ascent starts from (the best end is kept).
+pub const NOISE_STARTS: [f64; 2] = [1.0, 0.1];
+
 /// Observations the likelihood is evaluated on at most (5 UAS at one per 4 s: 500).
 pub const LIKELIHOOD_MAX: usize = 600;
 
@@ -241,16 +244,17 @@ pub fn estimate(data: &Conditioning, basis: &MeanBasis, cfg: &OiConfig) -> Optio
         k += 1.0;
         sub = thin(data, k * interval);
     }
-    let mut params = PriorParams {
+    let start = PriorParams {
         length_scale: 50.0,
         sigma_scale: 1.0,
         vertical_sigma_scale: 1.0,
         layer_fraction: if cfg.layers { 0.3 } else { 0.0 },
-        layer_time_scale: 120.0,
+        layer_time_scale: cfg.layer_time_scale_s.unwrap_or(120.0),
         layer_height_scale: 50.0,
         gust_sigma: if cfg.gust { 0.1 } else { 0.0 },
         gust_time_scale: cfg.gust_time_scale_s,
         noise_scale: 1.0,
+        vertical_noise_scale: 1.0,
     };
     let period = cfg.periodic;
     let reml = |p: PriorParams| -> f64 {
@@ -259,109 +263,142 @@ pub fn estimate(data: &Conditioning, basis: &MeanBasis, cfg: &OiConfig) -> Optio
             .map(|post| post.reml)
             .unwrap_or(f64::NEG_INFINITY)
     };
-    for sweep in 0..cfg.likelihood_sweeps {
-        let (n, refine) = if sweep == 0 { (7, 5) } else { (5, 4) };
-        params.length_scale = maximise(
-            &mut |v| {
-                reml(PriorParams {
-                    length_scale: v,
-                    ..params
-                })
-            },
-            15.0,
-            600.0,
-            n,
-            refine,
-        );
-        params.sigma_scale = maximise(
-            &mut |v| {
-                reml(PriorParams {
-                    sigma_scale: v,
-                    ..params
-                })
-            },
-            0.3,
-            3.0,
-            n,
-            refine,
-        );
-        params.vertical_sigma_scale = maximise(
-            &mut |v| {
-                reml(PriorParams {
-                    vertical_sigma_scale: v,
-                    ..params
-                })
-            },
-            0.3,
-            3.0,
-            n,
-            refine,
-        );
-        params.noise_scale = maximise(
-            &mut |v| {
-                reml(PriorParams {
-                    noise_scale: v,
-                    ..params
-                })
-            },
-            0.02,
-            5.0,
-            n,
-            refine,
-        );
-        if cfg.layers {
-            params.layer_fraction = maximise(
+    // Coordinate ascent finds a local maximum that depends on where it starts: started at
+    // a noise level above the estimates' error, L and sigma settle on a smoothed field and
+    // the noise stays large (on the tuning seeds 20-45 log-likelihood units below the start
+    // from a tenth of it). So it starts from each noise scale in NOISE_STARTS and keeps the best.
+    let ascend = |mut params: PriorParams| -> PriorParams {
+        for sweep in 0..cfg.likelihood_sweeps {
+            let (n, refine) = if sweep == 0 { (7, 5) } else { (5, 4) };
+            params.length_scale = maximise(
                 &mut |v| {
                     reml(PriorParams {
-                        layer_fraction: v,
+                        length_scale: v,
                         ..params
                     })
                 },
-                0.0,
-                1.5,
+                15.0,
+                600.0,
                 n,
                 refine,
             );
-            params.layer_height_scale = maximise(
+            params.sigma_scale = maximise(
                 &mut |v| {
                     reml(PriorParams {
-                        layer_height_scale: v,
+                        sigma_scale: v,
                         ..params
                     })
                 },
+                0.3,
+                3.0,
+                n,
+                refine,
+            );
+            params.vertical_sigma_scale = maximise(
+                &mut |v| {
+                    reml(PriorParams {
+                        vertical_sigma_scale: v,
+                        ..params
+                    })
+                },
+                0.3,
+                3.0,
+                n,
+                refine,
+            );
+            params.noise_scale = maximise(
+                &mut |v| {
+                    reml(PriorParams {
+                        noise_scale: v,
+                        ..params
+                    })
+                },
+                0.02,
                 5.0,
-                500.0,
                 n,
                 refine,
             );
-            params.layer_time_scale = maximise(
+            params.vertical_noise_scale = maximise(
                 &mut |v| {
                     reml(PriorParams {
-                        layer_time_scale: v,
+                        vertical_noise_scale: v,
                         ..params
                     })
                 },
-                10.0,
-                1000.0,
+                0.02,
+                5.0,
                 n,
                 refine,
             );
+            if cfg.layers {
+                params.layer_fraction = maximise(
+                    &mut |v| {
+                        reml(PriorParams {
+                            layer_fraction: v,
+                            ..params
+                        })
+                    },
+                    0.0,
+                    1.5,
+                    n,
+                    refine,
+                );
+                params.layer_height_scale = maximise(
+                    &mut |v| {
+                        reml(PriorParams {
+                            layer_height_scale: v,
+                            ..params
+                        })
+                    },
+                    5.0,
+                    500.0,
+                    n,
+                    refine,
+                );
+                if cfg.layer_time_scale_s.is_none() {
+                    params.layer_time_scale = maximise(
+                        &mut |v| {
+                            reml(PriorParams {
+                                layer_time_scale: v,
+                                ..params
+                            })
+                        },
+                        10.0,
+                        1000.0,
+                        n,
+                        refine,
+                    );
+                }
+            }
+            if cfg.gust {
+                params.gust_sigma = maximise(
+                    &mut |v| {
+                        reml(PriorParams {
+                            gust_sigma: v,
+                            ..params
+                        })
+                    },
+                    0.0,
+                    1.0,
+                    n,
+                    refine,
+                );
+            }
         }
-        if cfg.gust {
-            params.gust_sigma = maximise(
-                &mut |v| {
-                    reml(PriorParams {
-                        gust_sigma: v,
-                        ..params
-                    })
-                },
-                0.0,
-                1.0,
-                n,
-                refine,
-            );
-        }
-    }
+        params
+    };
+    let params = NOISE_STARTS
+        .iter()
+        .map(|&s| {
+            ascend(PriorParams {
+                noise_scale: s,
+                vertical_noise_scale: s,
+                ..start
+            })
+        })
+        .map(|p| (reml(p), p))
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map_or(start, |(_, p)| p);
     // 1-sigma of L from the curvature of the likelihood in log L.
     let best = reml(params);
     let h: f64 = 0.1;
@@ -464,5 +501,88 @@ mod tests {
         let s = thin(&d, 1.0);
         assert_eq!(s.points.len(), 3 * 10);
         assert!(s.points.iter().all(|p| (p[3] - p[3].round()).abs() < 1e-6));
+    }
+
+    #[test]
+    fn the_noise_level_is_found_when_the_stated_one_is_ten_times_too_large() {
+        // Five vehicles climbing together through a draw of the prior (L 100 m, sigma 0.5 /
+        // 0.4 m/s, no layers) with 0.05 m/s noise, each observation stated at 0.5 m/s: the
+        // core's drag-inversion sigma against its network's error. From the stated level
+        // alone the ascent stops on a smoothed field with the noise left large.
+        let truth = PriorParams {
+            length_scale: 100.0,
+            sigma_scale: 1.0,
+            vertical_sigma_scale: 1.0,
+            layer_fraction: 0.0,
+            layer_time_scale: 120.0,
+            layer_height_scale: 50.0,
+            gust_sigma: 0.0,
+            gust_time_scale: 60.0,
+            noise_scale: 1.0,
+            vertical_noise_scale: 1.0,
+        };
+        let sigma = SigmaProfile {
+            heights: vec![0.0, 1000.0],
+            horizontal: vec![0.5, 0.5],
+            vertical: vec![0.4, 0.4],
+        };
+        let (mean, true_noise, stated) = ([3.0, -1.0, 0.0], 0.05, 0.5);
+        let prior = Prior::new(truth, sigma, [mean[0], mean[1]], None);
+        let mut points = Vec::new();
+        for k in 0..75 {
+            let t = 4.0 * k as f64;
+            for (n, e) in [
+                (0.0, 0.0),
+                (40.0, 0.0),
+                (-40.0, 0.0),
+                (0.0, 40.0),
+                (0.0, -40.0),
+            ] {
+                points.push([n, e, 20.0 + 2.94 * t, t]);
+            }
+        }
+        let pts: Vec<_> = points.iter().map(|&p| prior.point(p)).collect();
+        let k = super::super::fit::covariance(
+            &prior,
+            &pts,
+            &vec![true_noise * true_noise; 3 * pts.len()],
+            false,
+        );
+        let chol = super::super::dense::Cholesky::new(&k, 3 * pts.len()).unwrap();
+        let mut state = 7u64;
+        let mut uniform = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        };
+        let z: Vec<f64> = (0..3 * pts.len())
+            .map(|_| (-2.0 * uniform().ln()).sqrt() * (std::f64::consts::TAU * uniform()).cos())
+            .collect();
+        let x = chol.lower_times(&z);
+        let d = Conditioning {
+            points: points.clone(),
+            wind: (0..points.len())
+                .map(|i| std::array::from_fn(|c| mean[c] + x[3 * i + c]))
+                .collect(),
+            noise: vec![[stated; 3]; points.len()],
+        };
+        let basis = MeanBasis {
+            degree: 1,
+            height: [0.0, 1000.0],
+            vertical: true,
+        };
+        let cfg = OiConfig {
+            layers: false,
+            ..OiConfig::default()
+        };
+        let e = estimate(&d, &basis, &cfg).unwrap();
+        let level = e.params.noise_scales().map(|s| s * stated);
+        assert!(
+            level.iter().all(|l| *l < 2.0 * true_noise),
+            "noise level {level:?}, true {true_noise}"
+        );
+        let l = e.params.length_scale;
+        assert!((60.0..160.0).contains(&l), "L {l}");
     }
 }

@@ -51,6 +51,12 @@ pub struct OiConfig {
     /// with their height and time scales estimated. Default on: on the tuning seeds they
     /// lowered (b) away from the tracks by 8 % against none (pinn/docs/oi.md).
     pub layers: bool,
+    /// Time scale T of the layers' correlation, s, or None to estimate it with the other
+    /// constants. Default 1e6 (held for the mission): on a joint climb each height is seen at
+    /// one time, so the likelihood cannot tell T (it chose 80-1000 s on the tuning seeds),
+    /// and holding the layers lowered (b) on the 210 m box by 5-6 % without changing the
+    /// 840 m box's (pinn/docs/oi.md).
+    pub layer_time_scale_s: Option<f64>,
     /// Time scale of the gust's correlation, s. Default 60 (the truth's gust periods are
     /// 60-300 s; a sinusoid's correlation over a sixth of a period stays above 0.5).
     pub gust_time_scale_s: f64,
@@ -84,6 +90,7 @@ impl Default for OiConfig {
             band_m: 100.0,
             gust: false,
             layers: true,
+            layer_time_scale_s: Some(1e6),
             gust_time_scale_s: 60.0,
             local_observations: 250,
             max_observations: 2500,
@@ -102,21 +109,6 @@ pub enum VerticalMean {
     Fitted,
     /// Zero: continuity over flat ground.
     Zero,
-}
-
-impl OiConfig {
-    /// The prior as a command line sets it (`--periodic`, `--oi-vertical-mean`, `--oi-gust`;
-    /// `pinn` and `windswarm run` both), the defaults otherwise. A periodic prior's periods are
-    /// the truth box's, filled in where the truth is known (`reconstruct_on`).
-    pub fn from_flags(periodic: bool, vertical_mean: Option<VerticalMean>, gust: bool) -> Self {
-        let d = Self::default();
-        Self {
-            periodic: periodic.then_some([0.0, 0.0]),
-            vertical_mean: vertical_mean.map_or(d.vertical_mean, VerticalMean::fitted),
-            gust: gust || d.gust,
-            ..d
-        }
-    }
 }
 
 impl VerticalMean {

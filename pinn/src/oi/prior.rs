@@ -26,15 +26,35 @@ pub struct PriorParams {
     pub layer_fraction: f64,
     /// H of the layers, m: their correlation length in height.
     pub layer_height_scale: f64,
-    /// T of the layers, s: an eddy larger than the patch is advected out of it (without a
-    /// time scale a layer seen once would hold at its height for the whole mission).
+    /// T of the layers, s: an eddy larger than the patch is advected out of it in time;
+    /// held for the mission by default, since a joint climb cannot tell T
+    /// ([`super::OiConfig::layer_time_scale_s`]).
     pub layer_time_scale: f64,
     /// Standard deviation of the uniform gust on U_N and U_E, m/s.
     pub gust_sigma: f64,
     /// Time scale of the gust's squared-exponential correlation, s.
     pub gust_time_scale: f64,
-    /// Multiplies the estimator's own 1-sigma of every observation.
+    /// Multiplies the 1-sigma of every observation on U_N and U_E (the estimator's own, or
+    /// [`super::OiConfig::default_noise`] where it gives none).
     pub noise_scale: f64,
+    /// The same on U_D (the estimators' vertical error differs from their horizontal one).
+    #[serde(default = "one")]
+    pub vertical_noise_scale: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl PriorParams {
+    /// The noise scales per component (U_N, U_E, U_D).
+    pub fn noise_scales(&self) -> [f64; 3] {
+        [
+            self.noise_scale,
+            self.noise_scale,
+            self.vertical_noise_scale,
+        ]
+    }
 }
 
 /// The turbulence's standard deviation against height, horizontal (U_N, U_E) and vertical,
@@ -247,6 +267,7 @@ mod tests {
                 gust_sigma: 0.0,
                 gust_time_scale: 60.0,
                 noise_scale: 1.0,
+                vertical_noise_scale: 1.0,
             },
             SigmaProfile {
                 heights: vec![0.0, 1000.0],

@@ -102,7 +102,7 @@ pub fn print_oi(r: &OiReport) {
         r.predict_s
     );
     println!(
-        "  prior from the observations: L {:.0} +- {:.0} m, sigma scale {:.2} (vertical {:.2}), layers {:.2} (H {:.0} m, T {:.0} s), gust {:.2} m/s, noise scale {:.2}, advection ({:.2}, {:.2}) m/s",
+        "  prior from the observations: L {:.0} +- {:.0} m, sigma scale {:.2} (vertical {:.2}), layers {:.2} (H {:.0} m, T {:.0} s), gust {:.2} m/s, noise scale {:.2} (vertical {:.2}), advection ({:.2}, {:.2}) m/s",
         p.length_scale,
         r.estimated.length_scale_sigma,
         p.sigma_scale,
@@ -112,6 +112,7 @@ pub fn print_oi(r: &OiReport) {
         p.layer_time_scale,
         p.gust_sigma,
         p.noise_scale,
+        p.vertical_noise_scale,
         r.estimated.advection[0],
         r.estimated.advection[1]
     );

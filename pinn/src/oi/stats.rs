@@ -47,7 +47,7 @@ pub fn turbulence_stats(oi: &Interpolation, grid: &TruthGrid, band_m: f64) -> Tu
     let post = &oi.posterior;
     let data = &oi.conditioned;
     let mean_part = post.mean_part(&data.points);
-    let nu = post.prior.params.noise_scale;
+    let nu = post.prior.params.noise_scales();
     let l = post.prior.params.length_scale;
     let adv = post.prior.advection;
     let step = adv[0].hypot(adv[1]).max(1.0) * oi.every_s;
@@ -69,8 +69,8 @@ pub fn turbulence_stats(oi: &Interpolation, grid: &TruthGrid, band_m: f64) -> Tu
             }
             let r = rotate(std::array::from_fn(|c| w[c] - m[c]), *m);
             // The horizontal noise is taken as isotropic: its mean variance on u and v.
-            let nh = 0.5 * ((nu * sd[0]).powi(2) + (nu * sd[1]).powi(2));
-            let nw = (nu * sd[2]).powi(2);
+            let nh = 0.5 * ((nu[0] * sd[0]).powi(2) + (nu[1] * sd[1]).powi(2));
+            let nw = (nu[2] * sd[2]).powi(2);
             for c in 0..3 {
                 s2[c] += r[c] * r[c] - if c < 2 { nh } else { nw };
             }

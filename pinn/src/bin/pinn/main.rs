@@ -5,8 +5,7 @@ use std::path::{Path, PathBuf};
 use clap::{Parser, Subcommand};
 use pinn::data::ObservationSource;
 use pinn::method::Method;
-use pinn::oi::{OiConfig, VerticalMean};
-use pinn::options::TrainOptions;
+use pinn::options::{OiArgs, TrainOptions};
 use pinn::reconstruct::{
     ReconstructConfig, ReconstructInput, ReconstructOptions, ReconstructOutput, print_report,
     reconstruct,
@@ -107,19 +106,8 @@ struct TrainArgs {
     /// deviation) and/or pinn; the first is written to the output file.
     #[arg(long = "method", value_delimiter = ',', default_value = "oi")]
     methods: Vec<Method>,
-    /// Optimal interpolation: a prior periodic with the truth box (analysis only: it folds
-    /// the advected track into the box, which no campaign can do; labelled in every output).
-    #[arg(long)]
-    periodic: bool,
-    /// Optimal interpolation: U_D's mean branch, `fitted` (the same polynomial as U_N and U_E)
-    /// or `zero` (continuity over flat ground). Default: pinn::oi::OiConfig's.
-    #[arg(long = "oi-vertical-mean")]
-    oi_vertical_mean: Option<VerticalMean>,
-    /// Optimal interpolation: add the horizontally uniform gust in time to the prior (off by
-    /// default: a joint climb cannot tell it from height structure; staggered and updown
-    /// missions see each height at several times).
-    #[arg(long = "oi-gust")]
-    oi_gust: bool,
+    #[command(flatten)]
+    oi: OiArgs,
     /// Observations: `core` (the estimator replayed over the log) or `truth` (the logged wind).
     #[arg(long, default_value = "core")]
     observations: ObservationSource,
@@ -256,7 +244,7 @@ impl TrainArgs {
     fn config(&self) -> ReconstructConfig {
         ReconstructConfig {
             methods: self.methods.clone(),
-            oi: OiConfig::from_flags(self.periodic, self.oi_vertical_mean, self.oi_gust),
+            oi: self.oi.config(),
             train: self.options.config(),
             grid: GridSpec::default(),
         }
@@ -276,6 +264,7 @@ impl TrainArgs {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use pinn::oi::OiConfig;
 
     /// Every prior flag reaches the configuration (the OI's from `OiConfig::from_flags`).
     #[test]
@@ -293,6 +282,8 @@ mod tests {
             "--oi-vertical-mean",
             "zero",
             "--oi-gust",
+            "--oi-layer-time-scale",
+            "estimate",
         ]);
         let Command::Reconstruct(a) = cli.command else {
             panic!("not reconstruct");
@@ -300,11 +291,12 @@ mod tests {
         let c = a.train.config();
         assert_eq!(c.methods, vec![Method::Oi, Method::Pinn]);
         assert!(c.oi.gust && c.oi.periodic.is_some() && !c.oi.vertical_mean);
+        assert_eq!(c.oi.layer_time_scale_s, None);
         let plain = Cli::parse_from(["pinn", "reconstruct", "--mission", "m", "--out", "r"]);
         let Command::Reconstruct(p) = plain.command else {
             panic!("not reconstruct");
         };
         let d = p.train.config().oi;
-        assert_eq!((d.gust, d.periodic, d.vertical_mean), (false, None, true));
+        assert_eq!(d, OiConfig::default());
     }
 }
