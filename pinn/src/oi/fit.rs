@@ -203,6 +203,12 @@ impl Posterior {
         (&self.obs, &self.alpha)
     }
 
+    /// The noise variances (U_N, U_E, U_D) of conditioned observation `i`, m^2/s^2: the
+    /// observation's 1-sigma times the prior's noise scales, squared.
+    pub fn noise_variance(&self, i: usize) -> [f64; 3] {
+        std::array::from_fn(|c| self.noise_var[3 * i + c])
+    }
+
     /// Observations conditioned on.
     pub fn len(&self) -> usize {
         self.obs.len()

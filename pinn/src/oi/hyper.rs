@@ -267,122 +267,43 @@ pub fn estimate(data: &Conditioning, basis: &MeanBasis, cfg: &OiConfig) -> Optio
     // a noise level above the estimates' error, L and sigma settle on a smoothed field and
     // the noise stays large (on the tuning seeds 20-45 log-likelihood units below the start
     // from a tenth of it). So it starts from each noise scale in NOISE_STARTS and keeps the best.
+    // The constants in the order the ascent takes them, each with its range (0 at the low
+    // end: a linear grid).
+    type Setter = fn(&mut PriorParams, f64);
+    let mut constants: Vec<(Setter, f64, f64)> = vec![
+        (|p, v| p.length_scale = v, 15.0, 600.0),
+        (|p, v| p.sigma_scale = v, 0.3, 3.0),
+        (|p, v| p.vertical_sigma_scale = v, 0.3, 3.0),
+        (|p, v| p.noise_scale = v, 0.02, 5.0),
+        (|p, v| p.vertical_noise_scale = v, 0.02, 5.0),
+    ];
+    if cfg.layers {
+        constants.push((|p, v| p.layer_fraction = v, 0.0, 1.5));
+        constants.push((|p, v| p.layer_height_scale = v, 5.0, 500.0));
+        if cfg.layer_time_scale_s.is_none() {
+            constants.push((|p, v| p.layer_time_scale = v, 10.0, 1000.0));
+        }
+    }
+    if cfg.gust {
+        constants.push((|p, v| p.gust_sigma = v, 0.0, 1.0));
+    }
     let ascend = |mut params: PriorParams| -> PriorParams {
         for sweep in 0..cfg.likelihood_sweeps {
             let (n, refine) = if sweep == 0 { (7, 5) } else { (5, 4) };
-            params.length_scale = maximise(
-                &mut |v| {
-                    reml(PriorParams {
-                        length_scale: v,
-                        ..params
-                    })
-                },
-                15.0,
-                600.0,
-                n,
-                refine,
-            );
-            params.sigma_scale = maximise(
-                &mut |v| {
-                    reml(PriorParams {
-                        sigma_scale: v,
-                        ..params
-                    })
-                },
-                0.3,
-                3.0,
-                n,
-                refine,
-            );
-            params.vertical_sigma_scale = maximise(
-                &mut |v| {
-                    reml(PriorParams {
-                        vertical_sigma_scale: v,
-                        ..params
-                    })
-                },
-                0.3,
-                3.0,
-                n,
-                refine,
-            );
-            params.noise_scale = maximise(
-                &mut |v| {
-                    reml(PriorParams {
-                        noise_scale: v,
-                        ..params
-                    })
-                },
-                0.02,
-                5.0,
-                n,
-                refine,
-            );
-            params.vertical_noise_scale = maximise(
-                &mut |v| {
-                    reml(PriorParams {
-                        vertical_noise_scale: v,
-                        ..params
-                    })
-                },
-                0.02,
-                5.0,
-                n,
-                refine,
-            );
-            if cfg.layers {
-                params.layer_fraction = maximise(
+            for &(set, lo, hi) in &constants {
+                let base = params;
+                let best = maximise(
                     &mut |v| {
-                        reml(PriorParams {
-                            layer_fraction: v,
-                            ..params
-                        })
+                        let mut p = base;
+                        set(&mut p, v);
+                        reml(p)
                     },
-                    0.0,
-                    1.5,
+                    lo,
+                    hi,
                     n,
                     refine,
                 );
-                params.layer_height_scale = maximise(
-                    &mut |v| {
-                        reml(PriorParams {
-                            layer_height_scale: v,
-                            ..params
-                        })
-                    },
-                    5.0,
-                    500.0,
-                    n,
-                    refine,
-                );
-                if cfg.layer_time_scale_s.is_none() {
-                    params.layer_time_scale = maximise(
-                        &mut |v| {
-                            reml(PriorParams {
-                                layer_time_scale: v,
-                                ..params
-                            })
-                        },
-                        10.0,
-                        1000.0,
-                        n,
-                        refine,
-                    );
-                }
-            }
-            if cfg.gust {
-                params.gust_sigma = maximise(
-                    &mut |v| {
-                        reml(PriorParams {
-                            gust_sigma: v,
-                            ..params
-                        })
-                    },
-                    0.0,
-                    1.0,
-                    n,
-                    refine,
-                );
+                set(&mut params, best);
             }
         }
         params

@@ -47,7 +47,6 @@ pub fn turbulence_stats(oi: &Interpolation, grid: &TruthGrid, band_m: f64) -> Tu
     let post = &oi.posterior;
     let data = &oi.conditioned;
     let mean_part = post.mean_part(&data.points);
-    let nu = post.prior.params.noise_scales();
     let l = post.prior.params.length_scale;
     let adv = post.prior.advection;
     let step = adv[0].hypot(adv[1]).max(1.0) * oi.every_s;
@@ -58,19 +57,20 @@ pub fn turbulence_stats(oi: &Interpolation, grid: &TruthGrid, band_m: f64) -> Tu
         let (lo, hi) = (k as f64 * band_m, (k + 1) as f64 * band_m);
         let inside = |h: f64| h >= lo && h < hi;
         let (mut s2, mut n) = ([0.0; 3], 0usize);
-        for ((p, w), (m, sd)) in data
+        for (i, ((p, w), m)) in data
             .points
             .iter()
             .zip(&data.wind)
-            .zip(mean_part.iter().zip(&data.noise))
+            .zip(&mean_part)
+            .enumerate()
         {
             if !inside(p[2]) {
                 continue;
             }
             let r = rotate(std::array::from_fn(|c| w[c] - m[c]), *m);
             // The horizontal noise is taken as isotropic: its mean variance on u and v.
-            let nh = 0.5 * ((nu[0] * sd[0]).powi(2) + (nu[1] * sd[1]).powi(2));
-            let nw = (nu[2] * sd[2]).powi(2);
+            let nv = post.noise_variance(i);
+            let (nh, nw) = (0.5 * (nv[0] + nv[1]), nv[2]);
             for c in 0..3 {
                 s2[c] += r[c] * r[c] - if c < 2 { nh } else { nw };
             }
