@@ -87,6 +87,10 @@ struct Flight {
     landed_from: Option<f64>,
     /// Local positions left out in this span of seconds (a log dropout).
     dropout: Option<(f64, f64)>,
+    /// `vehicle_local_position` has `ax ay az` (PX4 >= 1.8). Without them (older firmware)
+    /// the velocity accelerates: `vx = 0.5 + 0.005 t^2`, `vz = -0.1 - 0.01 t^2`, so dv/dt is
+    /// the same `0.01 t`, `-0.02 t` the newer log states.
+    accel_logged: bool,
 }
 
 /// 20 s of a yawing vehicle: states linear in time (so linear interpolation is exact),
@@ -95,7 +99,11 @@ fn write_flight(path: &Path, f: &Flight) {
     let mut u = ULog::new();
     u.format(
         "vehicle_local_position",
-        "float x;float y;float z;float vx;float vy;float vz;float ax;float ay;float az;",
+        if f.accel_logged {
+            "float x;float y;float z;float vx;float vy;float vz;float ax;float ay;float az;"
+        } else {
+            "float x;float y;float z;float vx;float vy;float vz;"
+        },
     );
     u.format("vehicle_attitude", "float[4] q;");
     u.format("vehicle_thrust_setpoint", "float[3] xyz;");
@@ -128,7 +136,13 @@ fn write_flight(path: &Path, f: &Flight) {
                 0.0,
                 -0.02 * t,
             ];
-            u.data(lp, t_us, &v.map(|x| x as f32));
+            if f.accel_logged {
+                u.data(lp, t_us, &v.map(|x| x as f32));
+            } else {
+                let (vx, vz) = (0.5 + 0.005 * t * t, -0.1 - 0.01 * t * t);
+                let old = [v[0], v[1], v[2], vx, v[4], vz];
+                u.data(lp, t_us, &old.map(|x| x as f32));
+            }
         }
         if let Some(att) = att {
             let q = quaternion(ROLL, PITCH, YAW_RATE * (t + 0.005 - 1.0));
@@ -161,6 +175,7 @@ const FULL: Flight = Flight {
     landed_until: None,
     landed_from: None,
     dropout: None,
+    accel_logged: true,
 };
 
 #[test]
@@ -304,6 +319,53 @@ fn old_thrust_field_land_detector_and_no_setpoint() {
         assert!((r.thrust_cmd - (0.4 + 0.001 * at) * 50.0).abs() < 1e-4);
         assert_eq!(r.pos_ref, r.pos);
     }
+}
+
+/// PX4 <= 1.7 logs `vehicle_local_position` without `ax ay az`: the import differentiates
+/// the logged velocity (centred between neighbouring samples), says so, and gets the
+/// acceleration the newer field would state.
+#[test]
+fn an_old_log_without_accelerations_gets_them_from_the_velocity() {
+    let dir = tempfile::tempdir().unwrap();
+    let ulg = dir.path().join("old.ulg");
+    write_flight(
+        &ulg,
+        &Flight {
+            accel_logged: false,
+            ..FULL
+        },
+    );
+    let import = import_ulog(&ulg, &ImportAirframe::paper(), 0).unwrap();
+    assert_eq!(
+        import.summary.accel_source,
+        sim_host::px4::AccelSource::VelocityDifference
+    );
+    assert_eq!(import.rows.len(), 200);
+    // The first row interpolates towards the one-sided difference at the log's first sample.
+    for r in &import.rows[1..] {
+        let at = 1.01 + r.t;
+        assert!(
+            (r.acc[0] - 0.01 * at).abs() < 5e-5,
+            "an at {at}: {}",
+            r.acc[0]
+        );
+        assert!(r.acc[1].abs() < 5e-5, "ae at {at}: {}", r.acc[1]);
+        assert!(
+            (r.acc[2] + 0.02 * at).abs() < 5e-5,
+            "ad at {at}: {}",
+            r.acc[2]
+        );
+        assert!(
+            (r.vel[0] - (0.5 + 0.005 * at * at)).abs() < 1e-4,
+            "vn at {at}"
+        );
+    }
+    let full = dir.path().join("new.ulg");
+    write_flight(&full, &FULL);
+    let s = import_ulog(&full, &ImportAirframe::paper(), 0)
+        .unwrap()
+        .summary;
+    assert_eq!(s.accel_source, sim_host::px4::AccelSource::Logged);
 }
 
 /// The parser's format line (`Heartbeat ...` for a `telemetry_heartbeat` topic) stays off

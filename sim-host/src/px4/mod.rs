@@ -3,7 +3,9 @@
 //!
 //! What comes from where (instance 0 of each topic; parsing by the `yule_log` crate):
 //! - `n e d`, `vn ve vd`, `an ae ad`: `vehicle_local_position` `x y z`, `vx vy vz`,
-//!   `ax ay az` (PX4's local frame is already NED, accelerations are dv/dt).
+//!   `ax ay az` (PX4's local frame is already NED, accelerations are dv/dt). PX4 <= 1.7 logs
+//!   no `ax ay az`: the logged velocity is then differentiated, centred between neighbouring
+//!   samples ([`AccelSource`]), which is what the newer field holds.
 //! - attitude: `vehicle_attitude.q` (w, x, y, z; body FRD to NED).
 //! - `thrust_cmd`: the collective thrust **setpoint**, normalised 0..1, times the airframe's
 //!   `max_thrust_n`: `-vehicle_thrust_setpoint.xyz[2]` (PX4 >= 1.14), else
@@ -49,7 +51,7 @@ mod resample;
 mod topics;
 
 pub use resample::MAX_BRIDGE_S;
-pub use topics::ThrustSource;
+pub use topics::{AccelSource, ThrustSource};
 
 use crate::formats::flight_log::FlightLogRow;
 use crate::ned::{AccelNed, Euler321, PositionNed, VelocityNed};
@@ -189,6 +191,8 @@ pub struct ImportSummary {
     pub without_reference: usize,
     /// The field the thrust setpoint came from.
     pub thrust_source: ThrustSource,
+    /// Where the accelerations came from.
+    pub accel_source: AccelSource,
     /// What decided which samples are airborne.
     pub airborne_source: &'static str,
     /// The file ended inside a message; everything before it was read.
@@ -236,6 +240,7 @@ pub fn import_ulog(
         dropouts: 0,
         without_reference: 0,
         thrust_source: t.thrust_source,
+        accel_source: t.accel_source,
         airborne_source: t.airborne_source(),
         truncated: t.truncated,
     };
@@ -254,7 +259,9 @@ pub fn import_ulog(
             continue;
         }
         let (Some(lp), Some(q), Some(th)) = (
-            t.local_position.linear(at),
+            t.local_position
+                .linear(at)
+                .filter(|v| v.iter().all(|x| x.is_finite())),
             t.attitude.nlerp(at),
             t.thrust.linear(at),
         ) else {

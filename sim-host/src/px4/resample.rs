@@ -31,6 +31,35 @@ impl TopicSeries {
         self.t.last().copied().unwrap_or(f64::NEG_INFINITY)
     }
 
+    /// Appends to every sample the time derivative of its fields `fields`: centred between
+    /// the neighbouring samples, one-sided at an end or beside a gap over [`MAX_BRIDGE_S`]
+    /// (an isolated sample gets NaN, which the import leaves out as a dropout would be).
+    pub fn append_derivative(&mut self, fields: std::ops::Range<usize>) {
+        let n = self.t.len();
+        let near = |i: usize, j: usize| (self.t[j] - self.t[i]).abs() <= MAX_BRIDGE_S;
+        let rates: Vec<Vec<f64>> = (0..n)
+            .map(|i| {
+                let lo = if i > 0 && near(i - 1, i) { i - 1 } else { i };
+                let hi = if i + 1 < n && near(i, i + 1) {
+                    i + 1
+                } else {
+                    i
+                };
+                let dt = self.t[hi] - self.t[lo];
+                fields
+                    .clone()
+                    .map(|k| match hi > lo {
+                        true => (self.v[hi][k] - self.v[lo][k]) / dt,
+                        false => f64::NAN,
+                    })
+                    .collect()
+            })
+            .collect();
+        for (v, r) in self.v.iter_mut().zip(rates) {
+            v.extend(r);
+        }
+    }
+
     /// The samples around `t` and the weight of the later one, if they are at most
     /// [`MAX_BRIDGE_S`] apart.
     fn bracket(&self, t: f64) -> Option<(usize, usize, f64)> {

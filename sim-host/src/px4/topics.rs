@@ -52,6 +52,28 @@ const POSITION: [Pick; 3] = [
     ("position", Some(2)),
 ];
 
+/// Where the accelerations came from (the CLI reports it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AccelSource {
+    /// `vehicle_local_position.ax ay az` (PX4 >= 1.8: the estimator's dv/dt).
+    Logged,
+    /// The logged velocity differentiated, centred, between its neighbouring samples: older
+    /// PX4 (<= 1.7) logs `vehicle_local_position` without `ax ay az`.
+    VelocityDifference,
+}
+
+impl AccelSource {
+    /// What the accelerations are, as a user finds them in the log.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Self::Logged => "vehicle_local_position.ax ay az",
+            Self::VelocityDifference => {
+                "d/dt of vehicle_local_position.vx vy vz (centred differences; the log has no ax ay az)"
+            }
+        }
+    }
+}
+
 /// Which field gave the thrust setpoint (the CLI reports it).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ThrustSource {
@@ -83,6 +105,7 @@ pub struct Topics {
     /// Body z of the normalised thrust setpoint (negative up).
     pub thrust: TopicSeries,
     pub thrust_source: ThrustSource,
+    pub accel_source: AccelSource,
     pub trajectory: TopicSeries,
     pub position_setpoint: TopicSeries,
     /// `[landed]` as 1 / 0.
@@ -157,6 +180,7 @@ impl Topics {
         let mut subscriptions: HashMap<u16, (String, u8)> = HashMap::new();
         let mut series: HashMap<&'static str, TopicSeries> = HashMap::new();
         let mut thrust_source = None;
+        let mut accel_source = None;
         for message in parser {
             let (d, topic) = match message.map_err(parse)? {
                 UlogMessage::AddSubscription(s) => {
@@ -185,7 +209,16 @@ impl Topics {
                         let v = pick(fields, &VELOCITY_VALID).map_err(bad_field)?;
                         series.entry("velocity_valid").or_default().push(t, v);
                     }
-                    (topic, pick(fields, &LOCAL_POSITION_FIELDS))
+                    let source = *accel_source.get_or_insert(if has(fields, "ax") {
+                        AccelSource::Logged
+                    } else {
+                        AccelSource::VelocityDifference
+                    });
+                    let picks = match source {
+                        AccelSource::Logged => &LOCAL_POSITION_FIELDS[..],
+                        AccelSource::VelocityDifference => &LOCAL_POSITION_FIELDS[..6],
+                    };
+                    (topic, pick(fields, picks))
                 }
                 ATTITUDE => (topic, pick(fields, &QUATERNION)),
                 THRUST => (topic, pick(fields, &[("xyz", Some(2))])),
@@ -227,9 +260,13 @@ impl Topics {
             topic: topic.to_string(),
             needed_for,
         };
-        let local_position = take(LOCAL_POSITION);
+        let mut local_position = take(LOCAL_POSITION);
         if local_position.is_empty() {
             return Err(missing(LOCAL_POSITION, "n e d vn ve vd an ae ad"));
+        }
+        let accel_source = accel_source.unwrap_or(AccelSource::Logged);
+        if accel_source == AccelSource::VelocityDifference {
+            local_position.append_derivative(3..6);
         }
         let attitude = take(ATTITUDE);
         if attitude.is_empty() {
@@ -256,6 +293,7 @@ impl Topics {
             attitude,
             thrust,
             thrust_source: source,
+            accel_source,
             trajectory: take(TRAJECTORY),
             position_setpoint: take(POSITION_SETPOINT),
             landed: take(LAND_DETECTED),

@@ -47,6 +47,9 @@ pub fn run(args: ImportUlogArgs) -> anyhow::Result<()> {
         "note: left out {} on the ground or disarmed (by {}), {} with invalid velocity, {} in dropouts",
         sum.on_ground, sum.airborne_source, sum.invalid_velocity, sum.dropouts
     );
+    if sum.accel_source != sim_host::px4::AccelSource::Logged {
+        eprintln!("note: accelerations: {}", sum.accel_source.describe());
+    }
     if sum.without_reference > 0 {
         eprintln!(
             "note: {} samples have no position setpoint (manual or stabilised flight): their reference is the logged position, a position error of 0; replay with --weights physics, the drag inversion does not use it",
