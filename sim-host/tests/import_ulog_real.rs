@@ -54,7 +54,7 @@ fn the_pyulog_sample_is_a_bench_log_that_was_never_armed() {
 /// pyulog's `sample-small.ulg` (through `ulog-rs`): a current PX4 on a Pixhawk 4 (FMU-v5),
 /// position mode, take-off, about 10 s of hover 1.7 m up, auto-land. It imports (107 airborne
 /// samples by the land detector and the arming state), replays through the drag inversion,
-/// and is too short to identify: the error says what to fly.
+/// and is too short to identify or to check for self-consistency: the errors say what to fly.
 #[test]
 fn the_pyulog_small_sample_imports_and_replays_but_is_too_short_to_identify() {
     let path = ulog_rs_data().join("sample-small.ulg");
@@ -116,6 +116,24 @@ fn the_pyulog_small_sample_imports_and_replays_but_is_too_short_to_identify() {
             .collect();
         assert!(est.iter().all(|x| x.is_finite()), "{r}");
     }
+    // A hover has nothing to hold the wind against: the self-consistency check says so.
+    let o = Command::new(sim_host)
+        .args([
+            "consistency",
+            "--log",
+            &s(&csv),
+            "--estimates",
+            &s(&est),
+            "--out-dir",
+        ])
+        .arg(dir.path().join("check"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("a hover has nothing"),
+        "{err}"
+    );
 }
 
 /// PX4 v1.11.2 on a CubeOrange: 6.5 s of data, armed on the bench, the land detector "not

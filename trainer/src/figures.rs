@@ -106,6 +106,7 @@ pub fn write_eval_figures(
             x_label: "label [m/s]",
             y_label: "estimate [m/s]",
             sets: vec![("Bi-LSTM", &net[k]), (&physics_name, &phys[k])],
+            diagonal: true,
         })
         .collect();
     write_scatter_panels(&out.join("scatter.png"), &panels)?;

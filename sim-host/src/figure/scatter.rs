@@ -1,5 +1,6 @@
 //! Scatter panels side by side: predicted against true values, one panel per component,
-//! with the 1:1 line (the trainer's predicted-vs-true figure).
+//! with the 1:1 line (the trainer's predicted-vs-true figure), or one quantity against
+//! another on their own ranges (`sim-host consistency`).
 
 use std::path::Path;
 
@@ -19,13 +20,16 @@ pub struct ScatterPanel<'a> {
     pub y_label: &'a str,
     /// Named point sets, each in its palette colour; non-finite points are left out.
     pub sets: Vec<(&'a str, &'a [(f64, f64)])>,
+    /// True: x and y on one range with the 1:1 line (a prediction against its truth);
+    /// false: each axis on its own data's range, no line.
+    pub diagonal: bool,
 }
 
 /// Width and height of one panel.
 const PANEL: (u32, u32) = (520, 520);
 
-/// Draws `panels` left to right into one PNG (520 x 520 each), x and y on one common range
-/// per panel so the diagonal is the 1:1 line.
+/// Draws `panels` left to right into one PNG (520 x 520 each); a panel with `diagonal` has x
+/// and y on one common range so the diagonal is the 1:1 line.
 pub fn write_scatter_panels(path: &Path, panels: &[ScatterPanel<'_>]) -> Result<(), FigureError> {
     if panels.is_empty() {
         return Err(FigureError::new(path, "no panel to draw"));
@@ -44,29 +48,39 @@ pub fn write_scatter_panels(path: &Path, panels: &[ScatterPanel<'_>]) -> Result<
                 format!("panel {k}: no finite point"),
             ));
         }
-        let (lo, hi) = data_range(finite().flat_map(|&(x, y)| [x, y]));
-        let pad = 0.04 * (hi - lo);
-        ranges.push((lo - pad, hi + pad));
+        let padded = |(lo, hi): (f64, f64)| (lo - 0.04 * (hi - lo), hi + 0.04 * (hi - lo));
+        ranges.push(match p.diagonal {
+            true => {
+                let r = padded(data_range(finite().flat_map(|&(x, y)| [x, y])));
+                (r, r)
+            }
+            false => (
+                padded(data_range(finite().map(|&(x, _)| x))),
+                padded(data_range(finite().map(|&(_, y)| y))),
+            ),
+        });
     }
     let size = (PANEL.0 * panels.len() as u32, PANEL.1);
     render(path, size, |root| {
         let areas = root.split_evenly((1, panels.len()));
-        for ((area, p), &r) in areas.iter().zip(panels).zip(&ranges) {
+        for ((area, p), &(rx, ry)) in areas.iter().zip(panels).zip(&ranges) {
             let axes = Axes {
-                x: r,
-                y: r,
-                x_ticks: AxisTicks::linear(r.0, r.1, 6),
-                y_ticks: AxisTicks::linear(r.0, r.1, 6),
+                x: rx,
+                y: ry,
+                x_ticks: AxisTicks::linear(rx.0, rx.1, 6),
+                y_ticks: AxisTicks::linear(ry.0, ry.1, 6),
                 x_label: p.x_label,
                 y_label: p.y_label,
                 caption: Some(p.title),
             };
             let mut ch = chart(area, &axes)?;
-            ch.draw_series(std::iter::once(PathElement::new(
-                vec![(r.0, r.0), (r.1, r.1)],
-                BLACK.stroke_width(1),
-            )))
-            .map_err(|e| e.to_string())?;
+            if p.diagonal {
+                ch.draw_series(std::iter::once(PathElement::new(
+                    vec![(rx.0, rx.0), (rx.1, rx.1)],
+                    BLACK.stroke_width(1),
+                )))
+                .map_err(|e| e.to_string())?;
+            }
             for (k, (name, pts)) in p.sets.iter().enumerate() {
                 let colour = PALETTE[k % PALETTE.len()];
                 let dots = pts
@@ -108,16 +122,24 @@ mod tests {
             x_label: "true [m/s]",
             y_label: "estimate [m/s]",
             sets: vec![("bilstm", &a), ("physics", &a[..100])],
+            diagonal: true,
         };
         let p = dir.path().join("scatter.png");
         write_scatter_panels(&p, &[panel("N"), panel("E"), panel("D")]).expect("draw");
         super::super::assert_png(&p, (3 * PANEL.0, PANEL.1));
+        let free = ScatterPanel {
+            diagonal: false,
+            ..panel("against")
+        };
+        write_scatter_panels(&p, &[free]).expect("draw");
+        super::super::assert_png(&p, PANEL);
         let nan = [(f64::NAN, 1.0)];
         let empty = ScatterPanel {
             title: "x",
             x_label: "x",
             y_label: "y",
             sets: vec![("nan", &nan)],
+            diagonal: true,
         };
         assert!(write_scatter_panels(&p, &[empty]).is_err());
     }

@@ -3,9 +3,11 @@
 //! one `sim-host identify` returns from a separate identification flight in the same wind
 //! regime. Method and result: `sim-host/docs/robustness.md`.
 
+mod check;
 mod fly;
 mod table;
 
+pub use check::{CheckRow, check_cell, check_csv, check_markdown};
 pub use fly::{FlyError, IDENTIFY_MISSION, fly_one, mission};
 pub use table::{ResultRow, read_csv, summary_markdown, write_csv};
 
@@ -121,6 +123,15 @@ pub enum Model {
 impl Model {
     pub const ALL: [Self; 3] = [Self::True, Self::Paper, Self::Identified];
 
+    /// The airframe the estimator is given for the vehicle `config` flies.
+    pub fn airframe(self, config: &FlightConfig, identified: &Identification) -> AirframeParams {
+        match self {
+            Self::True => true_estimator_airframe(config),
+            Self::Paper => AirframeParams::PAPER,
+            Self::Identified => identified.airframe,
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Self::True => "true",
@@ -143,6 +154,9 @@ pub enum StudyError {
     Identify(#[from] IdentifyError),
     #[error("weights: {0}")]
     Weights(String),
+    /// The self-consistency check refused a check flight.
+    #[error("{0}")]
+    Check(String),
 }
 
 /// Stream label of the identification flight's seed: a wind and noise realisation apart from
@@ -206,11 +220,7 @@ pub fn run_cell(
         };
         let blob = WeightsBlob::shipped(noise);
         for model in Model::ALL {
-            let airframe = match model {
-                Model::True => true_estimator_airframe(&config),
-                Model::Paper => AirframeParams::PAPER,
-                Model::Identified => identified.airframe,
-            };
+            let airframe = model.airframe(&config, identified);
             let params = estimator_params(
                 Some(&FlightConfig {
                     airframe,

@@ -2,6 +2,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod consistency;
 mod dataset;
 mod fly;
 mod identify;
@@ -36,6 +37,8 @@ enum Command {
     ImportUlog(import_ulog::ImportUlogArgs),
     /// Identify the airframe constants of the drag inversion from a flight log into a flight-config TOML.
     Identify(identify::IdentifyArgs),
+    /// Whether a replayed wind estimate follows the vehicle's ground velocity or heading (a check without a true wind).
+    Consistency(consistency::ConsistencyArgs),
     /// The mismatched-airframe study: perturbed vehicles replayed with the true, the paper's and the identified airframe.
     Robustness(robustness::RobustnessArgs),
     /// Convert a format-2 weight blob to the current format (weights bit for bit, the airframe it was trained for recorded).
@@ -51,6 +54,7 @@ fn main() -> anyhow::Result<()> {
         Command::Replay(args) => replay::run(args),
         Command::ImportUlog(args) => import_ulog::run(args),
         Command::Identify(args) => identify::run(args),
+        Command::Consistency(args) => consistency::run(args),
         Command::Robustness(args) => robustness::run(args),
         Command::UpgradeBlob(args) => upgrade_blob::run(args),
     }

@@ -6,8 +6,8 @@ use sim_host::blob_choice::WeightsBlob;
 use sim_host::output::write_atomic;
 use sim_host::protocol::SeedSets;
 use sim_host::robustness::{
-    CELLS, IDENTIFICATION_HEADER, identification_row, identify_cell, run_cell, summary_markdown,
-    write_csv,
+    CELLS, IDENTIFICATION_HEADER, check_cell, check_csv, check_markdown, identification_row,
+    identify_cell, run_cell, summary_markdown, write_csv,
 };
 use std::path::PathBuf;
 
@@ -19,7 +19,7 @@ pub struct RobustnessArgs {
     /// Use only the first N seeds of the set.
     #[arg(long)]
     seeds: Option<usize>,
-    /// Folder for results.csv, identification.csv and summary.md.
+    /// Folder for results.csv, identification.csv, check.csv and summary.md.
     #[arg(long)]
     out_dir: PathBuf,
     /// Another exact-state blob to score beside `default.bin` (e.g. one trained with the
@@ -42,7 +42,12 @@ pub fn run(args: RobustnessArgs) -> anyhow::Result<()> {
         .map(WeightsBlob::read)
         .transpose()?;
     let started = std::time::Instant::now();
-    let results: Vec<(String, Vec<_>)> = jobs
+    type CellResult = (
+        String,
+        Vec<sim_host::robustness::ResultRow>,
+        Vec<sim_host::robustness::CheckRow>,
+    );
+    let results: Vec<CellResult> = jobs
         .par_iter()
         .map(|&(seed, c)| {
             let cell = &CELLS[c];
@@ -50,16 +55,19 @@ pub fn run(args: RobustnessArgs) -> anyhow::Result<()> {
                 .map_err(|e| anyhow::anyhow!("seed {seed}, {}: {e}", cell.name))?;
             let rows = run_cell(cell, seed, &id, extra.as_ref())
                 .map_err(|e| anyhow::anyhow!("seed {seed}, {}: {e}", cell.name))?;
-            Ok((identification_row(seed, cell, &id), rows))
+            let checks = check_cell(cell, seed, &id)
+                .map_err(|e| anyhow::anyhow!("seed {seed}, {}: {e}", cell.name))?;
+            Ok((identification_row(seed, cell, &id), rows, checks))
         })
         .collect::<anyhow::Result<_>>()?;
     std::fs::create_dir_all(&args.out_dir)?;
     let mut ident = format!("{IDENTIFICATION_HEADER}\n");
-    let mut rows = Vec::new();
-    for (line, r) in results {
+    let (mut rows, mut checks) = (Vec::new(), Vec::new());
+    for (line, r, c) in results {
         ident.push_str(&line);
         ident.push('\n');
         rows.extend(r);
+        checks.extend(c);
     }
     let cells: Vec<&str> = CELLS.iter().map(|c| c.name).collect();
     let write = |name: &str, text: &str| {
@@ -69,7 +77,8 @@ pub fn run(args: RobustnessArgs) -> anyhow::Result<()> {
     };
     write("results.csv", &write_csv(&rows))?;
     write("identification.csv", &ident)?;
-    let summary = summary_markdown(&rows, &cells);
+    write("check.csv", &check_csv(&checks))?;
+    let summary = summary_markdown(&rows, &cells) + &check_markdown(&checks, &cells);
     write("summary.md", &summary)?;
     println!(
         "robustness: {} cells x {} seeds ({}) in {:.0} s -> {}",
