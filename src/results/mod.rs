@@ -3,7 +3,7 @@
 //!
 //! [`generate`] reads the files named in [`ESTIMATOR_REPORTS`], [`network_every::inputs`] and
 //! [`STUDY_DIR`] and returns one markdown table per [`Table`]; [`write`] puts each into
-//! `docs/results/<name>.md` and into every README block `<!-- results:<name> -->` ...
+//! `docs/results/<name>.md` and into every README (and [`DOCS`]) block `<!-- results:<name> -->` ...
 //! `<!-- /results -->`; [`check`] compares both with what [`generate`] gives and lists every
 //! difference. A number that changes is committed with the change that changed it: CI runs the
 //! check.
@@ -13,6 +13,7 @@ mod campaign;
 mod estimation;
 pub mod network_every;
 mod oi;
+mod pinn_weight;
 mod study;
 
 use std::fmt;
@@ -65,6 +66,14 @@ pub const READMES: [&str; 5] = [
     "weights/README.md",
 ];
 
+/// Reference documents with such blocks too (longer than a README may be).
+pub const DOCS: [&str; 1] = ["pinn/docs/defaults.md"];
+
+/// Every file whose blocks are kept: the READMEs, then [`DOCS`].
+fn documents() -> impl Iterator<Item = &'static str> {
+    READMES.into_iter().chain(DOCS)
+}
+
 /// One generated table: `docs/results/<name>.md` holds `text`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Table {
@@ -89,6 +98,7 @@ pub fn generate(root: &Path) -> anyhow::Result<Vec<Table>> {
     tables.push(network_every::table(root, &own)?);
     tables.push(oi::table(root)?);
     tables.push(campaign::table(root)?);
+    tables.push(pinn_weight::table(root)?);
     let summary = format!("{STUDY_DIR}/summary.csv");
     let path = root.join(&summary);
     if path.exists() {
@@ -116,7 +126,12 @@ pub fn inputs(root: &Path) -> Vec<PathBuf> {
                 .iter()
                 .map(|s| PathBuf::from(s.1)),
         )
-        .chain(READMES.iter().map(PathBuf::from))
+        .chain(
+            pinn_weight::PINN_WEIGHT_STUDIES
+                .iter()
+                .map(|s| PathBuf::from(s.2)),
+        )
+        .chain(documents().map(PathBuf::from))
         .collect();
     if let Ok(dir) = std::fs::read_dir(root.join(RESULTS_DIR)) {
         files.extend(
@@ -142,7 +157,7 @@ pub fn write(root: &Path) -> anyhow::Result<Vec<PathBuf>> {
             .with_context(|| format!("cannot write {}", rel.display()))?;
         written.push(rel);
     }
-    for readme in READMES {
+    for readme in documents() {
         let path = root.join(readme);
         let Ok(text) = std::fs::read_to_string(&path) else {
             continue;
@@ -217,7 +232,7 @@ pub fn check(root: &Path) -> anyhow::Result<Vec<Difference>> {
             }
         }
     }
-    for readme in READMES {
+    for readme in documents() {
         let Ok(text) = std::fs::read_to_string(root.join(readme)) else {
             continue;
         };
