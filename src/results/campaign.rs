@@ -159,14 +159,7 @@ pub(super) fn table(root: &Path) -> anyhow::Result<Table> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    const HEAD: &str = "box,mission,vehicles,formation,regime,observations,seeds,repeat_period_s,field,metric,mean_n,std_n,mean_e,std_e,mean_d,std_d,mean_rms,std_rms,paper_n,paper_e,paper_d,paper_overall\n";
-
-    fn line(mission: &str, n: usize, field: &str, metric: &str, v: f64) -> String {
-        format!(
-            "paper,{mission},{n},f{n},moderate,core,5,26.0,{field},{metric},{v},0.01,{v},0.01,{v},0.01,{v},0.01,,,,\n"
-        )
-    }
+    use crate::results::summary_fixture::{HEAD, line, write};
 
     fn case(mission: &str, n: usize, near: f64, c: f64) -> String {
         [
@@ -181,11 +174,7 @@ mod tests {
     #[test]
     fn the_answer_names_the_lowest_campaign_and_what_the_gust_recovers() {
         let dir = tempfile::tempdir().unwrap();
-        let write = |file: &str, text: String| {
-            let p = dir.path().join(file);
-            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
-            std::fs::write(p, text).unwrap();
-        };
+        let write = |file: &str, text: String| write(dir.path(), file, &text);
         let t = table(dir.path()).unwrap().text;
         assert!(t.starts_with("No campaign study"), "{t}");
         write(

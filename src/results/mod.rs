@@ -283,3 +283,33 @@ fn ms(x: f64) -> String {
 fn ned(v: [f64; 3]) -> String {
     format!("{} / {} / {}", ms(v[0]), ms(v[1]), ms(v[2]))
 }
+
+/// Summary files for the tables' unit tests.
+#[cfg(test)]
+mod summary_fixture {
+    use std::path::Path;
+
+    /// The header of `pinn study`'s `summary.csv`.
+    pub(super) const HEAD: &str = "box,mission,vehicles,formation,regime,observations,seeds,repeat_period_s,field,metric,mean_n,std_n,mean_e,std_e,mean_d,std_d,mean_rms,std_rms,paper_n,paper_e,paper_d,paper_overall\n";
+
+    /// One line of a paper-box, moderate, 5-seed case of `vehicles` UAS flying `mission`: every
+    /// component's mean `v`.
+    pub(super) fn line(
+        mission: &str,
+        vehicles: usize,
+        field: &str,
+        metric: &str,
+        v: f64,
+    ) -> String {
+        format!(
+            "paper,{mission},{vehicles},f{vehicles},moderate,core,5,26.0,{field},{metric},{v},0.01,{v},0.01,{v},0.01,{v},0.01,,,,\n"
+        )
+    }
+
+    /// Writes `text` to `file` under `root`, making its folders.
+    pub(super) fn write(root: &Path, file: &str, text: &str) {
+        let p = root.join(file);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(p, text).unwrap();
+    }
+}

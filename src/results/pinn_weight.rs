@@ -103,17 +103,14 @@ pub(super) fn table(root: &Path) -> anyhow::Result<Table> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::results::summary_fixture::{HEAD, line, write};
 
-    const HEAD: &str = "box,mission,vehicles,formation,regime,observations,seeds,repeat_period_s,field,metric,mean_n,std_n,mean_e,std_e,mean_d,std_d,mean_rms,std_rms,paper_n,paper_e,paper_d,paper_overall\n";
-
-    /// One case's summary where every score of `field` is `v`.
+    /// One case's summary where every score of each field is its value.
     fn summary(fields: &[(&str, f64)]) -> String {
         let mut s = HEAD.to_string();
         for (field, v) in fields {
             for m in METRICS {
-                s.push_str(&format!(
-                    "paper,profile,5,cross5,moderate,core,5,26.0,{field},{m},{v},0.01,{v},0.01,{v},0.01,{v},0.01,,,,\n"
-                ));
+                s.push_str(&line("profile", 5, field, m, *v));
             }
         }
         s
@@ -122,11 +119,7 @@ mod tests {
     #[test]
     fn each_row_reads_its_own_field_of_its_own_file() {
         let dir = tempfile::tempdir().unwrap();
-        let write = |file: &str, text: String| {
-            let p = dir.path().join(file);
-            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
-            std::fs::write(p, text).unwrap();
-        };
+        let write = |file: &str, text: String| write(dir.path(), file, &text);
         let t = table(dir.path()).unwrap().text;
         assert!(t.contains("not committed"), "{t}");
         write(
