@@ -226,16 +226,13 @@ pub fn check(
     if s.len() >= 2 && spread.iter().any(|&x| x < MIN_VELOCITY_SPREAD_M_S) {
         return Err(ConsistencyError::NoMotion { spread });
     }
-    let span_s = match (s.first(), s.last()) {
-        (Some(a), Some(b)) => b.t - a.t,
-        _ => 0.0,
-    };
+    let drift = Drift::new(&s, opts.drift_knot_s);
+    let span_s = drift.span_s();
     let block_s = opts.block_s.max(1.0);
     let needed_s = MIN_BLOCKS as f64 * block_s;
     if span_s < needed_s {
         return Err(ConsistencyError::TooShort { span_s, needed_s });
     }
-    let drift = Drift::new(&s, opts.drift_knot_s);
     let fit = |tested: &dyn Fn(&ConsistencySample) -> [f64; 2], k: usize| {
         least_squares(&s, &drift, tested, &|x| x.wind[k], block_s)
     };
@@ -279,6 +276,7 @@ pub fn check(
 /// (they sum to one, so they hold the constant too).
 struct Drift {
     t0: f64,
+    t1: f64,
     spacing: f64,
     knots: usize,
 }
@@ -290,9 +288,15 @@ impl Drift {
         let spacing = spacing.max(1.0);
         Self {
             t0,
+            t1,
             spacing,
             knots: ((t1 - t0) / spacing).ceil() as usize + 1,
         }
+    }
+
+    /// Time from the first to the last sample, s (0 without samples).
+    fn span_s(&self) -> f64 {
+        (self.t1 - self.t0).max(0.0)
     }
 
     /// The two basis functions that are non-zero at `t`: (index, weight) each.

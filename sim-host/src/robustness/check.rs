@@ -3,16 +3,11 @@
 //! [`crate::consistency::check`] on it: the test a user can run on a real flight, where no
 //! true wind exists, scored here where the right answer is known.
 
-use super::{Cell, Model, StudyError, fly_one, mission};
-use crate::atmosphere::Regime;
+use super::{Cell, Model, StudyError, fly_identification_pattern, physics_replay};
 use crate::consistency::{CheckOptions, ConsistencySample, check};
-use crate::estimator_setup::estimator_params;
-use crate::eval::replay::replay;
-use crate::flight::config::FlightConfig;
 use crate::flight::sensors::NoiseMode;
 use crate::formats::flight_log::FlightLog;
 use crate::identify::Identification;
-use estimator_core::HostEstimator;
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
@@ -43,27 +38,13 @@ pub fn check_cell(
     seed: u64,
     identified: &Identification,
 ) -> Result<Vec<CheckRow>, StudyError> {
-    let m = mission(super::IDENTIFY_MISSION, "examples/missions/identify.toml")
-        .map_err(super::FlyError::from)?;
     let config = cell.config(NoiseMode::Typical);
     let log = FlightLog {
-        rows: fly_one(
-            &config,
-            &m,
-            Regime::Moderate,
-            crate::seed::derive(seed, CHECK_FLIGHT),
-        )?,
+        rows: fly_identification_pattern(cell, seed, CHECK_FLIGHT)?,
     };
     let mut out = Vec::new();
     for model in Model::ALL {
-        let params = estimator_params(
-            Some(&FlightConfig {
-                airframe: model.airframe(&config, identified),
-                ..FlightConfig::default()
-            }),
-            None,
-        );
-        let replayed = replay(&log, 0.1, || Box::new(HostEstimator::physics_only(&params)));
+        let replayed = physics_replay(&log, &model.params(&config, identified));
         let c = check(
             &ConsistencySample::of_replay(&log, &replayed),
             &CheckOptions::default(),

@@ -19,9 +19,9 @@ use crate::eval::replay::{ReplayedSample, replay, score};
 use crate::flight::config::FlightConfig;
 use crate::flight::mission::Mission;
 use crate::flight::sensors::NoiseMode;
-use crate::formats::flight_log::FlightLog;
+use crate::formats::flight_log::{FlightLog, FlightLogRow};
 use crate::identify::{Identification, IdentifyError, IdentifyOptions, identify};
-use estimator_core::{AirframeParams, HostEstimator};
+use estimator_core::{AirframeParams, EstimatorParams, HostEstimator};
 
 /// A perturbation of the simulated vehicle (the estimator is not told).
 #[derive(Clone, Copy, Debug)]
@@ -132,6 +132,17 @@ impl Model {
         }
     }
 
+    /// The estimator's parameters with [`Model::airframe`] at the study's 10 Hz.
+    pub fn params(self, config: &FlightConfig, identified: &Identification) -> EstimatorParams {
+        estimator_params(
+            Some(&FlightConfig {
+                airframe: self.airframe(config, identified),
+                ..FlightConfig::default()
+            }),
+            None,
+        )
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Self::True => "true",
@@ -166,21 +177,35 @@ const IDENTIFICATION_FLIGHT: u64 = 0x1d;
 /// The identification flight of `cell` for `seed` (moderate wind, typical noise) and what
 /// `identify` makes of it, starting from the paper's airframe.
 pub fn identify_cell(cell: &Cell, seed: u64) -> Result<Identification, StudyError> {
-    let mission =
-        mission(IDENTIFY_MISSION, "examples/missions/identify.toml").map_err(FlyError::from)?;
-    let id_seed = crate::seed::derive(seed, IDENTIFICATION_FLIGHT);
-    let rows = fly_one(
-        &cell.config(NoiseMode::Typical),
-        &mission,
-        Regime::Moderate,
-        id_seed,
-    )?;
+    let rows = fly_identification_pattern(cell, seed, IDENTIFICATION_FLIGHT)?;
     Ok(identify(
         &rows,
         &FlightConfig::default(),
         &IdentifyOptions::default(),
         "identification flight",
     )?)
+}
+
+/// The identification pattern flown by `cell`'s vehicle in moderate wind with typical noise,
+/// its wind and noise drawn from `seed` on the stream `stream`.
+fn fly_identification_pattern(
+    cell: &Cell,
+    seed: u64,
+    stream: u64,
+) -> Result<Vec<FlightLogRow>, StudyError> {
+    let mission =
+        mission(IDENTIFY_MISSION, "examples/missions/identify.toml").map_err(FlyError::from)?;
+    Ok(fly_one(
+        &cell.config(NoiseMode::Typical),
+        &mission,
+        Regime::Moderate,
+        crate::seed::derive(seed, stream),
+    )?)
+}
+
+/// The drag inversion alone replayed over `log` at the study's 10 Hz.
+fn physics_replay(log: &FlightLog, params: &EstimatorParams) -> Vec<ReplayedSample> {
+    replay(log, 0.1, || Box::new(HostEstimator::physics_only(params)))
 }
 
 /// RMSE (N, E, D) against the labels of the estimates `wind` picks from the scored samples.
@@ -220,15 +245,8 @@ pub fn run_cell(
         };
         let blob = WeightsBlob::shipped(noise);
         for model in Model::ALL {
-            let airframe = model.airframe(&config, identified);
-            let params = estimator_params(
-                Some(&FlightConfig {
-                    airframe,
-                    ..FlightConfig::default()
-                }),
-                None,
-            );
-            let physics = replay(&log, 0.1, || Box::new(HostEstimator::physics_only(&params)));
+            let params = model.params(&config, identified);
+            let physics = physics_replay(&log, &params);
             let p = |i: usize| Some(physics[i].estimate.physics.to_array().map(f64::from));
             let mut row = |estimator: &str, rmse: [f64; 3]| {
                 out.push(ResultRow {
@@ -260,7 +278,7 @@ pub fn run_cell(
 fn network_rmse(
     log: &FlightLog,
     blob: &WeightsBlob,
-    params: &estimator_core::EstimatorParams,
+    params: &EstimatorParams,
 ) -> Result<(String, [f64; 3]), StudyError> {
     let mut net = Box::new(HostEstimator::physics_only(params));
     net.set_model(blob.blob().model(), params)
