@@ -22,6 +22,8 @@ fn prior() -> Prior {
             gust_time_scale: 60.0,
             noise_scale: 1.0,
             vertical_noise_scale: 1.0,
+            vehicle_bias: 0.0,
+            vertical_vehicle_bias: 0.0,
         },
         SigmaProfile {
             heights: vec![0.0, 1000.0],
@@ -48,6 +50,7 @@ fn tracks(n: usize) -> Conditioning {
             0.1 * (0.2 * t).cos(),
         ]);
         c.noise.push([0.05, 0.05, 0.08]);
+        c.vehicle.push(v as u32);
     }
     c
 }

@@ -171,6 +171,7 @@ mod tests {
             east: 0.0,
             height,
             t: height / 2.5,
+            vehicle: 0,
             wind: WindNed::from_array(wind),
             sigma: None,
             truth: WindNed::from_array(truth),

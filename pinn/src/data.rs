@@ -28,6 +28,9 @@ pub struct Observation {
     pub height: f64,
     /// Time since mission start, s.
     pub t: f64,
+    /// The vehicle that observed it (the log's `uas`): its errors share a constant part
+    /// (sensor biases), which the interpolation can model ([`crate::oi::OiConfig::vehicle_bias`]).
+    pub vehicle: u32,
     /// Observed wind (U_N, U_E, U_D), m/s; U_D positive down.
     pub wind: WindNed<f64>,
     /// Per-component 1-sigma of the observation, m/s, where the source gives one.
@@ -112,6 +115,7 @@ pub fn observations_of_truth(log: &FlightLog) -> Vec<Observation> {
             east: r.pos.y,
             height: height_of_down(r.pos.z),
             t: r.t,
+            vehicle: r.uas,
             wind: r.wind,
             sigma: None,
             truth: r.wind,
@@ -133,6 +137,7 @@ pub fn observations_of(samples: &[ReplayedSample]) -> Vec<Observation> {
                 east: s.pos.y,
                 height: height_of_down(s.pos.z),
                 t: s.t,
+                vehicle: s.uas,
                 wind: WindNed::from_array(s.estimate.wind.to_array().map(f64::from)),
                 sigma: Some(observation_sigma(&s.estimate)?),
                 truth: s.truth,

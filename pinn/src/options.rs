@@ -7,7 +7,7 @@
 
 use crate::loss::LossConfig;
 use crate::model::{Activation, MeanBranch, PinnConfig};
-use crate::oi::{OiConfig, VerticalMean};
+use crate::oi::{OiConfig, VehicleBias, VerticalMean};
 use crate::training::TrainConfig;
 
 /// Network, loss and training options (unset: the configuration's default).
@@ -169,6 +169,10 @@ pub struct OiArgs {
     /// several times). Default: held for the mission (OiConfig::layer_time_scale_s).
     #[arg(long = "oi-layer-time-scale", value_parser = parse_layer_time_scale)]
     pub layer_time_scale: Option<LayerTimeScaleArg>,
+    /// Optimal interpolation: a constant error per vehicle (its sensors' biases), `estimate`
+    /// (its 1-sigma with the other constants; the default) or `none`.
+    #[arg(long = "oi-vehicle-bias")]
+    pub vehicle_bias: Option<VehicleBias>,
 }
 
 impl OiArgs {
@@ -182,6 +186,9 @@ impl OiArgs {
                 .vertical_mean
                 .map_or(d.vertical_mean, VerticalMean::fitted),
             gust: self.gust || d.gust,
+            vehicle_bias: self
+                .vehicle_bias
+                .map_or(d.vehicle_bias, VehicleBias::estimated),
             layer_time_scale_s: self
                 .layer_time_scale
                 .map_or(d.layer_time_scale_s, |LayerTimeScaleArg(t)| t),

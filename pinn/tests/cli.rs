@@ -193,6 +193,7 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
     assert!(c.as_f64().is_some_and(f64::is_finite), "{c}");
     assert_eq!(report()["oi"]["vertical_mean"], true);
     assert_eq!(report()["oi"]["gust"], false);
+    assert_eq!(report()["oi"]["vehicle_bias"], true);
     assert_eq!(report()["oi"]["estimated"]["params"]["gust_sigma"], 0.0);
     // The layers held for the mission by default.
     assert_eq!(
@@ -215,6 +216,8 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
             "--oi-gust",
             "--oi-layer-time-scale",
             "90",
+            "--oi-vehicle-bias",
+            "none",
         ],
     );
     assert!(o.status.success(), "{}", text(&o));
@@ -224,6 +227,8 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
     );
     assert_eq!(report()["oi"]["vertical_mean"], false);
     assert_eq!(report()["oi"]["gust"], true);
+    assert_eq!(report()["oi"]["vehicle_bias"], false);
+    assert_eq!(report()["oi"]["estimated"]["params"]["vehicle_bias"], 0.0);
     let g = &report()["oi"]["estimated"]["params"]["gust_sigma"];
     assert!(g.as_f64().is_some_and(|g| (0.0..=1.0).contains(&g)), "{g}");
     let d = &report()["oi"]["c_mean_part"]["rmse"][2];

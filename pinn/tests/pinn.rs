@@ -340,6 +340,7 @@ fn profiles(wind: impl Fn(f64) -> [f64; 3]) -> Vec<Observation> {
                 east: s[1],
                 height: z,
                 t,
+                vehicle: 0,
                 wind: w,
                 sigma: None,
                 truth: w,

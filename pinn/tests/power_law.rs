@@ -56,6 +56,7 @@ fn climb() -> Vec<Observation> {
                 east: s[1],
                 height: h.min(1000.0),
                 t,
+                vehicle: 0,
                 wind: w,
                 sigma: None,
                 truth: w,

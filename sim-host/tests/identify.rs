@@ -1,14 +1,16 @@
 //! `sim-host identify` on simulated identification flights: vehicles perturbed at random
 //! (seeded) are identified within the targets in moderate wind with typical sensor noise;
-//! a hover is refused, naming what is missing; the written file loads as a flight config.
+//! in still air with exact states they are identified exactly (the fit's model is the
+//! simulator's, so the errors above come from the turbulence); a hover is refused, naming
+//! what is missing; the written file loads as a flight config.
 
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
-use sim_host::atmosphere::Regime;
+use sim_host::atmosphere::{Regime, WindConfig};
 use sim_host::flight::config::FlightConfig;
 use sim_host::flight::sensors::NoiseMode;
 use sim_host::identify::{IdentifyError, IdentifyOptions, identify};
-use sim_host::robustness::{IDENTIFY_MISSION, fly_one, mission};
+use sim_host::robustness::{IDENTIFY_MISSION, fly_one, fly_through, mission};
 use std::process::Command;
 
 /// A seed of the `identification-tuning` set (seeds.toml): this test is development.
@@ -75,6 +77,32 @@ fn perturbed_airframes_are_identified_within_the_targets() {
             );
         }
     }
+}
+
+/// With the turbulence and the gust off and exact states, only the mean wind (sheared and
+/// veering) is left for the slowly varying wind to follow: every constant comes out within
+/// 0.1 % (measured 0.005-0.05 % on the paper's airframe; 0.15-1.7 % in moderate turbulence on
+/// seed 30000), so the identification's own model adds no bias. A motor lag mis-modelled by
+/// 30 % fails it (0.7 % on the vertical drag).
+#[test]
+fn in_still_air_the_constants_are_identified_exactly() {
+    let m = mission(IDENTIFY_MISSION, "identify.toml").unwrap();
+    let mut wind = WindConfig::draw(Regime::Moderate, SEED);
+    wind.turbulence.intensity_factor = 0.0;
+    wind.mean.gust_amplitude = 0.0;
+    let paper = FlightConfig::default();
+    let rows = fly_through(&paper, &m, &wind, SEED).unwrap();
+    let id = identify(&rows, &paper, &IdentifyOptions::default(), "flight").unwrap();
+    let r = &id.identification;
+    let a = paper.airframe;
+    let per_mass = |cd: f64| 0.5 * a.air_density * cd / a.mass;
+    let err = |x: f64, y: f64| (x / y - 1.0).abs();
+    let e = [
+        err(r.thrust_scale, 1.0),
+        err(r.drag_xy_per_mass, per_mass(a.cd_xy)),
+        err(r.drag_z_per_mass, per_mass(a.cd_z)),
+    ];
+    assert!(e.iter().all(|e| *e < 1e-3), "errors {e:?}, {r:?}");
 }
 
 /// A hover in wind cannot separate drag from wind: refused, saying so.

@@ -61,6 +61,11 @@ pub struct Conditioning {
     pub wind: Vec<[f64; 3]>,
     /// Noise 1-sigma (the estimator's own, before the prior's noise scale).
     pub noise: Vec<[f64; 3]>,
+    /// The vehicle of each observation: with [`PriorParams::bias_variances`] nonzero, the
+    /// errors of one vehicle's observations share a constant part.
+    ///
+    /// [`PriorParams::bias_variances`]: super::prior::PriorParams::bias_variances
+    pub vehicle: Vec<u32>,
 }
 
 /// The prior conditioned on observations.
@@ -72,6 +77,7 @@ pub struct Posterior {
     obs: Vec<PriorPoint>,
     heights: Vec<f64>,
     noise_var: Vec<f64>,
+    vehicle: Vec<u32>,
     /// K^-1 (y - H beta), 3 per observation.
     alpha: Vec<f64>,
     /// Mean-branch coefficients, component-major.
@@ -87,22 +93,31 @@ fn design(basis: &MeanBasis, height: f64) -> Vec<f64> {
     basis.values(height)
 }
 
-/// Fills the 3n x 3n column-major covariance of `pts` (prior plus the diagonal noise).
+/// Fills the 3n x 3n column-major covariance of `pts` (prior plus the observation error: the
+/// diagonal noise, and each vehicle's constant bias shared by its observations, `vehicle[i]`
+/// observation `i`'s).
 pub fn covariance(
     prior: &Prior,
     pts: &[PriorPoint],
     noise_var: &[f64],
+    vehicle: &[u32],
     parallel: bool,
 ) -> Vec<f64> {
     let n = 3 * pts.len();
+    let bias = prior.params.bias_variances();
+    let biased = bias.iter().any(|b| *b > 0.0);
     let mut k = vec![0.0; n * n];
     let fill = |(col_obs, cols): (usize, &mut [f64])| {
         let q = &pts[col_obs];
         for (row_obs, p) in pts.iter().enumerate() {
             let b = prior.block(p, q, Parts::All);
+            let same = biased && vehicle[row_obs] == vehicle[col_obs];
             for (jb, col) in cols.chunks_exact_mut(n).enumerate() {
                 for (ia, row) in b.iter().enumerate() {
                     col[3 * row_obs + ia] = row[jb];
+                }
+                if same {
+                    col[3 * row_obs + jb] += bias[jb];
                 }
             }
         }
@@ -133,8 +148,13 @@ impl Posterior {
             .iter()
             .flat_map(|s| std::array::from_fn::<f64, 3, _>(|c| (nu[c] * s[c]).powi(2)))
             .collect();
+        assert_eq!(
+            data.vehicle.len(),
+            obs.len(),
+            "one vehicle per conditioned observation"
+        );
         let n = 3 * obs.len();
-        let k = covariance(&prior, &obs, &noise_var, true);
+        let k = covariance(&prior, &obs, &noise_var, &data.vehicle, true);
         let chol = Cholesky::new(&k, n)?;
         drop(k);
         let np = basis.len();
@@ -191,6 +211,7 @@ impl Posterior {
             obs,
             heights,
             noise_var,
+            vehicle: data.vehicle.clone(),
             alpha,
             beta,
             beta_cov,
@@ -319,8 +340,9 @@ impl Posterior {
             .iter()
             .flat_map(|&j| self.noise_var[3 * j..3 * j + 3].to_vec())
             .collect();
+        let vehicle: Vec<u32> = idx.iter().map(|&j| self.vehicle[j]).collect();
         let n = 3 * pts.len();
-        let k = covariance(&self.prior, &pts, &nv, false);
+        let k = covariance(&self.prior, &pts, &nv, &vehicle, false);
         let Ok(chol) = Cholesky::new_sequential(&k, n) else {
             return vec![[f64::NAN; 3]; points.len()];
         };
@@ -403,6 +425,8 @@ mod tests {
                 gust_time_scale: 60.0,
                 noise_scale: 1.0,
                 vertical_noise_scale: 1.0,
+                vehicle_bias: 0.0,
+                vertical_vehicle_bias: 0.0,
             },
             SigmaProfile {
                 heights: vec![0.0, 1000.0],
@@ -427,6 +451,7 @@ mod tests {
                 0.05 * (t / 5.0).cos(),
             ]);
             c.noise.push([0.05, 0.05, 0.08]);
+            c.vehicle.push(0);
         }
         c
     }

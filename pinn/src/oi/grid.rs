@@ -198,6 +198,8 @@ mod tests {
                 gust_time_scale: 60.0,
                 noise_scale: 1.0,
                 vertical_noise_scale: 1.0,
+                vehicle_bias: 0.1,
+                vertical_vehicle_bias: 0.05,
             },
             SigmaProfile {
                 heights: vec![0.0, 200.0],
@@ -218,6 +220,7 @@ mod tests {
                 0.1 * (t / 5.0).cos(),
             ]);
             c.noise.push([0.05, 0.05, 0.08]);
+            c.vehicle.push(i % 2);
         }
         let basis = MeanBasis {
             degree: 3,

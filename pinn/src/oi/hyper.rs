@@ -51,6 +51,7 @@ pub fn thin(data: &Conditioning, every_s: f64) -> Conditioning {
             out.points.push(data.points[i]);
             out.wind.push(data.wind[i]);
             out.noise.push(data.noise[i]);
+            out.vehicle.push(data.vehicle[i]);
         }
     }
     out
@@ -255,6 +256,8 @@ pub fn estimate(data: &Conditioning, basis: &MeanBasis, cfg: &OiConfig) -> Optio
         gust_time_scale: cfg.gust_time_scale_s,
         noise_scale: 1.0,
         vertical_noise_scale: 1.0,
+        vehicle_bias: if cfg.vehicle_bias { 0.1 } else { 0.0 },
+        vertical_vehicle_bias: if cfg.vehicle_bias { 0.1 } else { 0.0 },
     };
     let period = cfg.periodic;
     let reml = |p: PriorParams| -> f64 {
@@ -286,6 +289,10 @@ pub fn estimate(data: &Conditioning, basis: &MeanBasis, cfg: &OiConfig) -> Optio
     }
     if cfg.gust {
         constants.push((|p, v| p.gust_sigma = v, 0.0, 1.0));
+    }
+    if cfg.vehicle_bias {
+        constants.push((|p, v| p.vehicle_bias = v, 0.0, 1.0));
+        constants.push((|p, v| p.vertical_vehicle_bias = v, 0.0, 1.0));
     }
     let ascend = |mut params: PriorParams| -> PriorParams {
         for sweep in 0..cfg.likelihood_sweeps {
@@ -390,6 +397,7 @@ mod tests {
                 let gust = 0.6 * (std::f64::consts::TAU * t / 200.0).sin();
                 d.wind.push([3.0 + gust + noise(), -1.0 + noise(), noise()]);
                 d.noise.push([0.05; 3]);
+                d.vehicle.push(v as u32);
             }
         }
         let basis = MeanBasis {
@@ -417,6 +425,7 @@ mod tests {
                 d.points.push([v as f64, 0.0, 10.0, 4.0 + 0.1 * k as f64]);
                 d.wind.push([0.0; 3]);
                 d.noise.push([0.1; 3]);
+                d.vehicle.push(v as u32);
             }
         }
         let s = thin(&d, 1.0);
@@ -424,12 +433,8 @@ mod tests {
         assert!(s.points.iter().all(|p| (p[3] - p[3].round()).abs() < 1e-6));
     }
 
-    #[test]
-    fn the_noise_level_is_found_when_the_stated_one_is_ten_times_too_large() {
-        // Five vehicles climbing together through a draw of the prior (L 100 m, sigma 0.5 /
-        // 0.4 m/s, no layers) with 0.05 m/s noise, each observation stated at 0.5 m/s: the
-        // core's drag-inversion sigma against its network's error. From the stated level
-        // alone the ascent stops on a smoothed field with the noise left large.
+    /// The prior the draws below come from: L 100 m, sigma 0.5 / 0.4 m/s, no layers.
+    fn draw_prior(mean: [f64; 3]) -> Prior {
         let truth = PriorParams {
             length_scale: 100.0,
             sigma_scale: 1.0,
@@ -441,63 +446,93 @@ mod tests {
             gust_time_scale: 60.0,
             noise_scale: 1.0,
             vertical_noise_scale: 1.0,
+            vehicle_bias: 0.0,
+            vertical_vehicle_bias: 0.0,
         };
         let sigma = SigmaProfile {
             heights: vec![0.0, 1000.0],
             horizontal: vec![0.5, 0.5],
             vertical: vec![0.4, 0.4],
         };
-        let (mean, true_noise, stated) = ([3.0, -1.0, 0.0], 0.05, 0.5);
-        let prior = Prior::new(truth, sigma, [mean[0], mean[1]], None);
-        let mut points = Vec::new();
+        Prior::new(truth, sigma, [mean[0], mean[1]], None)
+    }
+
+    /// Five vehicles 40 m apart climbing together through a draw of `prior`'s field (one
+    /// observation each per 4 s), each observation stated at `stated` m/s: the observed wind
+    /// (the field plus white noise of `noise` m/s plus vehicle `v`'s constant `bias[v]`) and
+    /// the field itself at each point.
+    fn climb_through_draw(
+        prior: &Prior,
+        mean: [f64; 3],
+        noise: f64,
+        bias: &[[f64; 3]; 5],
+        stated: f64,
+    ) -> (Conditioning, Vec<[f64; 3]>) {
+        let slots = [
+            (0.0, 0.0),
+            (40.0, 0.0),
+            (-40.0, 0.0),
+            (0.0, 40.0),
+            (0.0, -40.0),
+        ];
+        let mut d = Conditioning::default();
         for k in 0..75 {
             let t = 4.0 * k as f64;
-            for (n, e) in [
-                (0.0, 0.0),
-                (40.0, 0.0),
-                (-40.0, 0.0),
-                (0.0, 40.0),
-                (0.0, -40.0),
-            ] {
-                points.push([n, e, 20.0 + 2.94 * t, t]);
+            for (v, (n, e)) in slots.into_iter().enumerate() {
+                d.points.push([n, e, 20.0 + 2.94 * t, t]);
+                d.noise.push([stated; 3]);
+                d.vehicle.push(v as u32);
             }
         }
-        let pts: Vec<_> = points.iter().map(|&p| prior.point(p)).collect();
-        let k = super::super::fit::covariance(
-            &prior,
-            &pts,
-            &vec![true_noise * true_noise; 3 * pts.len()],
-            false,
-        );
-        let chol = super::super::dense::Cholesky::new(&k, 3 * pts.len()).unwrap();
+        let pts: Vec<_> = d.points.iter().map(|&p| prior.point(p)).collect();
+        let n = 3 * pts.len();
+        let k = super::super::fit::covariance(prior, &pts, &vec![1e-8; n], &d.vehicle, false);
+        let chol = super::super::dense::Cholesky::new(&k, n).unwrap();
         let mut state = 7u64;
-        let mut uniform = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        let mut normal = || {
+            let mut uniform = || {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+            };
+            let (a, b) = (uniform(), uniform());
+            (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
         };
-        let z: Vec<f64> = (0..3 * pts.len())
-            .map(|_| (-2.0 * uniform().ln()).sqrt() * (std::f64::consts::TAU * uniform()).cos())
-            .collect();
+        let z: Vec<f64> = (0..n).map(|_| normal()).collect();
         let x = chol.lower_times(&z);
-        let d = Conditioning {
-            points: points.clone(),
-            wind: (0..points.len())
-                .map(|i| std::array::from_fn(|c| mean[c] + x[3 * i + c]))
-                .collect(),
-            noise: vec![[stated; 3]; points.len()],
-        };
-        let basis = MeanBasis {
+        let field: Vec<[f64; 3]> = (0..pts.len())
+            .map(|i| std::array::from_fn(|c| mean[c] + x[3 * i + c]))
+            .collect();
+        d.wind = field
+            .iter()
+            .zip(&d.vehicle)
+            .map(|(f, &v)| std::array::from_fn(|c| f[c] + bias[v as usize][c] + noise * normal()))
+            .collect();
+        (d, field)
+    }
+
+    fn linear_basis() -> MeanBasis {
+        MeanBasis {
             degree: 1,
             height: [0.0, 1000.0],
             vertical: true,
-        };
+        }
+    }
+
+    #[test]
+    fn the_noise_level_is_found_when_the_stated_one_is_ten_times_too_large() {
+        // The core's drag-inversion sigma against its network's error: 0.05 m/s noise, each
+        // observation stated at 0.5 m/s. From the stated level alone the ascent stops on a
+        // smoothed field with the noise left large.
+        let (mean, true_noise, stated) = ([3.0, -1.0, 0.0], 0.05, 0.5);
+        let prior = draw_prior(mean);
+        let (d, _) = climb_through_draw(&prior, mean, true_noise, &[[0.0; 3]; 5], stated);
         let cfg = OiConfig {
             layers: false,
             ..OiConfig::default()
         };
-        let e = estimate(&d, &basis, &cfg).unwrap();
+        let e = estimate(&d, &linear_basis(), &cfg).unwrap();
         let level = e.params.noise_scales().map(|s| s * stated);
         assert!(
             level.iter().all(|l| *l < 2.0 * true_noise),
@@ -505,5 +540,50 @@ mod tests {
         );
         let l = e.params.length_scale;
         assert!((60.0..160.0).contains(&l), "L {l}");
+    }
+
+    #[test]
+    fn a_constant_error_per_vehicle_is_estimated_and_kept_out_of_the_field() {
+        // Sensor biases: each vehicle's estimates off by its own constant (0.25 m/s RMS
+        // horizontally), on top of 0.05 m/s white noise.
+        let mean = [3.0, -1.0, 0.0];
+        let bias = [
+            [0.30, -0.20, 0.10],
+            [-0.25, 0.30, -0.05],
+            [0.10, 0.25, 0.00],
+            [-0.30, -0.25, 0.05],
+            [0.20, 0.10, -0.10],
+        ];
+        let prior = draw_prior(mean);
+        let (d, field) = climb_through_draw(&prior, mean, 0.05, &bias, 0.05);
+        let rmse = |vehicle_bias: bool| {
+            let cfg = OiConfig {
+                layers: false,
+                vehicle_bias,
+                ..OiConfig::default()
+            };
+            let e = estimate(&d, &linear_basis(), &cfg).unwrap();
+            let prior = Prior::new(e.params, e.sigma.clone(), e.advection, None);
+            let post = Posterior::new(prior, linear_basis(), &d).unwrap();
+            let m = post.mean(&d.points);
+            let se: f64 = m
+                .iter()
+                .zip(&field)
+                .map(|(a, b)| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2))
+                .sum();
+            (e.params, (se / (2 * m.len()) as f64).sqrt())
+        };
+        let (with, with_err) = rmse(true);
+        let (without, without_err) = rmse(false);
+        assert!(
+            (0.12..0.5).contains(&with.vehicle_bias),
+            "horizontal bias 1-sigma {}",
+            with.vehicle_bias
+        );
+        assert_eq!(without.vehicle_bias, 0.0);
+        assert!(
+            with_err < 0.7 * without_err,
+            "field error at the samples {with_err} with the bias modelled, {without_err} without"
+        );
     }
 }

@@ -77,6 +77,13 @@ pub struct OiConfig {
     /// Periods (north, east) of a periodic prior, m: the synthetic box's, for analysis only;
     /// None (default) for the open domain a campaign has.
     pub periodic: Option<[f64; 2]>,
+    /// Whether each vehicle's observations share a constant error (horizontal and vertical
+    /// 1-sigma estimated with the other constants): its sensors' biases (tilt,
+    /// accelerometer), which a noisy vehicle's estimates carry for the whole flight. Default
+    /// on: on the tuning seeds it lowered (a) with typical noise by 14 % and left exact
+    /// states within 0.6 % (pinn/docs/oi.md).
+    #[serde(default)]
+    pub vehicle_bias: bool,
 }
 
 impl Default for OiConfig {
@@ -98,6 +105,7 @@ impl Default for OiConfig {
             grid_local_observations: 100,
             default_noise: 0.02,
             periodic: None,
+            vehicle_bias: true,
         }
     }
 }
@@ -115,6 +123,23 @@ impl VerticalMean {
     /// Whether the mean branch has a U_D polynomial.
     pub fn fitted(self) -> bool {
         self == Self::Fitted
+    }
+}
+
+/// The observation error's constant part per vehicle, as the command line names it
+/// ([`OiConfig::vehicle_bias`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum VehicleBias {
+    /// Estimated with the other constants.
+    Estimate,
+    /// None: every observation's error independent.
+    None,
+}
+
+impl VehicleBias {
+    /// Whether the prior has the per-vehicle constant error.
+    pub fn estimated(self) -> bool {
+        self == Self::Estimate
     }
 }
 
@@ -146,6 +171,7 @@ pub fn conditioning(obs: &[Observation], default_noise: f64) -> Conditioning {
             .iter()
             .map(|o| o.sigma.map_or([default_noise; 3], |s| s.to_array()))
             .collect(),
+        vehicle: obs.iter().map(|o| o.vehicle).collect(),
     }
 }
 

@@ -40,6 +40,14 @@ pub struct PriorParams {
     /// The same on U_D (the estimators' vertical error differs from their horizontal one).
     #[serde(default = "one")]
     pub vertical_noise_scale: f64,
+    /// Standard deviation of each vehicle's constant error on U_N and U_E, m/s: the part of
+    /// an estimate's error its sensors' biases (tilt, accelerometer) hold for the flight.
+    /// Zero unless estimated ([`super::OiConfig::vehicle_bias`]).
+    #[serde(default)]
+    pub vehicle_bias: f64,
+    /// The same on U_D.
+    #[serde(default)]
+    pub vertical_vehicle_bias: f64,
 }
 
 fn one() -> f64 {
@@ -54,6 +62,12 @@ impl PriorParams {
             self.noise_scale,
             self.vertical_noise_scale,
         ]
+    }
+
+    /// The variances of a vehicle's constant error per component (U_N, U_E, U_D), m^2/s^2.
+    pub fn bias_variances(&self) -> [f64; 3] {
+        let (h, v) = (self.vehicle_bias, self.vertical_vehicle_bias);
+        [h * h, h * h, v * v]
     }
 }
 
@@ -268,6 +282,8 @@ mod tests {
                 gust_time_scale: 60.0,
                 noise_scale: 1.0,
                 vertical_noise_scale: 1.0,
+                vehicle_bias: 0.0,
+                vertical_vehicle_bias: 0.0,
             },
             SigmaProfile {
                 heights: vec![0.0, 1000.0],

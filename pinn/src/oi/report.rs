@@ -38,6 +38,10 @@ pub struct OiReport {
     /// Whether the prior had the horizontally uniform gust ([`OiConfig::gust`]).
     #[serde(default)]
     pub gust: bool,
+    /// Whether the observation error had a constant part per vehicle
+    /// ([`OiConfig::vehicle_bias`]).
+    #[serde(default)]
+    pub vehicle_bias: bool,
     /// Estimation and conditioning wall time, s.
     pub fit_s: f64,
     /// Prediction and standard deviation on the scoring grid, s.
@@ -80,6 +84,7 @@ pub fn oi_report(
         periodic: cfg.periodic.is_some(),
         vertical_mean: cfg.vertical_mean,
         gust: cfg.gust,
+        vehicle_bias: cfg.vehicle_bias,
         fit_s: oi.fit_s,
         predict_s: started.elapsed().as_secs_f64(),
     })
@@ -116,6 +121,12 @@ pub fn print_oi(r: &OiReport) {
         r.estimated.advection[0],
         r.estimated.advection[1]
     );
+    if r.vehicle_bias {
+        println!(
+            "  constant error per vehicle (1-sigma): {:.3} m/s horizontal, {:.3} m/s vertical",
+            p.vehicle_bias, p.vertical_vehicle_bias
+        );
+    }
     let c = &r.calibration;
     println!(
         "  calibration (achieved RMSE / predicted std, N E D): grid {:.2} {:.2} {:.2}, near tracks {:.2} {:.2} {:.2}, far {:.2} {:.2} {:.2}",

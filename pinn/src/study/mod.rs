@@ -209,6 +209,7 @@ impl CaseResult {
             crate::method::Method::Oi => self.oi.as_ref().is_some_and(|o| {
                 o.periodic == spec.reconstruct.oi.periodic.is_some()
                     && o.vertical_mean == spec.reconstruct.oi.vertical_mean
+                    && o.vehicle_bias == spec.reconstruct.oi.vehicle_bias
             }),
             crate::method::Method::Pinn => self.pinn.is_some(),
         };

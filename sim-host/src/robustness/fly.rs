@@ -39,7 +39,17 @@ pub fn fly_one(
     regime: Regime,
     seed: u64,
 ) -> Result<Vec<FlightLogRow>, FlyError> {
-    let atmo = Atmosphere::new(&WindConfig::draw(regime, seed))?;
+    fly_through(config, mission, &WindConfig::draw(regime, seed), seed)
+}
+
+/// The same through the atmosphere `wind` describes (sensor noise seeded from `seed`).
+pub fn fly_through(
+    config: &FlightConfig,
+    mission: &Mission,
+    wind: &WindConfig,
+    seed: u64,
+) -> Result<Vec<FlightLogRow>, FlyError> {
+    let atmo = Atmosphere::new(wind)?;
     let formation = Formation {
         name: "single".into(),
         slots: vec![[0.0, 0.0]],

@@ -8,7 +8,7 @@ mod fly;
 mod table;
 
 pub use check::{CheckRow, check_cell, check_csv, check_markdown};
-pub use fly::{FlyError, IDENTIFY_MISSION, fly_one, mission};
+pub use fly::{FlyError, IDENTIFY_MISSION, fly_one, fly_through, mission};
 pub use table::{ResultRow, read_csv, summary_markdown, write_csv};
 
 use crate::atmosphere::Regime;
