@@ -22,9 +22,6 @@ pub const KNOT_STEP_SIGMA: f64 = 3.0;
 /// climbs (chosen on the `identification-tuning` seeds: 3, 0.1 and 0.02 m/s tried).
 pub const KNOT_STEP_SIGMA_D: f64 = 0.1;
 
-/// Gauss-Newton steps the instrumental-variable refinement may take from least squares.
-const IV_ITERATIONS: usize = 50;
-
 /// Lags over which the residuals' autocorrelation is summed for the sigma inflation (10 s).
 const MAX_CORRELATION_LAG: usize = 100;
 
@@ -80,37 +77,32 @@ impl Problem<'_> {
         N_CONSTANTS + 3 * self.knots.len()
     }
 
-    /// Wind at time `t` and height offset `dh` (N, E, D), with the knot and its weight.
-    fn wind(&self, theta: &DVector<f64>, t: f64, dh: f64) -> ([f64; 3], usize, f64) {
-        let (j, u) = self.knot(t);
-        let w = std::array::from_fn(|axis| {
+    /// Residual of sample `i` and its Jacobian entries `(column, d r / d theta)` per axis.
+    fn residual(
+        &self,
+        theta: &DVector<f64>,
+        i: usize,
+        jac: &mut [[(usize, f64); ROW]; 3],
+    ) -> [f64; 3] {
+        let s = &self.samples[i];
+        let (j, u) = self.knot(s.t);
+        let dh = s.height - self.h_ref;
+        let w = |axis: usize| {
             let shear = if axis < 2 { dh * theta[3 + axis] } else { 0.0 };
             (1.0 - u) * theta[N_CONSTANTS + 3 * j + axis]
                 + u * theta[N_CONSTANTS + 3 * (j + 1) + axis]
                 + shear
-        });
-        (w, j, u)
-    }
-
-    /// The residual's Jacobian entries `(column, d r / d theta)` per axis at time `t`,
-    /// evaluated at airspeed `v`, height offset `dh` and thrust per unit mass along the body
-    /// axis `thrust` (before the scale `s`): the measured ones give J, the reference
-    /// trajectory's the instruments.
-    #[allow(clippy::too_many_arguments)]
-    fn jacobian_at(
-        &self,
-        theta: &DVector<f64>,
-        (j, u): (usize, f64),
-        v: [f64; 3],
-        dh: f64,
-        thrust: [f64; 3],
-        jac: &mut [[(usize, f64); ROW]; 3],
-    ) {
+        };
+        let v: [f64; 3] = std::array::from_fn(|k| s.vel[k] - w(k));
         let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt().max(1e-6);
         let c = [theta[1], theta[1], theta[2]];
+        let thrust_per_mass = self.thrust[i] / self.mass;
+        let mut r = [0.0; 3];
         for a in 0..3 {
+            let gravity = if a == 2 { self.gravity } else { 0.0 };
+            r[a] = s.acc[a] + theta[0] * thrust_per_mass * s.zb[a] - gravity + c[a] * speed * v[a];
             let row = &mut jac[a];
-            row[0] = (0, thrust[a]);
+            row[0] = (0, thrust_per_mass * s.zb[a]);
             row[1] = (1, if a < 2 { speed * v[a] } else { 0.0 });
             row[2] = (2, if a == 2 { speed * v[a] } else { 0.0 });
             for b in 0..3 {
@@ -124,54 +116,7 @@ impl Problem<'_> {
                 row[N_CONSTANTS + 3 + b] = (N_CONSTANTS + 3 * (j + 1) + b, u * d);
             }
         }
-    }
-
-    /// Residual of sample `i` and its Jacobian entries `(column, d r / d theta)` per axis.
-    fn residual(
-        &self,
-        theta: &DVector<f64>,
-        i: usize,
-        jac: &mut [[(usize, f64); ROW]; 3],
-    ) -> [f64; 3] {
-        let s = &self.samples[i];
-        let dh = s.height - self.h_ref;
-        let (w, j, u) = self.wind(theta, s.t, dh);
-        let v: [f64; 3] = std::array::from_fn(|k| s.vel[k] - w[k]);
-        let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt().max(1e-6);
-        let c = [theta[1], theta[1], theta[2]];
-        let thrust: [f64; 3] = std::array::from_fn(|a| self.thrust[i] / self.mass * s.zb[a]);
-        self.jacobian_at(theta, (j, u), v, dh, thrust, jac);
-        std::array::from_fn(|a| {
-            let gravity = if a == 2 { self.gravity } else { 0.0 };
-            s.acc[a] + theta[0] * thrust[a] - gravity + c[a] * speed * v[a]
-        })
-    }
-
-    /// The instruments of sample `i`: the Jacobian at the reference trajectory (its velocity
-    /// and height, and the thrust per unit mass it asks for, `(g e_D - a_ref - c |V| V) / s`
-    /// with its airspeed), which the turbulence does not move; false where the log has no
-    /// reference there.
-    fn instruments(
-        &self,
-        theta: &DVector<f64>,
-        i: usize,
-        jac: &mut [[(usize, f64); ROW]; 3],
-    ) -> bool {
-        let s = &self.samples[i];
-        let Some(r) = s.reference else {
-            return false;
-        };
-        let dh = r.height - self.h_ref;
-        let (w, j, u) = self.wind(theta, s.t, dh);
-        let v: [f64; 3] = std::array::from_fn(|k| r.vel[k] - w[k]);
-        let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt().max(1e-6);
-        let c = [theta[1], theta[1], theta[2]];
-        let thrust: [f64; 3] = std::array::from_fn(|a| {
-            let gravity = if a == 2 { self.gravity } else { 0.0 };
-            (gravity - r.acc[a] - c[a] * speed * v[a]) / theta[0]
-        });
-        self.jacobian_at(theta, (j, u), v, dh, thrust, jac);
-        true
+        r
     }
 
     /// Normal equations `H = J^T W J` (with the knot prior), gradient `J^T W r` and cost.
@@ -194,13 +139,6 @@ impl Problem<'_> {
                 }
             }
         }
-        cost += self.knot_prior(theta, &mut h, &mut g);
-        (h, g, cost)
-    }
-
-    /// Adds the knot prior's Hessian and gradient to `h` and `g`; its cost.
-    fn knot_prior(&self, theta: &DVector<f64>, h: &mut DMatrix<f64>, g: &mut DVector<f64>) -> f64 {
-        let mut cost = 0.0;
         for k in 0..self.knots.len() - 1 {
             for a in 0..3 {
                 let step = if a == 2 {
@@ -220,89 +158,7 @@ impl Problem<'_> {
                 h[(y, x)] -= prior;
             }
         }
-        cost
-    }
-
-    /// The instrumental-variable system at `theta`: `A = Z^T W J`, `b = Z^T W r` and
-    /// `S = Z^T W Z` over the used samples with a reference, the knot prior added to each as in
-    /// [`Self::normal`]; None when fewer than half the used samples have one.
-    fn instrumented_system(
-        &self,
-        theta: &DVector<f64>,
-        weight: [f64; 2],
-    ) -> Option<(DMatrix<f64>, DVector<f64>, DMatrix<f64>)> {
-        let p = self.n_params();
-        let mut a = DMatrix::<f64>::zeros(p, p);
-        let mut s = DMatrix::<f64>::zeros(p, p);
-        let mut b = DVector::<f64>::zeros(p);
-        let (mut jac, mut ins) = ([[(0usize, 0.0f64); ROW]; 3], [[(0usize, 0.0f64); ROW]; 3]);
-        let mut n = 0;
-        for &i in self.used {
-            if !self.instruments(theta, i, &mut ins) {
-                continue;
-            }
-            n += 1;
-            let r = self.residual(theta, i, &mut jac);
-            for axis in 0..3 {
-                let wa = weight[usize::from(axis == 2)];
-                for &(ci, zi) in &ins[axis] {
-                    b[ci] += wa * zi * r[axis];
-                    for &(cj, vj) in &jac[axis] {
-                        a[(ci, cj)] += wa * zi * vj;
-                    }
-                    for &(cj, zj) in &ins[axis] {
-                        s[(ci, cj)] += wa * zi * zj;
-                    }
-                }
-            }
-        }
-        if 2 * n < self.used.len() {
-            return None;
-        }
-        let mut prior_h = DMatrix::<f64>::zeros(p, p);
-        self.knot_prior(theta, &mut prior_h, &mut b);
-        Some((a + &prior_h, b, s + prior_h))
-    }
-
-    /// The instrumental-variable estimate from `fit` with its weights: Gauss-Newton on
-    /// `Z^T W r = 0` (with the knot prior), the instruments the Jacobian at the reference
-    /// trajectory ([`Self::instruments`]). Least squares is biased in closed loop: the gusts
-    /// the slowly varying wind does not follow move the vehicle and its thrust, so the
-    /// measured velocity and thrust correlate with the residual; the reference does not.
-    /// Its covariance is the sandwich `A^-1 S A^-T`. None where the log has too few
-    /// references or the iteration does not settle.
-    pub fn instrumented(&self, fit: &Fit) -> Option<Fit> {
-        let weight = fit.sigma.map(|x| 1.0 / (x * x));
-        let mut theta = fit.theta.clone();
-        let mut settled = false;
-        for _ in 0..IV_ITERATIONS {
-            let (a, b, _) = self.instrumented_system(&theta, weight)?;
-            let step = a.lu().solve(&(-b))?;
-            theta += &step;
-            if !theta.iter().all(|x| x.is_finite()) {
-                return None;
-            }
-            if (0..N_CONSTANTS).all(|k| step[k].abs() <= 1e-9 * theta[k].abs().max(1e-3)) {
-                settled = true;
-                break;
-            }
-        }
-        if !settled {
-            return None;
-        }
-        let (a, _, s) = self.instrumented_system(&theta, weight)?;
-        let a_inv = a.try_inverse()?;
-        let covariance = &a_inv * s * a_inv.transpose();
-        let (rms, inflation) = self.residual_stats(&theta);
-        let (_, _, cost) = self.normal(&theta, weight);
-        Some(Fit {
-            theta,
-            cost,
-            covariance,
-            rms,
-            sigma: fit.sigma,
-            inflation,
-        })
+        (h, g, cost)
     }
 
     /// Levenberg-Marquardt from `theta` with fixed weights `1 / sigma^2`; the parameters and

@@ -47,9 +47,6 @@ pub struct IdentifyOptions {
     pub knot_s: f64,
     /// Log sample period, s.
     pub period: f64,
-    /// Whether the final fit uses the reference trajectory as instruments
-    /// ([`fit::Problem::instrumented`]) where the log has one; least squares otherwise.
-    pub instruments: bool,
 }
 
 impl Default for IdentifyOptions {
@@ -57,7 +54,6 @@ impl Default for IdentifyOptions {
         Self {
             knot_s: 20.0,
             period: 0.1,
-            instruments: true,
         }
     }
 }
@@ -119,19 +115,7 @@ pub struct IdentificationRecord {
     pub wind_knot_s: f64,
     /// Mean of the fitted wind over the used samples (N, E, D), m/s.
     pub mean_wind: [f64; 3],
-    /// How the final fit was made: "instrumental variables" (the reference trajectory as
-    /// instruments) or "least squares" (asked for, or the log has too little reference).
-    #[serde(default = "least_squares")]
-    pub estimator: String,
 }
-
-fn least_squares() -> String {
-    LEAST_SQUARES.into()
-}
-
-/// [`IdentificationRecord::estimator`]'s values.
-const LEAST_SQUARES: &str = "least squares";
-const INSTRUMENTAL: &str = "instrumental variables";
 
 /// What `identify` returns: the airframe for the drag inversion and the record.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -202,25 +186,8 @@ pub fn identify(
         .collect();
     let lag = resolve_lag(&costs, inflation);
     let tau = lag.map_or(a0.motor_tau, |(tau, _)| tau);
-    let thrust = samples::lagged_thrust(&all, &a0, tau, opts.period);
-    let problem = Problem {
-        samples: &all,
-        used: &used,
-        thrust: &thrust,
-        mass: a0.mass,
-        gravity: a0.gravity,
-        knots: &knots,
-        h_ref,
-    };
-    let fit = problem.fit(first.theta.clone(), None).ok_or_else(failed)?;
-    let (fit, estimator) = match opts.instruments.then(|| problem.instrumented(&fit)) {
-        Some(Some(iv)) => (iv, INSTRUMENTAL),
-        _ => (fit, LEAST_SQUARES),
-    };
-    let mut id = record(&fit, &all, &used, &a0, lag, inflation, opts, source_name)
-        .map_err(unresolved)?;
-    id.identification.estimator = estimator.into();
-    Ok(id)
+    let fit = fit_at(tau, first.theta.clone(), None).ok_or_else(failed)?;
+    record(&fit, &all, &used, &a0, lag, inflation, opts, source_name).map_err(unresolved)
 }
 
 /// The motor lag and its 1-sigma from the grid costs, if resolved.
@@ -423,7 +390,6 @@ fn record(
             variance_inflation: inflation,
             wind_knot_s: opts.knot_s,
             mean_wind,
-            estimator: LEAST_SQUARES.into(),
         },
     })
 }

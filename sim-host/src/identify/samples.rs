@@ -23,20 +23,6 @@ pub struct Sample {
     pub thrust_cmd: f64,
     /// Rows since the start of its contiguous segment.
     pub since_start: usize,
-    /// The position reference's velocity and acceleration (central differences within the
-    /// segment) and height, where the log has a finite reference on both sides: what the
-    /// vehicle was asked to fly, which the turbulence does not move (the instruments of
-    /// [`super::fit`]).
-    pub reference: Option<Reference>,
-}
-
-/// The reference trajectory at a sample (NED, SI units).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Reference {
-    pub vel: [f64; 3],
-    pub acc: [f64; 3],
-    /// Height above the log's origin, m.
-    pub height: f64,
 }
 
 impl Sample {
@@ -66,24 +52,6 @@ pub fn samples(rows: &[FlightLogRow], period: f64) -> Vec<Sample> {
             zb: [cy * sp * cr + sy * sr, sy * sp * cr - cy * sr, cp * cr],
             thrust_cmd: r.thrust_cmd,
             since_start,
-            reference: None,
-        });
-    }
-    let pos_ref: Vec<[f64; 3]> = rows
-        .iter()
-        .map(|r| [r.pos_ref.x, r.pos_ref.y, r.pos_ref.z])
-        .collect();
-    for i in 1..out.len().saturating_sub(1) {
-        let inside = out[i].since_start >= 1 && out[i + 1].since_start == out[i].since_start + 1;
-        let (a, b, c) = (pos_ref[i - 1], pos_ref[i], pos_ref[i + 1]);
-        if !inside || ![a, b, c].iter().flatten().all(|x| x.is_finite()) {
-            continue;
-        }
-        let dt = 0.5 * (out[i + 1].t - out[i - 1].t);
-        out[i].reference = Some(Reference {
-            vel: std::array::from_fn(|k| (c[k] - a[k]) / (2.0 * dt)),
-            acc: std::array::from_fn(|k| (c[k] - 2.0 * b[k] + a[k]) / (dt * dt)),
-            height: -b[2],
         });
     }
     out
@@ -139,7 +107,6 @@ mod tests {
             zb: [0.0, 0.0, 1.0],
             thrust_cmd: t_cmd,
             since_start: k,
-            reference: None,
         };
         let (lo, hi) = (20.0, 30.0);
         let mut v = vec![s(0, lo), s(1, lo)];

@@ -29,10 +29,6 @@ pub struct IdentifyArgs {
     /// Wind knot spacing, s: the wind is fitted linear between knots this far apart.
     #[arg(long, default_value_t = 20.0)]
     knot_s: f64,
-    /// Least squares only: do not use the logged position reference as instruments (the
-    /// default, which removes the closed-loop bias; sim-host/docs/identify.md).
-    #[arg(long)]
-    least_squares: bool,
 }
 
 pub fn run(args: IdentifyArgs) -> anyhow::Result<()> {
@@ -76,17 +72,15 @@ pub fn run(args: IdentifyArgs) -> anyhow::Result<()> {
     let opts = IdentifyOptions {
         knot_s: args.knot_s,
         period: 1.0 / start.integration.log_rate_hz,
-        instruments: !args.least_squares,
     };
     let id = identify(&rows, &start, &opts, &name)?;
     write_atomic(&args.out, id.to_toml().as_bytes())
         .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", args.out.display()))?;
     let r = &id.identification;
     println!(
-        "identified {} from {} samples ({}) -> {}: thrust scale {:.4} +- {:.4}, drag/mass xy {:.5} +- {:.5} 1/m, z {:.5} +- {:.5} 1/m, motor lag {} ; residual RMS {:.3} / {:.3} / {:.3} m/s^2",
+        "identified {} from {} samples -> {}: thrust scale {:.4} +- {:.4}, drag/mass xy {:.5} +- {:.5} 1/m, z {:.5} +- {:.5} 1/m, motor lag {} ; residual RMS {:.3} / {:.3} / {:.3} m/s^2",
         name,
         r.samples,
-        r.estimator,
         args.out.display(),
         r.thrust_scale,
         r.thrust_scale_sigma,
