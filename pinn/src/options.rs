@@ -7,7 +7,7 @@
 
 use crate::loss::LossConfig;
 use crate::model::{Activation, MeanBranch, PinnConfig};
-use crate::oi::{OiConfig, Thinning, VehicleBias, VerticalMean};
+use crate::oi::{OiConfig, VehicleBias, VerticalMean};
 use crate::training::TrainConfig;
 
 /// Network, loss and training options (unset: the configuration's default).
@@ -173,10 +173,6 @@ pub struct OiArgs {
     /// (its 1-sigma with the other constants; the default) or `none`.
     #[arg(long = "oi-vehicle-bias")]
     pub vehicle_bias: Option<VehicleBias>,
-    /// Optimal interpolation: each conditioned observation the `mean` of a vehicle's
-    /// estimates over its interval, or the one `sample` at its centre.
-    #[arg(long = "oi-thinning")]
-    pub thinning: Option<Thinning>,
 }
 
 impl OiArgs {
@@ -193,7 +189,6 @@ impl OiArgs {
             vehicle_bias: self
                 .vehicle_bias
                 .map_or(d.vehicle_bias, VehicleBias::estimated),
-            block_mean: self.thinning.map_or(d.block_mean, |t| t == Thinning::Mean),
             layer_time_scale_s: self
                 .layer_time_scale
                 .map_or(d.layer_time_scale_s, |LayerTimeScaleArg(t)| t),

@@ -57,40 +57,6 @@ pub fn thin(data: &Conditioning, every_s: f64) -> Conditioning {
     out
 }
 
-/// Each vehicle's observations averaged over windows of `every_s` s centred on the multiples
-/// of `every_s`: position, time, wind and stated noise, one observation per vehicle and
-/// window, in time order. An estimate's error is correlated within a second and nearly white
-/// beyond (pinn/docs/oi.md), so the mean is a less noisy observation than the one sample
-/// [`thin`] keeps; the likelihood's noise scales take its level.
-pub fn block_mean(data: &Conditioning, every_s: f64) -> Conditioning {
-    #[derive(Default)]
-    struct Sum {
-        point: [f64; 4],
-        wind: [f64; 3],
-        noise: [f64; 3],
-        n: f64,
-    }
-    let mut blocks: std::collections::BTreeMap<(i64, u32), Sum> = Default::default();
-    for i in 0..data.points.len() {
-        let k = (data.points[i][3] / every_s).round() as i64;
-        let s = blocks.entry((k, data.vehicle[i])).or_default();
-        (0..4).for_each(|c| s.point[c] += data.points[i][c]);
-        (0..3).for_each(|c| {
-            s.wind[c] += data.wind[i][c];
-            s.noise[c] += data.noise[i][c];
-        });
-        s.n += 1.0;
-    }
-    let mut out = Conditioning::default();
-    for ((_, vehicle), s) in blocks {
-        out.points.push(s.point.map(|x| x / s.n));
-        out.wind.push(s.wind.map(|x| x / s.n));
-        out.noise.push(s.noise.map(|x| x / s.n));
-        out.vehicle.push(vehicle);
-    }
-    out
-}
-
 /// The mean branch fitted by weighted least squares (each observation at its noise), per
 /// component; None with too few distinct heights.
 fn least_squares_mean(data: &Conditioning, basis: &MeanBasis) -> Option<Vec<f64>> {
@@ -449,32 +415,6 @@ mod tests {
         let without = estimate(&d, &basis, &cfg(false)).unwrap().params.gust_sigma;
         assert!(with > 0.2, "{with}");
         assert_eq!(without, 0.0);
-    }
-
-    #[test]
-    fn block_means_average_each_vehicles_second() {
-        // Two vehicles at 10 Hz from t = 0.3 to 3.4 s: the first window (centred on 0 s) holds
-        // 0.3 and 0.4 s, every later one ten samples.
-        let mut d = Conditioning::default();
-        for k in 3..35 {
-            for v in 0..2u32 {
-                let t = 0.1 * k as f64;
-                d.points.push([v as f64, 0.0, 10.0 + t, t]);
-                d.wind.push([t, -t, 2.0 * v as f64]);
-                d.noise.push([0.1 + 0.01 * v as f64; 3]);
-                d.vehicle.push(v);
-            }
-        }
-        let m = block_mean(&d, 1.0);
-        assert_eq!(m.points.len(), 2 * 4);
-        assert_eq!(m.vehicle, vec![0, 1, 0, 1, 0, 1, 0, 1]);
-        // The window centred on 1 s: 0.5 to 1.4 s, mean 0.95 s.
-        let near = |a: f64, b: f64| (a - b).abs() < 1e-9;
-        assert!(near(m.points[2][3], 0.95) && near(m.points[3][3], 0.95));
-        assert!(near(m.points[0][3], 0.35));
-        assert!(near(m.wind[3][0], 0.95) && near(m.wind[3][1], -0.95) && near(m.wind[3][2], 2.0));
-        assert!(near(m.points[3][0], 1.0) && near(m.points[3][2], 10.95));
-        assert!(near(m.noise[3][0], 0.11));
     }
 
     #[test]

@@ -34,11 +34,6 @@ pub struct OiConfig {
     /// Observations conditioned on: one every `every_s` s of each vehicle's estimates. Default
     /// 1 s: a 10 Hz estimate is strongly correlated with its neighbours.
     pub every_s: f64,
-    /// Whether each conditioned observation is the mean of a vehicle's estimates over its
-    /// `every_s` window ([`hyper::block_mean`]) rather than the one estimate at the window's
-    /// centre ([`hyper::thin`]). Default: see [`Default`] (pinn/docs/oi.md).
-    #[serde(default)]
-    pub block_mean: bool,
     /// The likelihood of the prior constants is evaluated on one observation every
     /// `likelihood_every_s` s (longer where that exceeds [`hyper::LIKELIHOOD_MAX`]).
     /// Default 4.
@@ -97,7 +92,6 @@ impl Default for OiConfig {
             degree: 3,
             vertical_mean: true,
             every_s: 1.0,
-            block_mean: false,
             likelihood_every_s: 4.0,
             likelihood_sweeps: 2,
             band_m: 100.0,
@@ -130,16 +124,6 @@ impl VerticalMean {
     pub fn fitted(self) -> bool {
         self == Self::Fitted
     }
-}
-
-/// How the conditioned observations are taken from the 10 Hz estimates, as the command line
-/// names it ([`OiConfig::block_mean`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Thinning {
-    /// The mean of each vehicle's estimates over each interval.
-    Mean,
-    /// The one estimate at each interval's centre.
-    Sample,
 }
 
 /// The observation error's constant part per vehicle, as the command line names it
@@ -200,15 +184,10 @@ pub fn interpolate(
     let started = Instant::now();
     let all = conditioning(obs, cfg.default_noise);
     let mut every_s = cfg.every_s;
-    let reduce = if cfg.block_mean {
-        hyper::block_mean
-    } else {
-        hyper::thin
-    };
-    let mut data = reduce(&all, every_s);
+    let mut data = hyper::thin(&all, every_s);
     if data.points.len() > cfg.max_observations.max(1) {
         every_s *= data.points.len().div_ceil(cfg.max_observations.max(1)) as f64;
-        data = reduce(&all, every_s);
+        data = hyper::thin(&all, every_s);
     }
     anyhow::ensure!(
         data.points.len() > cfg.degree,

@@ -42,10 +42,6 @@ pub struct OiReport {
     /// ([`OiConfig::vehicle_bias`]).
     #[serde(default)]
     pub vehicle_bias: bool,
-    /// Whether each conditioned observation was a mean over its interval
-    /// ([`OiConfig::block_mean`]).
-    #[serde(default)]
-    pub block_mean: bool,
     /// Estimation and conditioning wall time, s.
     pub fit_s: f64,
     /// Prediction and standard deviation on the scoring grid, s.
@@ -89,7 +85,6 @@ pub fn oi_report(
         vertical_mean: cfg.vertical_mean,
         gust: cfg.gust,
         vehicle_bias: cfg.vehicle_bias,
-        block_mean: cfg.block_mean,
         fit_s: oi.fit_s,
         predict_s: started.elapsed().as_secs_f64(),
     })

@@ -210,7 +210,6 @@ impl CaseResult {
                 o.periodic == spec.reconstruct.oi.periodic.is_some()
                     && o.vertical_mean == spec.reconstruct.oi.vertical_mean
                     && o.vehicle_bias == spec.reconstruct.oi.vehicle_bias
-                    && o.block_mean == spec.reconstruct.oi.block_mean
             }),
             crate::method::Method::Pinn => self.pinn.is_some(),
         };
