@@ -2,6 +2,7 @@
 //! collocation points over the domain and time window, and the one coordinate scaling every
 //! network input goes through.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::str::FromStr;
 
@@ -47,6 +48,30 @@ pub enum ObservationSource {
     Truth,
     /// The estimator core replayed over the log's frames (the physics estimator without weights).
     Core,
+    /// Analysis only: the core's estimates less the constant error all vehicles share (the
+    /// mean over vehicles of each vehicle's mean error against the logged true wind). No
+    /// comparison inside the swarm can tell that part from the wind; this measures what it
+    /// costs (pinn/docs/oi.md).
+    CoreLessCommonBias,
+    /// Analysis only: the core's estimates less each vehicle's own constant error (its mean
+    /// error against the logged true wind), as if every vehicle were calibrated against a
+    /// reference.
+    CoreLessVehicleBias,
+}
+
+impl ObservationSource {
+    /// Every name `--observations` takes, as [`FromStr`] reads them.
+    pub const NAMES: [&'static str; 4] = [
+        "core",
+        "truth",
+        "core-less-common-bias",
+        "core-less-vehicle-bias",
+    ];
+
+    /// Whether the estimator core runs (every source but the logged wind).
+    pub fn runs_core(self) -> bool {
+        self != Self::Truth
+    }
 }
 
 impl FromStr for ObservationSource {
@@ -55,8 +80,11 @@ impl FromStr for ObservationSource {
         match s {
             "truth" => Ok(Self::Truth),
             "core" => Ok(Self::Core),
+            "core-less-common-bias" => Ok(Self::CoreLessCommonBias),
+            "core-less-vehicle-bias" => Ok(Self::CoreLessVehicleBias),
             other => Err(format!(
-                "--observations: unknown source {other:?}, expected \"truth\" or \"core\""
+                "--observations: unknown source {other:?}, expected one of {}",
+                Self::NAMES.join(", ")
             )),
         }
     }
@@ -67,6 +95,8 @@ impl std::fmt::Display for ObservationSource {
         f.write_str(match self {
             Self::Truth => "truth",
             Self::Core => "core",
+            Self::CoreLessCommonBias => "core-less-common-bias",
+            Self::CoreLessVehicleBias => "core-less-vehicle-bias",
         })
     }
 }
@@ -97,12 +127,55 @@ pub fn estimate_log(
 ) -> anyhow::Result<(Vec<ReplayedSample>, Vec<Observation>)> {
     match source {
         ObservationSource::Truth => Ok((Vec::new(), observations_of_truth(log))),
-        ObservationSource::Core => {
+        core => {
             let params = estimator_params(config, weights);
             let samples = replay_log(log, period, weights, &params)?;
-            let observations = observations_of(&samples);
+            let mut observations = observations_of(&samples);
+            match core {
+                ObservationSource::CoreLessCommonBias => remove_bias(&mut observations, true),
+                ObservationSource::CoreLessVehicleBias => remove_bias(&mut observations, false),
+                _ => {}
+            }
             Ok((samples, observations))
         }
+    }
+}
+
+/// Each vehicle's mean error against the logged true wind, per component, by vehicle.
+pub fn vehicle_mean_errors(obs: &[Observation]) -> BTreeMap<u32, [f64; 3]> {
+    let mut sums: BTreeMap<u32, ([f64; 3], usize)> = BTreeMap::new();
+    for o in obs {
+        let (w, t) = (o.wind.to_array(), o.truth.to_array());
+        let e = sums.entry(o.vehicle).or_insert(([0.0; 3], 0));
+        for k in 0..3 {
+            e.0[k] += w[k] - t[k];
+        }
+        e.1 += 1;
+    }
+    sums.into_iter()
+        .map(|(v, (s, n))| (v, s.map(|x| x / n as f64)))
+        .collect()
+}
+
+/// Takes off the observations either the swarm's common constant error (`common_only`: the
+/// mean over vehicles of [`vehicle_mean_errors`]) or each vehicle's own (analysis only: it
+/// reads the truth).
+fn remove_bias(obs: &mut [Observation], common_only: bool) {
+    let means = vehicle_mean_errors(obs);
+    let mut common = [0.0; 3];
+    for m in means.values() {
+        for k in 0..3 {
+            common[k] += m[k] / means.len() as f64;
+        }
+    }
+    for o in obs {
+        let b = if common_only {
+            common
+        } else {
+            means[&o.vehicle]
+        };
+        let w = o.wind.to_array();
+        o.wind = WindNed::from_array(std::array::from_fn(|k| w[k] - b[k]));
     }
 }
 
@@ -301,6 +374,58 @@ mod tests {
             height: [0.0, 1000.0],
             t: [0.0, 400.0],
         }
+    }
+
+    /// Two vehicles whose errors are +0.3 and -0.1 m/s on U_N plus an alternating +-0.05.
+    fn biased_observations() -> Vec<Observation> {
+        (0..40)
+            .map(|i| {
+                let truth = WindNed::new(2.0 + 0.01 * i as f64, -1.0, 0.2);
+                let vehicle = (i % 2) as u32;
+                let bias = if vehicle == 0 { 0.3 } else { -0.1 };
+                let wiggle = if (i / 2) % 2 == 0 { 0.05 } else { -0.05 };
+                Observation {
+                    north: 0.0,
+                    east: 0.0,
+                    height: i as f64,
+                    t: i as f64,
+                    vehicle,
+                    wind: WindNed::new(truth.n + bias + wiggle, truth.e, truth.d),
+                    sigma: None,
+                    truth,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_analysis_sources_take_off_the_common_or_each_vehicles_constant_error() {
+        let obs = biased_observations();
+        let means = vehicle_mean_errors(&obs);
+        assert!((means[&0][0] - 0.3).abs() < 1e-12 && (means[&1][0] + 0.1).abs() < 1e-12);
+
+        let mut common = obs.clone();
+        remove_bias(&mut common, true);
+        let after = vehicle_mean_errors(&common);
+        // The shared +0.1 is gone; the vehicles still differ by 0.4.
+        assert!((after[&0][0] - 0.2).abs() < 1e-12, "{after:?}");
+        assert!((after[&1][0] + 0.2).abs() < 1e-12, "{after:?}");
+
+        let mut each = obs.clone();
+        remove_bias(&mut each, false);
+        for m in vehicle_mean_errors(&each).values() {
+            assert!(m.iter().all(|e| e.abs() < 1e-12), "{m:?}");
+        }
+        // What is not constant stays: the +-0.05.
+        assert!((each[0].wind.n - each[0].truth.n - 0.05).abs() < 1e-12);
+
+        for name in ObservationSource::NAMES {
+            let s: ObservationSource = name.parse().unwrap();
+            assert_eq!(s.to_string(), name);
+            assert_eq!(s.runs_core(), name != "truth");
+        }
+        let e = "core-less".parse::<ObservationSource>().unwrap_err();
+        assert!(e.contains("core-less-vehicle-bias"), "{e}");
     }
 
     #[test]

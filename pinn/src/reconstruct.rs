@@ -387,9 +387,9 @@ pub fn reconstruct_on(
         .unwrap_or(LossTerms::default());
     let report = ReconstructReport {
         observations: o.input.observations.to_string(),
-        weights: match o.input.observations {
-            ObservationSource::Core => o.input.weights.as_ref().map(WeightsBlob::label),
-            ObservationSource::Truth => None,
+        weights: match o.input.observations.runs_core() {
+            true => o.input.weights.as_ref().map(WeightsBlob::label),
+            false => None,
         },
         default: default.to_string(),
         n_observations: obs.len(),

@@ -108,7 +108,9 @@ struct TrainArgs {
     methods: Vec<Method>,
     #[command(flatten)]
     oi: OiArgs,
-    /// Observations: `core` (the estimator replayed over the log) or `truth` (the logged wind).
+    /// Observations: `core` (the estimator replayed over the log) or `truth` (the logged wind);
+    /// for analysis, `core-less-common-bias` / `core-less-vehicle-bias` (the core's estimates
+    /// less the swarm's common / each vehicle's constant error against the logged wind).
     #[arg(long, default_value = "core")]
     observations: ObservationSource,
     #[command(flatten)]
@@ -156,9 +158,9 @@ fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Reconstruct(a) => {
             // Truth observations run no estimator, so they need no weights (nor --noise).
-            let weights = match a.train.observations {
-                ObservationSource::Core => a.weights.resolve()?,
-                ObservationSource::Truth => None,
+            let weights = match a.train.observations.runs_core() {
+                true => a.weights.resolve()?,
+                false => None,
             };
             let opts = ReconstructOptions {
                 input: ReconstructInput {
@@ -210,9 +212,9 @@ fn study(a: StudyArgs) -> anyhow::Result<()> {
         missions: a.missions.clone(),
     };
     let cases = spec.cases().map_err(anyhow::Error::msg)?;
-    let weights = match a.train.observations {
-        ObservationSource::Core => a.weights.clone().unwrap_or_default().resolve(a.noise)?,
-        ObservationSource::Truth => None,
+    let weights = match a.train.observations.runs_core() {
+        true => a.weights.clone().unwrap_or_default().resolve(a.noise)?,
+        false => None,
     };
     let run = RunSpec {
         regime: a.regime,
