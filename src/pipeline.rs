@@ -214,6 +214,7 @@ pub fn run(cfg: &PipelineConfig) -> anyhow::Result<PipelineReport> {
         dir: &cfg.out_dir,
         observations: ObservationSource::Core,
         weights: estimator.blob.as_ref(),
+        mast: None,
     };
 
     // 2. Flight.

@@ -14,7 +14,9 @@ use sim_host::blob_choice::WeightsBlob;
 use sim_host::eval::replay::ReplayedSample;
 use sim_host::flight::{FlightPlan, FlightSummary, fly_to_csv};
 use sim_host::formats::flight_log::FlightLog;
+use sim_host::formats::mast::{MastParams, MastRecord, sample_mast};
 
+use crate::calibration::{CalibrationParams, MastCalibration, beside_mast};
 use crate::data::{Observation, ObservationSource, estimate_log};
 use crate::figures::{FigureCuts, write_figures};
 use crate::reconstruct::{
@@ -44,7 +46,14 @@ pub struct CaseRun<'a> {
     pub observations: ObservationSource,
     /// The estimator's blob for `core` observations (the drag inversion alone without).
     pub weights: Option<&'a WeightsBlob>,
+    /// A mast beside which the vehicles calibrate: its record of the truth is written to
+    /// `mast.csv` with the flight, and the interpolation conditions on it where the vehicles
+    /// flew beside it ([`crate::calibration`]).
+    pub mast: Option<MastParams>,
 }
+
+/// The mast record's file name in a case's folder.
+pub const MAST_RECORD: &str = "mast.csv";
 
 /// What the estimator made of the log.
 pub struct Estimates {
@@ -54,6 +63,8 @@ pub struct Estimates {
     pub observations: Vec<Observation>,
     /// Wall time of the replay, s.
     pub seconds: f64,
+    /// The mast's reference observations and each vehicle's comparison with it.
+    pub calibration: Option<MastCalibration>,
 }
 
 impl CaseRun<'_> {
@@ -62,12 +73,16 @@ impl CaseRun<'_> {
         self.dir.join(FLIGHT_LOG)
     }
 
-    /// Flies the plan into `flight.csv`; the mission is checked against the scored area, the
-    /// flight against the whole domain.
+    /// Flies the plan into `flight.csv` (and the mast's record into `mast.csv`); the mission
+    /// is checked against the scored area, the flight against the whole domain.
     pub fn fly(&self) -> anyhow::Result<FlightSummary> {
         let p = self.plan;
         p.mission
             .tracks(&p.formation, Some(&self.area), &p.mission_source)?;
+        if let Some(m) = &self.mast {
+            sample_mast(self.atmo, m, p.mission.duration_s, self.seed)
+                .write(&self.dir.join(MAST_RECORD))?;
+        }
         Ok(fly_to_csv(
             p,
             self.atmo,
@@ -87,10 +102,21 @@ impl CaseRun<'_> {
         let period = 1.0 / config.integration.log_rate_hz;
         let (samples, observations) =
             estimate_log(&log, period, self.observations, self.weights, Some(config))?;
+        let calibration = match self.mast {
+            Some(_) => {
+                let path = self.dir.join(MAST_RECORD);
+                let mast = MastRecord::read(&path)?;
+                let label = path.display().to_string();
+                let p = CalibrationParams::default();
+                Some(beside_mast(&observations, &mast, &p, &label)?)
+            }
+            None => None,
+        };
         Ok(Estimates {
             samples,
             observations,
             seconds: started.elapsed().as_secs_f64(),
+            calibration,
         })
     }
 
@@ -116,6 +142,8 @@ impl CaseRun<'_> {
                 truth: None,
                 regime: c.regime.unwrap_or(sim_host::atmosphere::Regime::Moderate),
                 seed: c.turbulence.seed,
+                mast: None,
+                calibration: estimates.calibration.clone(),
             },
             config: config.clone(),
             output,

@@ -18,6 +18,11 @@ use sim_host::flight::config::FlightConfig;
 use sim_host::formats::flight_log::FlightLog;
 use sim_host::ned::height_of_down;
 
+/// The `vehicle` of an outside reference's observations (a mast's sonic anemometer,
+/// [`crate::calibration`]): no constant error of its own, and its noise is its own stated
+/// 1-sigma, not scaled with the estimator's.
+pub const REFERENCE_INSTRUMENT: u32 = u32::MAX;
+
 /// One wind observation: a place, a time and the wind (NED, m/s) seen there.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Observation {

@@ -3,6 +3,7 @@
 //! the truth field (DESIGN.md's protocol).
 
 pub mod baseline;
+pub mod calibration;
 pub mod case_run;
 pub mod data;
 pub mod figures;

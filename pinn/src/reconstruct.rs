@@ -7,9 +7,11 @@ use std::time::Instant;
 use anyhow::Context;
 use serde::Serialize;
 use sim_host::atmosphere::{Atmosphere, Domain, Regime};
+use sim_host::formats::mast::MastRecord;
 use sim_host::output::write_atomic;
 
 use crate::baseline::{HeightProfile, ProfileOf};
+use crate::calibration::{CalibrationParams, MastCalibration, beside_mast};
 use crate::data::{Observation, ObservationSource, Scaling, Window, read_observations};
 use crate::io::{ReconGrid, truth_atmosphere, write_recon_netcdf};
 use crate::loss::LossTerms;
@@ -28,6 +30,7 @@ use sim_host::blob_choice::WeightsBlob;
 use sim_host::flight::config::FlightConfig;
 
 /// What to reconstruct and how: what it reads, how it reconstructs, what it writes.
+#[derive(Clone)]
 pub struct ReconstructOptions {
     pub input: ReconstructInput,
     pub config: ReconstructConfig,
@@ -53,6 +56,12 @@ pub struct ReconstructInput {
     pub regime: Regime,
     /// Seed of the truth when no truth file is given.
     pub seed: u64,
+    /// A mast's record (`--mast`) the vehicles hovered beside ([`crate::calibration`]); read
+    /// by [`reconstruct`].
+    pub mast: Option<PathBuf>,
+    /// The mast's reference observations and each vehicle's comparison with it (by
+    /// [`reconstruct`] from `mast`, or by the caller): the interpolation conditions on them.
+    pub calibration: Option<MastCalibration>,
 }
 
 /// How to reconstruct: the methods, their configurations, and the grid the scores use.
@@ -126,6 +135,10 @@ pub struct ReconstructReport {
     /// branch, and in reports from before this field.
     #[serde(default)]
     pub mean_fit_of_estimates: Option<Metrics>,
+    /// The mast the vehicles hovered beside (absent without one): its rows the interpolation
+    /// conditioned on as reference observations, and each vehicle's comparison with it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mast: Option<MastCalibration>,
 }
 
 /// Every method's block in a report, in one shape: the scores `a_at_samples`,
@@ -209,6 +222,18 @@ pub fn reconstruct(o: &ReconstructOptions) -> anyhow::Result<ReconstructReport> 
         o.input.weights.as_ref(),
         o.input.vehicle.as_ref(),
     )?;
+    let mut o = o.clone();
+    if let Some(path) = &o.input.mast {
+        let mast = MastRecord::read(path)?;
+        let label = path.display().to_string();
+        o.input.calibration = Some(beside_mast(
+            &obs,
+            &mast,
+            &CalibrationParams::default(),
+            &label,
+        )?);
+    }
+    let o = &o;
     let atmo = truth_atmosphere(o.input.truth.as_deref(), o.input.regime, o.input.seed)?;
     let truth = truth_label(o);
     Ok(reconstruct_on(o, &obs, &atmo, atmo.domain(), &truth, started)?.report)
@@ -270,7 +295,17 @@ pub fn reconstruct_on(
         ..o.config.oi.clone()
     };
     let interp = match o.config.methods.contains(&Method::Oi) {
-        true => Some(interpolate(obs, &window, &oi_cfg)?),
+        true => {
+            let with_mast;
+            let conditioned = match &o.input.calibration {
+                Some(c) => {
+                    with_mast = [obs, &c.observations].concat();
+                    &with_mast[..]
+                }
+                None => obs,
+            };
+            Some(interpolate(conditioned, &window, &oi_cfg)?)
+        }
         false => None,
     };
     // Near and far from the tracks in the frame the turbulence moves with: the
@@ -405,6 +440,7 @@ pub fn reconstruct_on(
         profile_of_true_wind,
         plane_mean_of_truth: plane_mean,
         mean_fit_of_estimates: mean_fit,
+        mast: o.input.calibration.clone(),
     };
     let json_path = PathBuf::from(format!("{}.json", stem.display()));
     // Under `reconstruction`, as in the main job's metrics.json: one path to a score in both.
@@ -497,6 +533,19 @@ pub fn print_report(r: &ReconstructReport) {
         r.final_loss.taylor,
         r.final_loss.turbulence
     );
+    if let Some(m) = &r.mast {
+        println!(
+            "mast: {} rows conditioned on as an unbiased reference (the interpolation); estimate minus mast beside it, N / E / D m/s:",
+            m.mast_rows
+        );
+        for v in &m.vehicles {
+            let [n, e, d] = v.mean_difference;
+            println!(
+                "  uas {}: {n:+.3} {e:+.3} {d:+.3} over {} samples, {:.1}-{:.1} s",
+                v.uas, v.samples, v.window_s[0], v.window_s[1]
+            );
+        }
+    }
     println!("RMSE m/s                          N       E       D     RMS(comp)");
     for (name, m) in r.fields() {
         let mut rows = vec![

@@ -12,6 +12,7 @@ use sim_host::atmosphere::{Atmosphere, Regime};
 use sim_host::blob_choice::WeightsBlob;
 use sim_host::flight::mission::FormationPreset;
 use sim_host::flight::sensors::NoiseMode;
+use sim_host::formats::mast::MastParams;
 
 const PINN: &str = env!("CARGO_BIN_EXE_pinn");
 
@@ -21,6 +22,32 @@ fn text(o: &Output) -> String {
         String::from_utf8_lossy(&o.stdout),
         String::from_utf8_lossy(&o.stderr)
     )
+}
+
+/// Flies cross5 on `mission` for `duration_s` (typical noise, seed 7) into `dir`/flight.csv,
+/// with `mast` recording into `dir`/mast.csv.
+fn fly(dir: &Path, mission: MissionKind, duration_s: f64, mast: Option<MastParams>) {
+    let atmo = Atmosphere::new(&BoxKind::Paper.wind(Regime::Moderate, 7)).unwrap();
+    let flight = CaseFlight {
+        preset: FormationPreset::Cross5,
+        mission,
+        noise: NoiseMode::Typical,
+        seed: 7,
+        duration_s: Some(duration_s),
+        config: None,
+    };
+    let plan = flight.plan();
+    let run = CaseRun {
+        atmo: &atmo,
+        area: BoxKind::Paper.scored_area(&atmo),
+        plan: &plan,
+        seed: 7,
+        dir,
+        observations: ObservationSource::Core,
+        weights: None,
+        mast,
+    };
+    run.fly().unwrap();
 }
 
 /// Reconstructs the 60 s log (a few steps on a small network) with `extra` options.
@@ -42,27 +69,8 @@ fn reconstruct(log: &Path, out: &Path, extra: &[&str]) -> Output {
 #[test]
 fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default() {
     let dir = tempfile::tempdir().unwrap();
-    let atmo = Atmosphere::new(&BoxKind::Paper.wind(Regime::Moderate, 7)).unwrap();
-    let flight = CaseFlight {
-        preset: FormationPreset::Cross5,
-        mission: MissionKind::Profile,
-        noise: NoiseMode::Typical,
-        seed: 7,
-        duration_s: Some(60.0),
-        config: None,
-    };
-    let plan = flight.plan();
-    let run = CaseRun {
-        atmo: &atmo,
-        area: BoxKind::Paper.scored_area(&atmo),
-        plan: &plan,
-        seed: 7,
-        dir: dir.path(),
-        observations: ObservationSource::Core,
-        weights: None,
-    };
-    run.fly().unwrap();
-    let log = run.flight_log();
+    fly(dir.path(), MissionKind::Profile, 60.0, None);
+    let log = dir.path().join("flight.csv");
     let out = dir.path().join("recon.nc");
     let report = || -> serde_json::Value {
         let v: serde_json::Value =
@@ -233,4 +241,55 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
     assert!(g.as_f64().is_some_and(|g| (0.0..=1.0).contains(&g)), "{g}");
     let d = &report()["oi"]["c_mean_part"]["rmse"][2];
     assert!(d.as_f64().is_some_and(|d| d < 1e-9), "{d}");
+}
+
+#[test]
+fn a_mast_enters_the_interpolation_and_a_flight_that_never_came_near_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    fly(
+        dir.path(),
+        MissionKind::Calibrated,
+        90.0,
+        MissionKind::Calibrated.mast(),
+    );
+    let (log, mast) = (dir.path().join("flight.csv"), dir.path().join("mast.csv"));
+    let out = dir.path().join("recon.nc");
+    let mast_arg = ["--noise", "typical", "--mast", mast.to_str().unwrap()];
+    let o = reconstruct(&log, &out, &mast_arg);
+    assert!(o.status.success(), "{}", text(&o));
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.with_extension("json")).unwrap()).unwrap();
+    let m = &v["reconstruction"]["mast"];
+    let vehicles = m["vehicles"].as_array().unwrap();
+    assert_eq!(vehicles.len(), 5, "{m}");
+    for c in vehicles {
+        assert!(c["samples"].as_u64().unwrap() >= 200, "{c}");
+        let d = c["mean_difference"][0].as_f64().unwrap();
+        assert!(d.abs() < 1.0, "{c}");
+    }
+    // The hover (5-65 s) and the spreading out, at 10 Hz.
+    assert!(m["mast_rows"].as_u64().unwrap() > 600, "{m}");
+
+    // The paper's profile leaves the mast's height within seconds: refused, naming who.
+    let far = tempfile::tempdir().unwrap();
+    fly(
+        far.path(),
+        MissionKind::Profile,
+        90.0,
+        MissionKind::Calibrated.mast(),
+    );
+    let mast = far.path().join("mast.csv");
+    let out = far.path().join("recon.nc");
+    let o = reconstruct(
+        &far.path().join("flight.csv"),
+        &out,
+        &["--noise", "typical", "--mast", mast.to_str().unwrap()],
+    );
+    assert!(!o.status.success());
+    let t = text(&o);
+    assert!(
+        t.contains("uas 0 has") && t.contains("calibrated_profile.toml"),
+        "{t}"
+    );
+    assert!(!out.exists());
 }

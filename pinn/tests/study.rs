@@ -58,6 +58,7 @@ fn tiny() -> (StudySpec, RunSpec) {
         coarse_grid: Some((16, 24)),
         duration_s: Some(60.0),
         figures: false,
+        ignore_mast: false,
     };
     (spec, run)
 }

@@ -37,9 +37,14 @@ fn example_missions_fly_on_a_3x3_grid() {
         .find(|p| p.ends_with("single.toml"))
         .map(|p| Formation::resolve(p.to_str().unwrap()).unwrap())
         .unwrap();
+    // The calibrated profile gathers cross5's vehicles around a mast: its per-vehicle
+    // waypoints are cross5's.
+    let cross5 = Formation::preset(FormationPreset::Cross5);
     for path in examples("missions") {
         let f = if path.ends_with("identify.toml") {
             &single
+        } else if path.ends_with("calibrated_profile.toml") {
+            &cross5
         } else {
             &grid
         };

@@ -7,6 +7,7 @@ use rayon::prelude::*;
 
 use super::dense::{Cholesky, NotPositiveDefinite};
 use super::prior::{Parts, Prior, PriorPoint};
+use crate::data::REFERENCE_INSTRUMENT;
 use crate::model::legendre_values;
 
 /// The mean branch: a Legendre polynomial of `degree` in height per horizontal component, over
@@ -111,7 +112,9 @@ pub fn covariance(
         let q = &pts[col_obs];
         for (row_obs, p) in pts.iter().enumerate() {
             let b = prior.block(p, q, Parts::All);
-            let same = biased && vehicle[row_obs] == vehicle[col_obs];
+            let same = biased
+                && vehicle[row_obs] == vehicle[col_obs]
+                && vehicle[row_obs] != REFERENCE_INSTRUMENT;
             for (jb, col) in cols.chunks_exact_mut(n).enumerate() {
                 for (ia, row) in b.iter().enumerate() {
                     col[3 * row_obs + ia] = row[jb];
@@ -143,10 +146,21 @@ impl Posterior {
         let obs: Vec<PriorPoint> = data.points.iter().map(|&p| prior.point(p)).collect();
         let heights: Vec<f64> = data.points.iter().map(|p| p[2]).collect();
         let nu = prior.params.noise_scales();
+        // A reference instrument's 1-sigma is its own; the scales are the estimator's.
         let noise_var: Vec<f64> = data
             .noise
             .iter()
-            .flat_map(|s| std::array::from_fn::<f64, 3, _>(|c| (nu[c] * s[c]).powi(2)))
+            .zip(&data.vehicle)
+            .flat_map(|(s, &v)| {
+                let scale = |c: usize| {
+                    if v == REFERENCE_INSTRUMENT {
+                        1.0
+                    } else {
+                        nu[c]
+                    }
+                };
+                std::array::from_fn::<f64, 3, _>(|c| (scale(c) * s[c]).powi(2))
+            })
             .collect();
         assert_eq!(
             data.vehicle.len(),

@@ -357,6 +357,7 @@ pub fn estimate(data: &Conditioning, basis: &MeanBasis, cfg: &OiConfig) -> Optio
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::data::REFERENCE_INSTRUMENT;
 
     #[test]
     fn maximise_finds_the_peak_of_a_smooth_function_on_a_log_range() {
@@ -457,6 +458,15 @@ mod tests {
         Prior::new(truth, sigma, [mean[0], mean[1]], None)
     }
 
+    /// Five vehicles' slots (north, east), 40 m apart, m.
+    const SLOTS: [(f64, f64); 5] = [
+        (0.0, 0.0),
+        (40.0, 0.0),
+        (-40.0, 0.0),
+        (0.0, 40.0),
+        (0.0, -40.0),
+    ];
+
     /// Five vehicles 40 m apart climbing together through a draw of `prior`'s field (one
     /// observation each per 4 s), each observation stated at `stated` m/s: the observed wind
     /// (the field plus white noise of `noise` m/s plus vehicle `v`'s constant `bias[v]`) and
@@ -468,28 +478,29 @@ mod tests {
         bias: &[[f64; 3]; 5],
         stated: f64,
     ) -> (Conditioning, Vec<[f64; 3]>) {
-        let slots = [
-            (0.0, 0.0),
-            (40.0, 0.0),
-            (-40.0, 0.0),
-            (0.0, 40.0),
-            (0.0, -40.0),
-        ];
         let mut d = Conditioning::default();
         for k in 0..75 {
             let t = 4.0 * k as f64;
-            for (v, (n, e)) in slots.into_iter().enumerate() {
+            for (v, (n, e)) in SLOTS.into_iter().enumerate() {
                 d.points.push([n, e, 20.0 + 2.94 * t, t]);
                 d.noise.push([stated; 3]);
                 d.vehicle.push(v as u32);
             }
         }
-        let pts: Vec<_> = d.points.iter().map(|&p| prior.point(p)).collect();
-        let n = 3 * pts.len();
-        let k = super::super::fit::covariance(prior, &pts, &vec![1e-8; n], &d.vehicle, false);
-        let chol = super::super::dense::Cholesky::new(&k, n).unwrap();
-        let mut state = 7u64;
-        let mut normal = || {
+        let field = draw_at(prior, mean, &d.points, &d.vehicle);
+        let mut normal = standard_normal(11);
+        d.wind = field
+            .iter()
+            .zip(&d.vehicle)
+            .map(|(f, &v)| std::array::from_fn(|c| f[c] + bias[v as usize][c] + noise * normal()))
+            .collect();
+        (d, field)
+    }
+
+    /// Standard normal draws from a fixed stream `seed`.
+    fn standard_normal(seed: u64) -> impl FnMut() -> f64 {
+        let mut state = seed;
+        move || {
             let mut uniform = || {
                 state = state
                     .wrapping_mul(6364136223846793005)
@@ -498,18 +509,26 @@ mod tests {
             };
             let (a, b) = (uniform(), uniform());
             (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
-        };
+        }
+    }
+
+    /// A draw of `prior`'s field (about `mean`) at `points`.
+    fn draw_at(
+        prior: &Prior,
+        mean: [f64; 3],
+        points: &[[f64; 4]],
+        vehicle: &[u32],
+    ) -> Vec<[f64; 3]> {
+        let pts: Vec<_> = points.iter().map(|&p| prior.point(p)).collect();
+        let n = 3 * pts.len();
+        let k = super::super::fit::covariance(prior, &pts, &vec![1e-8; n], vehicle, false);
+        let chol = super::super::dense::Cholesky::new(&k, n).unwrap();
+        let mut normal = standard_normal(7);
         let z: Vec<f64> = (0..n).map(|_| normal()).collect();
         let x = chol.lower_times(&z);
-        let field: Vec<[f64; 3]> = (0..pts.len())
+        (0..pts.len())
             .map(|i| std::array::from_fn(|c| mean[c] + x[3 * i + c]))
-            .collect();
-        d.wind = field
-            .iter()
-            .zip(&d.vehicle)
-            .map(|(f, &v)| std::array::from_fn(|c| f[c] + bias[v as usize][c] + noise * normal()))
-            .collect();
-        (d, field)
+            .collect()
     }
 
     fn linear_basis() -> MeanBasis {
@@ -584,6 +603,94 @@ mod tests {
         assert!(
             with_err < 0.7 * without_err,
             "field error at the samples {with_err} with the bias modelled, {without_err} without"
+        );
+    }
+
+    #[test]
+    fn a_mast_beside_the_hover_tells_the_swarms_shared_error_from_the_wind() {
+        // All five vehicles off by the same +0.3 / -0.2 m/s (plus their own constants): no
+        // comparison inside the swarm tells it from the wind. They hover for 60 s at 10 m
+        // within 12 m of a mast, then climb; the mast (REFERENCE_INSTRUMENT) is unbiased.
+        let mean = [3.0, -1.0, 0.0];
+        let shared = [0.3, -0.2, 0.0];
+        let own = [
+            [0.1, -0.05, 0.0],
+            [-0.1, 0.1, 0.0],
+            [0.05, 0.05, 0.0],
+            [-0.05, -0.1, 0.0],
+            [0.0, 0.0, 0.0],
+        ];
+        let prior = draw_prior(mean);
+        let mut d = Conditioning::default();
+        for k in 0..90 {
+            let t = 4.0 * k as f64;
+            for (v, (n, e)) in SLOTS.into_iter().enumerate() {
+                let p = match t < 60.0 {
+                    true => [0.25 * n, 0.25 * e, 10.0, t],
+                    false => [n, e, 10.0 + 2.94 * (t - 60.0), t],
+                };
+                d.points.push(p);
+                d.noise.push([0.05; 3]);
+                d.vehicle.push(v as u32);
+            }
+            if t < 60.0 {
+                d.points.push([0.0, -5.0, 10.0, t]);
+                d.noise.push([0.02; 3]);
+                d.vehicle.push(REFERENCE_INSTRUMENT);
+            }
+        }
+        let field = draw_at(&prior, mean, &d.points, &d.vehicle);
+        let mut normal = standard_normal(13);
+        d.wind = field
+            .iter()
+            .zip(&d.vehicle)
+            .map(|(f, &v)| match v == REFERENCE_INSTRUMENT {
+                true => std::array::from_fn(|c| f[c] + 0.02 * normal()),
+                false => {
+                    std::array::from_fn(|c| f[c] + shared[c] + own[v as usize][c] + 0.05 * normal())
+                }
+            })
+            .collect();
+        let vehicles: Vec<usize> = (0..d.points.len())
+            .filter(|&i| d.vehicle[i] != REFERENCE_INSTRUMENT)
+            .collect();
+        let keep = |d: &Conditioning, with_mast: bool| {
+            let idx: Vec<usize> = (0..d.points.len())
+                .filter(|&i| with_mast || d.vehicle[i] != REFERENCE_INSTRUMENT)
+                .collect();
+            Conditioning {
+                points: idx.iter().map(|&i| d.points[i]).collect(),
+                wind: idx.iter().map(|&i| d.wind[i]).collect(),
+                noise: idx.iter().map(|&i| d.noise[i]).collect(),
+                vehicle: idx.iter().map(|&i| d.vehicle[i]).collect(),
+            }
+        };
+        let rmse = |with_mast: bool| {
+            let data = keep(&d, with_mast);
+            let cfg = OiConfig {
+                layers: false,
+                ..OiConfig::default()
+            };
+            let e = estimate(&data, &linear_basis(), &cfg).unwrap();
+            let prior = Prior::new(e.params, e.sigma.clone(), e.advection, None);
+            let post = Posterior::new(prior, linear_basis(), &data).unwrap();
+            let pts: Vec<[f64; 4]> = vehicles.iter().map(|&i| d.points[i]).collect();
+            let m = post.mean(&pts);
+            let se: f64 = m
+                .iter()
+                .zip(vehicles.iter().map(|&i| field[i]))
+                .map(|(a, b)| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2))
+                .sum();
+            (se / (2 * m.len()) as f64).sqrt()
+        };
+        let (with, without) = (rmse(true), rmse(false));
+        assert!(
+            without > 0.2,
+            "without the mast the shared error stays: {without}"
+        );
+        assert!(
+            with < 0.5 * without,
+            "field error {with} with the mast, {without} without"
         );
     }
 }

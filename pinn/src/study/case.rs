@@ -8,9 +8,11 @@ use sim_host::atmosphere::{Atmosphere, Domain, Regime, WindConfig};
 use sim_host::flight::FlightPlan;
 use sim_host::flight::config::FlightConfig;
 use sim_host::flight::mission::{
-    Formation, FormationPreset, Mission, Pattern, Profile, UpDown, VehicleOverride,
+    Formation, FormationPreset, Mission, Pattern, Profile, UpDown, VehicleOverride, Waypoint,
+    Waypoints,
 };
 use sim_host::flight::sensors::NoiseMode;
+use sim_host::formats::mast::MastParams;
 
 /// The horizontal extent of the paper's box, m: the swarm and the scored grid stay in it.
 pub const PAPER_BOX_M: f64 = 210.0;
@@ -42,7 +44,20 @@ pub enum MissionKind {
     /// 667 s apart); odd vehicles start half a leg (167 s) later, so half the swarm climbs
     /// while the other half descends; 853 s.
     Updown,
+    /// The paper's climb after a calibration hover: the swarm takes off gathered around a
+    /// 10 m mast (its formation shrunk to [`CALIBRATION_SCALE`]), hovers beside it at the
+    /// mast's height from 5 s to 65 s, spreads to its slots by 80 s and climbs from 10 m to
+    /// 1000 m at the paper's rate; 470 s. Each vehicle's constant error is measured against
+    /// the mast ([`crate::calibration`]).
+    Calibrated,
 }
+
+/// The calibration mission's mast: north and east of the formation's centre, m, and its
+/// instrument's height, m (a standard 10 m mast at the launch site).
+pub const CALIBRATION_MAST: ([f64; 2], f64) = ([0.0, -5.0], 10.0);
+/// During the calibration hover the formation is shrunk to this fraction of its spread
+/// (cross5's corners 10.6 m from its centre).
+pub const CALIBRATION_SCALE: f64 = 0.15;
 
 /// The paper's climb rate, m/s (1000 m from 10 s to 350 s).
 const CLIMB_RATE_M_S: f64 = 1000.0 / 340.0;
@@ -77,7 +92,7 @@ macro_rules! names {
 }
 
 names!(BoxKind, "--box", Paper => "paper", Wide => "wide");
-names!(MissionKind, "--mission", Profile => "profile", Staggered => "staggered", Updown => "updown");
+names!(MissionKind, "--mission", Profile => "profile", Staggered => "staggered", Updown => "updown", Calibrated => "calibrated");
 
 impl BoxKind {
     /// The truth's configuration: the regime's draw for `seed`, on this box.
@@ -109,8 +124,9 @@ impl BoxKind {
 }
 
 impl MissionKind {
-    /// The mission for a swarm of `n` vehicles.
-    pub fn mission(self, n: usize) -> Mission {
+    /// The mission for a swarm in `formation`.
+    pub fn mission(self, formation: &Formation) -> Mission {
+        let n = formation.len();
         let climb = Pattern::Profile(Profile {
             from_m: 0.0,
             to_m: 1000.0,
@@ -145,7 +161,56 @@ impl MissionKind {
                     }],
                 }
             }
+            Self::Calibrated => calibrated(formation),
         }
+    }
+
+    /// The mast the mission calibrates against, if any.
+    pub fn mast(self) -> Option<MastParams> {
+        (self == Self::Calibrated).then(|| {
+            let (ne, h) = CALIBRATION_MAST;
+            MastParams::at(ne, h)
+        })
+    }
+}
+
+/// [`MissionKind::Calibrated`] for `formation`: one waypoint list per vehicle (its gathering
+/// point depends on its slot).
+fn calibrated(formation: &Formation) -> Mission {
+    let (_, h) = CALIBRATION_MAST;
+    let climb_end = 80.0 + (1000.0 - h) / CLIMB_RATE_M_S;
+    let vehicles = formation
+        .slots
+        .iter()
+        .enumerate()
+        .map(|(uas, &[n, e])| {
+            let (dn, de) = ((CALIBRATION_SCALE - 1.0) * n, (CALIBRATION_SCALE - 1.0) * e);
+            let at = |t, h, near: bool| Waypoint {
+                t,
+                h,
+                dn: if near { dn } else { 0.0 },
+                de: if near { de } else { 0.0 },
+            };
+            VehicleOverride {
+                uas: vec![uas],
+                delay_s: 0.0,
+                pattern: Some(Pattern::Waypoints(Waypoints {
+                    points: vec![
+                        at(0.0, 0.0, true),
+                        at(5.0, h, true),
+                        at(65.0, h, true),
+                        at(80.0, h, false),
+                        at(climb_end, 1000.0, false),
+                    ],
+                })),
+            }
+        })
+        .collect();
+    Mission {
+        duration_s: (climb_end + 50.0).ceil(),
+        delay_step_s: 0.0,
+        pattern: Pattern::default(),
+        vehicles,
     }
 }
 
@@ -199,7 +264,7 @@ impl CaseFlight {
     /// sensors.
     pub fn plan(&self) -> FlightPlan {
         let formation = Formation::preset(self.preset);
-        let mut m = self.mission.mission(formation.len());
+        let mut m = self.mission.mission(&formation);
         if let Some(d) = self.duration_s {
             m.duration_s = d;
         }
@@ -227,6 +292,7 @@ mod tests {
             MissionKind::Profile,
             MissionKind::Staggered,
             MissionKind::Updown,
+            MissionKind::Calibrated,
         ] {
             assert_eq!(m.name().parse::<MissionKind>().unwrap(), m);
         }
@@ -248,8 +314,9 @@ mod tests {
                 MissionKind::Profile,
                 MissionKind::Staggered,
                 MissionKind::Updown,
+                MissionKind::Calibrated,
             ] {
-                let m = k.mission(n);
+                let m = k.mission(&f);
                 let tracks = m.tracks(&f, None, "test").unwrap();
                 // Every vehicle reaches the top before the mission ends.
                 for (i, t) in tracks.iter().enumerate() {
@@ -263,12 +330,12 @@ mod tests {
                 }
             }
             // Staggered: the last vehicle starts 160 s after the first.
-            let s = MissionKind::Staggered.mission(n);
+            let s = MissionKind::Staggered.mission(&f);
             assert!((s.delay_step_s * (n - 1) as f64 - STAGGER_SPAN_S).abs() < 1e-9);
             // Up-down: vehicle 1 is half a leg behind vehicle 0, and nobody descends below
             // the turning height.
             let t = MissionKind::Updown
-                .mission(n)
+                .mission(&f)
                 .tracks(&f, None, "t")
                 .unwrap();
             let top = |i: usize| t[i].knots().iter().find(|k| k.h >= 1000.0).unwrap().t;
@@ -278,6 +345,55 @@ mod tests {
                 t.iter()
                     .all(|t| t.knots().iter().all(|k| k.h >= UPDOWN_BOTTOM_M))
             );
+        }
+    }
+
+    #[test]
+    fn the_calibration_hover_is_beside_the_mast() {
+        let ([mn, me], mh) = CALIBRATION_MAST;
+        let radius = crate::calibration::CalibrationParams::default().radius_m;
+        for n in [4, 5, 9, 16] {
+            let f = Formation::preset(preset_of_size(n).unwrap());
+            let m = MissionKind::Calibrated.mission(&f);
+            let tracks = m.tracks(&f, None, "t").unwrap();
+            for (i, t) in tracks.iter().enumerate() {
+                let [sn, se] = f.slots[i];
+                let mut c = 0;
+                for time in [5.0, 35.0, 65.0] {
+                    let p = t.at(time, &mut c);
+                    let d = (sn + p.dn - mn).hypot(se + p.de - me);
+                    assert!(
+                        d <= radius && p.h == mh,
+                        "n {n} uas {i} t {time}: {d} m, {p:?}"
+                    );
+                }
+                let p = t.at(80.0, &mut c);
+                assert_eq!((p.dn, p.de, p.h), (0.0, 0.0, mh), "n {n} uas {i}");
+            }
+        }
+        assert!(MissionKind::Calibrated.mast().is_some() && MissionKind::Profile.mast().is_none());
+    }
+
+    #[test]
+    fn the_shipped_calibrated_mission_is_the_studys_on_cross5() {
+        let f = Formation::preset(FormationPreset::Cross5);
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../examples/missions/calibrated_profile.toml"
+        );
+        let file = Mission::from_toml_file(std::path::Path::new(path)).unwrap();
+        let ours = MissionKind::Calibrated.mission(&f);
+        assert_eq!(file.duration_s, ours.duration_s);
+        let (a, b) = (
+            file.tracks(&f, None, "file").unwrap(),
+            ours.tracks(&f, None, "study").unwrap(),
+        );
+        for (ta, tb) in a.iter().zip(&b) {
+            assert_eq!(ta.knots().len(), tb.knots().len());
+            for (ka, kb) in ta.knots().iter().zip(tb.knots()) {
+                let d = [ka.t - kb.t, ka.dn - kb.dn, ka.de - kb.de, ka.h - kb.h];
+                assert!(d.iter().all(|x| x.abs() < 1e-9), "{ka:?} against {kb:?}");
+            }
         }
     }
 

@@ -151,6 +151,8 @@ pub struct RunSpec {
     pub duration_s: Option<f64>,
     /// Also draw the figures (11-13) into each case's directory.
     pub figures: bool,
+    /// Fly the calibrated mission's hover but give the reconstruction no mast (its control).
+    pub ignore_mast: bool,
 }
 
 /// What one case measured: `<case>/result.json`.
@@ -199,6 +201,10 @@ pub struct CaseResult {
     /// branch and in results from before this field).
     #[serde(default)]
     pub mean_fit_of_estimates: Option<Metrics>,
+    /// The mast the vehicles hovered beside, as the interpolation used it (absent without
+    /// one, and in results from before this field).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mast: Option<crate::calibration::MastCalibration>,
 }
 
 impl CaseResult {
@@ -218,6 +224,7 @@ impl CaseResult {
             && self.noise == spec.noise
             && self.observations == spec.observations.to_string()
             && self.estimator == estimator
+            && self.mast.is_some() == (self.case.mission.mast().is_some() && !spec.ignore_mast)
     }
 
     /// Whether two results measured the same thing with the same outcome (wall times aside).
@@ -287,6 +294,7 @@ pub fn run_case(dir: &Path, case: &Case, spec: &RunSpec) -> anyhow::Result<CaseR
         dir: &case_dir,
         observations: spec.observations,
         weights: spec.weights.as_ref(),
+        mast: case.mission.mast().filter(|_| !spec.ignore_mast),
     };
     let summary = run.fly()?;
     for w in summary.warnings() {
@@ -338,6 +346,7 @@ pub fn run_case(dir: &Path, case: &Case, spec: &RunSpec) -> anyhow::Result<CaseR
         profile_of_true_wind: r.report.profile_of_true_wind,
         plane_mean_of_truth: Some(r.report.plane_mean_of_truth),
         mean_fit_of_estimates: r.report.mean_fit_of_estimates,
+        mast: r.report.mast.clone(),
     };
     let path = result_path(dir, case);
     let json = serde_json::to_string_pretty(&result)?;

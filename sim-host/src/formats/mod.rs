@@ -8,5 +8,6 @@ pub mod csv;
 pub mod estimates;
 pub mod flight_log;
 pub mod manifest;
+pub mod mast;
 pub mod reference;
 pub mod toml_file;

@@ -73,7 +73,9 @@ struct StudyArgs {
     /// Truth boxes, comma-separated: paper (210 m) and/or wide (840 m, scored in its central 210 m).
     #[arg(long = "box", value_delimiter = ',', default_value = "paper")]
     boxes: Vec<BoxKind>,
-    /// Missions, comma-separated: profile (the paper's), staggered, updown.
+    /// Missions, comma-separated: profile (the paper's), staggered, updown, calibrated (the
+    /// paper's climb after a 60 s hover beside a mast, each vehicle's constant error measured
+    /// against it).
     #[arg(long = "mission", value_delimiter = ',', default_value = "profile")]
     missions: Vec<MissionKind>,
     /// Coarse truth for quick checks: NXY,NZ grid points (default: the box's own grid).
@@ -85,6 +87,10 @@ struct StudyArgs {
     /// Also draw Figures 11-13 into each case's directory.
     #[arg(long)]
     figures: bool,
+    /// The calibrated mission flown without giving the reconstruction its mast (the control
+    /// the mast is measured against).
+    #[arg(long)]
+    ignore_mast: bool,
     /// Join the result.json of these study (shard) directories into <out>'s summary; runs nothing.
     #[arg(long, num_args = 1..)]
     merge: Vec<PathBuf>,
@@ -143,6 +149,13 @@ struct ReconstructArgs {
     /// Truth seed when no --truth is given.
     #[arg(long, default_value_t = 7)]
     seed: u64,
+    /// A mast's wind record (`t,n,e,d,wind_n,wind_e,wind_d`, as `sim-host fly --mast-out`
+    /// writes) the vehicles hovered beside (within 25 m, 5 m of its height; every vehicle at
+    /// least 20 s): the optimal interpolation conditions on the mast's record over that time
+    /// as an unbiased reference, which tells the swarm's shared constant error from the wind
+    /// (the PINN does not read it).
+    #[arg(long)]
+    mast: Option<PathBuf>,
     #[command(flatten)]
     train: TrainArgs,
     /// For `--observations core`: the vehicle that flew (its `[airframe]` and log rate);
@@ -171,6 +184,8 @@ fn main() -> anyhow::Result<()> {
                     truth: a.truth,
                     regime: a.regime,
                     seed: a.seed,
+                    mast: a.mast,
+                    calibration: None,
                 },
                 config: a.train.config(),
                 output: a.train.output(a.out, a.quiet),
@@ -228,6 +243,7 @@ fn study(a: StudyArgs) -> anyhow::Result<()> {
         coarse_grid: a.coarse_grid.as_deref().map(|g| (g[0], g[1])),
         duration_s: a.duration,
         figures: a.figures,
+        ignore_mast: a.ignore_mast,
     };
     let (ran, skipped) = run_study(&a.out, &cases, a.shard, &run)?;
     eprintln!(

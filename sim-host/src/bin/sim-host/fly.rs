@@ -4,6 +4,7 @@ use anyhow::Context;
 use sim_host::atmosphere::Atmosphere;
 use sim_host::flight::fly_to_csv;
 use sim_host::flight::options::FlightOptions;
+use sim_host::formats::mast::{MastParams, sample_mast};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -17,6 +18,19 @@ pub struct FlyArgs {
     /// Also write the truth wind field over the mission to this NetCDF file.
     #[arg(long)]
     truth_out: Option<PathBuf>,
+    /// Also record a mast's sonic anemometer over the mission into this `mast.csv` (10 Hz,
+    /// white noise 0.03 m/s), for `pinn reconstruct --mast`.
+    #[arg(long, requires = "mast")]
+    mast_out: Option<PathBuf>,
+    /// Where that mast's instrument is: north, east, height, m (the calibration mission's:
+    /// 0,-5,10).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        requires = "mast_out"
+    )]
+    mast: Option<Vec<f64>>,
 }
 
 pub fn run(args: FlyArgs) -> anyhow::Result<()> {
@@ -31,6 +45,23 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
     let started = Instant::now();
     let atmo = Atmosphere::new(&wind)?;
     let synth_s = started.elapsed().as_secs_f64();
+    let mast = match &args.mast {
+        Some(at) => {
+            let d = atmo.domain();
+            anyhow::ensure!(
+                at.len() == 3
+                    && at.iter().all(|x| x.is_finite())
+                    && d.contains(at[0], at[1], at[2]),
+                "--mast {}: expected north,east,height (m) inside the wind domain (north {:?}, east {:?}, height {:?})",
+                at.iter().map(f64::to_string).collect::<Vec<_>>().join(","),
+                d.north,
+                d.east,
+                d.height
+            );
+            Some(MastParams::at([at[0], at[1]], at[2]))
+        }
+        None => None,
+    };
     let started = Instant::now();
     let summary = fly_to_csv(&plan, &atmo, Some(atmo.domain()), seed, &args.out, false)?;
     let fly_s = started.elapsed().as_secs_f64();
@@ -70,6 +101,16 @@ pub fn run(args: FlyArgs) -> anyhow::Result<()> {
     }
     for w in summary.warnings() {
         println!("  {w}");
+    }
+    if let (Some(path), Some(p)) = (&args.mast_out, &mast) {
+        ensure_parent(path)?;
+        sample_mast(&atmo, p, plan.mission.duration_s, seed).write(path)?;
+        let [n, e] = p.north_east;
+        println!(
+            "wrote a mast at ({n}, {e}) m, {} m high, to {}",
+            p.height,
+            path.display()
+        );
     }
     if let Some(path) = &args.truth_out {
         ensure_parent(path)?;
