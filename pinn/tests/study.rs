@@ -178,3 +178,46 @@ fn shards_skip_and_merge_agree_with_the_whole_study() {
     assert!(format!("{e:#}").contains(&cases[1].name()), "{e:#}");
     let _ = std::fs::remove_dir_all(&root);
 }
+
+#[test]
+fn the_calibrated_mission_conditions_on_its_mast_unless_told_to_ignore_it() {
+    let root = std::env::temp_dir().join(format!("pinn-study-mast-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let (mut spec, run) = tiny();
+    spec.formations = vec![5];
+    spec.seeds = 1;
+    spec.missions = vec![MissionKind::Calibrated];
+    let cases = spec.cases().unwrap();
+    let (with, without) = (root.join("mast"), root.join("ignored"));
+    assert_eq!(run_study(&with, &cases, Shard::ALL, &run).unwrap(), (1, 0));
+    let ignoring = RunSpec {
+        ignore_mast: true,
+        ..tiny().1
+    };
+    assert_eq!(
+        run_study(&without, &cases, Shard::ALL, &ignoring).unwrap(),
+        (1, 0)
+    );
+    assert!(with.join(cases[0].name()).join("mast.csv").is_file());
+    assert!(!without.join(cases[0].name()).join("mast.csv").exists());
+    let label = |dir: &Path| {
+        write_summary(&[dir], dir).unwrap();
+        let csv = std::fs::read_to_string(dir.join("summary.csv")).unwrap();
+        csv.lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .nth(5)
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(label(&with), "truth+mast");
+    assert_eq!(label(&without), "truth");
+    // A result with the mast is not kept for a run that ignores it.
+    let e = format!(
+        "{:#}",
+        run_study(&with, &cases, Shard::ALL, &ignoring).unwrap_err()
+    );
+    assert!(e.contains("other settings"), "{e}");
+    let _ = std::fs::remove_dir_all(&root);
+}

@@ -57,8 +57,17 @@ fn key(r: &CaseResult) -> (u8, u8, usize, String, String) {
         r.case.mission as u8,
         r.case.vehicles,
         r.regime.clone(),
-        r.observations.clone(),
+        observations_label(r),
     )
+}
+
+/// What a case's reconstruction conditioned on: its observation source, `+mast` where a mast
+/// was conditioned on too (a calibrated mission flown with `--ignore-mast` has none).
+fn observations_label(r: &CaseResult) -> String {
+    match r.mast {
+        Some(_) => format!("{}+mast", r.observations),
+        None => r.observations.clone(),
+    }
 }
 
 /// Mean and sample standard deviation over seeds of N, E, D and the RMS over components.
@@ -97,7 +106,7 @@ pub struct SummaryRow {
     pub formation: String,
     /// Regime.
     pub regime: String,
-    /// Observation source.
+    /// Observation source (`+mast` where a mast was conditioned on too).
     pub observations: String,
     /// The seeds averaged.
     pub seeds: Vec<u64>,
@@ -188,7 +197,7 @@ pub fn summarize(results: &[CaseResult]) -> Vec<SummaryRow> {
             vehicles: first.case.vehicles,
             formation: first.case.formation.clone(),
             regime: first.regime.clone(),
-            observations: first.observations.clone(),
+            observations: observations_label(first),
             seeds: group.iter().map(|r| r.case.seed).collect(),
             repeat_period_s: group.iter().map(|r| r.repeat_period_s).sum::<f64>() / n,
             paper: paper_reconstruction(first.case.vehicles)
