@@ -143,7 +143,6 @@ impl CaseRun<'_> {
                 regime: c.regime.unwrap_or(sim_host::atmosphere::Regime::Moderate),
                 seed: c.turbulence.seed,
                 mast: None,
-                calibration: estimates.calibration.clone(),
             },
             config: config.clone(),
             output,
@@ -151,6 +150,7 @@ impl CaseRun<'_> {
         reconstruct_on(
             &o,
             &estimates.observations,
+            estimates.calibration.as_ref(),
             self.atmo,
             &self.area,
             truth,

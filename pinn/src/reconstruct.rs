@@ -30,7 +30,6 @@ use sim_host::blob_choice::WeightsBlob;
 use sim_host::flight::config::FlightConfig;
 
 /// What to reconstruct and how: what it reads, how it reconstructs, what it writes.
-#[derive(Clone)]
 pub struct ReconstructOptions {
     pub input: ReconstructInput,
     pub config: ReconstructConfig,
@@ -59,9 +58,6 @@ pub struct ReconstructInput {
     /// A mast's record (`--mast`) the vehicles hovered beside ([`crate::calibration`]); read
     /// by [`reconstruct`].
     pub mast: Option<PathBuf>,
-    /// The mast's reference observations and each vehicle's comparison with it (by
-    /// [`reconstruct`] from `mast`, or by the caller): the interpolation conditions on them.
-    pub calibration: Option<MastCalibration>,
 }
 
 /// How to reconstruct: the methods, their configurations, and the grid the scores use.
@@ -222,21 +218,31 @@ pub fn reconstruct(o: &ReconstructOptions) -> anyhow::Result<ReconstructReport> 
         o.input.weights.as_ref(),
         o.input.vehicle.as_ref(),
     )?;
-    let mut o = o.clone();
-    if let Some(path) = &o.input.mast {
-        let mast = MastRecord::read(path)?;
-        let label = path.display().to_string();
-        o.input.calibration = Some(beside_mast(
-            &obs,
-            &mast,
-            &CalibrationParams::default(),
-            &label,
-        )?);
-    }
-    let o = &o;
+    let mast = match &o.input.mast {
+        Some(path) => {
+            let record = MastRecord::read(path)?;
+            let label = path.display().to_string();
+            Some(beside_mast(
+                &obs,
+                &record,
+                &CalibrationParams::default(),
+                &label,
+            )?)
+        }
+        None => None,
+    };
     let atmo = truth_atmosphere(o.input.truth.as_deref(), o.input.regime, o.input.seed)?;
     let truth = truth_label(o);
-    Ok(reconstruct_on(o, &obs, &atmo, atmo.domain(), &truth, started)?.report)
+    let r = reconstruct_on(
+        o,
+        &obs,
+        mast.as_ref(),
+        &atmo,
+        atmo.domain(),
+        &truth,
+        started,
+    )?;
+    Ok(r.report)
 }
 
 /// Which truth `o` scores against, as the report says it.
@@ -250,7 +256,8 @@ pub fn truth_label(o: &ReconstructOptions) -> String {
     }
 }
 
-/// Reconstructs from `obs` over `area` (the truth's domain, or a part of it such as the
+/// Reconstructs from `obs` (the interpolation also conditioned on `mast`'s reference
+/// observations) over `area` (the truth's domain, or a part of it such as the
 /// central 210 m of a wider box), scored against `atmo` there (described by `truth` in the
 /// report), and writes `o.output.out` with its JSON and loss curve. Of `o.input`, only the
 /// flight log's name (for messages) and the observation source are read. `started` is when the
@@ -258,6 +265,7 @@ pub fn truth_label(o: &ReconstructOptions) -> String {
 pub fn reconstruct_on(
     o: &ReconstructOptions,
     obs: &[Observation],
+    mast: Option<&MastCalibration>,
     atmo: &Atmosphere,
     area: &Domain,
     truth: &str,
@@ -297,7 +305,7 @@ pub fn reconstruct_on(
     let interp = match o.config.methods.contains(&Method::Oi) {
         true => {
             let with_mast;
-            let conditioned = match &o.input.calibration {
+            let conditioned = match mast {
                 Some(c) => {
                     with_mast = [obs, &c.observations].concat();
                     &with_mast[..]
@@ -440,7 +448,7 @@ pub fn reconstruct_on(
         profile_of_true_wind,
         plane_mean_of_truth: plane_mean,
         mean_fit_of_estimates: mean_fit,
-        mast: o.input.calibration.clone(),
+        mast: mast.cloned(),
     };
     let json_path = PathBuf::from(format!("{}.json", stem.display()));
     // Under `reconstruction`, as in the main job's metrics.json: one path to a score in both.

@@ -185,7 +185,6 @@ fn main() -> anyhow::Result<()> {
                     regime: a.regime,
                     seed: a.seed,
                     mast: a.mast,
-                    calibration: None,
                 },
                 config: a.train.config(),
                 output: a.train.output(a.out, a.quiet),
