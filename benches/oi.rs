@@ -59,7 +59,7 @@ fn basis() -> MeanBasis {
     MeanBasis {
         degree: 3,
         height: [0.0, 1000.0],
-        vertical: true,
+        vertical: pinn::oi::VerticalMean::Constant,
     }
 }
 

@@ -146,7 +146,8 @@ mod tests {
             "90",
         ]);
         let c = a.pinn.config();
-        assert!(c.oi.gust && c.oi.periodic.is_some() && !c.oi.vertical_mean);
+        assert!(c.oi.gust && c.oi.periodic.is_some());
+        assert_eq!(c.oi.vertical_mean, pinn::oi::VerticalMean::Zero);
         assert_eq!(c.oi.layer_time_scale_s, Some(90.0));
         let d = Cli::parse_from(["run"]).pinn.config();
         assert_eq!(d.oi, OiConfig::default());

@@ -155,8 +155,8 @@ pub struct OiArgs {
     /// output).
     #[arg(long = "oi-periodic", alias = "periodic")]
     pub periodic: bool,
-    /// Optimal interpolation: U_D's mean branch, `fitted` (the same polynomial as U_N and U_E)
-    /// or `zero` (continuity over flat ground).
+    /// Optimal interpolation: U_D's mean branch, `fitted` (the same polynomial as U_N and U_E),
+    /// `constant` (divergence-free) or `zero` (continuity over flat ground).
     #[arg(long = "oi-vertical-mean")]
     pub vertical_mean: Option<VerticalMean>,
     /// Optimal interpolation: add the horizontally uniform gust in time to the prior (off by
@@ -182,9 +182,7 @@ impl OiArgs {
         let d = OiConfig::default();
         OiConfig {
             periodic: self.periodic.then_some([0.0, 0.0]),
-            vertical_mean: self
-                .vertical_mean
-                .map_or(d.vertical_mean, VerticalMean::fitted),
+            vertical_mean: self.vertical_mean.unwrap_or(d.vertical_mean),
             gust: self.gust || d.gust,
             vehicle_bias: self
                 .vehicle_bias

@@ -199,7 +199,7 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
     assert_eq!(report()["config"]["model"]["mean"], "PowerLaw");
     let c = &report()["mean_fit_of_estimates"]["c_mean_truth"]["rms_over_components"];
     assert!(c.as_f64().is_some_and(f64::is_finite), "{c}");
-    assert_eq!(report()["oi"]["vertical_mean"], true);
+    assert_eq!(report()["oi"]["vertical_mean"], "constant");
     assert_eq!(report()["oi"]["gust"], false);
     assert_eq!(report()["oi"]["vehicle_bias"], true);
     assert_eq!(report()["oi"]["estimated"]["params"]["gust_sigma"], 0.0);
@@ -233,7 +233,7 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
         report()["oi"]["estimated"]["params"]["layer_time_scale"],
         90.0
     );
-    assert_eq!(report()["oi"]["vertical_mean"], false);
+    assert_eq!(report()["oi"]["vertical_mean"], "zero");
     assert_eq!(report()["oi"]["gust"], true);
     assert_eq!(report()["oi"]["vehicle_bias"], false);
     assert_eq!(report()["oi"]["estimated"]["params"]["vehicle_bias"], 0.0);

@@ -5,41 +5,80 @@
 
 use rayon::prelude::*;
 
+use super::VerticalMean;
 use super::dense::{Cholesky, NotPositiveDefinite};
 use super::prior::{Parts, Prior, PriorPoint};
 use crate::data::REFERENCE_INSTRUMENT;
 use crate::model::legendre_values;
 
 /// The mean branch: a Legendre polynomial of `degree` in height per horizontal component, over
-/// `height`, and for U_D either the same or zero.
+/// `height`, and for U_D the same, a constant or zero. Coefficients are component-major.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MeanBasis {
     /// Polynomial degree (3: the cubic the PINN's default mean branch uses).
     pub degree: usize,
     /// Height range the polynomial's argument spans [-1, 1] over, m.
     pub height: [f64; 2],
-    /// Whether U_D has the polynomial too; false: its mean is zero, as continuity asks of a
-    /// mean that varies with height only above flat ground (dw/dz = 0 with w = 0 there).
-    pub vertical: bool,
+    /// U_D's branch.
+    pub vertical: VerticalMean,
 }
 
+/// Height the observations must span per degree of the mean branch's polynomial, m: a mode
+/// of degree d varies over about span / d, and over less than a turbulence length scale
+/// (about 100 m in the boundary layer) a polynomial fits eddies, not the mean. A hover at one
+/// height gets a constant; the paper's profile (1000 m) the full cubic.
+pub const HEIGHT_SPAN_PER_DEGREE: f64 = 100.0;
+
 impl MeanBasis {
-    /// Components with a polynomial: 3, or 2 (U_N, U_E) when U_D's mean is zero.
-    pub fn components(&self) -> usize {
-        if self.vertical { 3 } else { 2 }
+    /// The basis of `cfg` over the window `height`, its degree lowered to what the `observed`
+    /// heights span ([`HEIGHT_SPAN_PER_DEGREE`]).
+    pub fn for_observations(
+        cfg: &super::OiConfig,
+        height: [f64; 2],
+        observed: impl Iterator<Item = f64>,
+    ) -> Self {
+        let (lo, hi) = observed.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), h| {
+            (lo.min(h), hi.max(h))
+        });
+        let span = (hi - lo).max(0.0);
+        let supported = (span / HEIGHT_SPAN_PER_DEGREE).floor() as usize;
+        Self {
+            degree: cfg.degree.min(supported),
+            height,
+            vertical: cfg.vertical_mean,
+        }
     }
 
-    /// Coefficients per component.
-    pub fn per_component(&self) -> usize {
-        self.degree + 1
+    /// Coefficients of component `c` (0 U_N, 1 U_E, 2 U_D). The constant is the first
+    /// Legendre polynomial, so a component with `k` coefficients takes the first `k` values.
+    pub fn count(&self, c: usize) -> usize {
+        match (c, self.vertical) {
+            (0 | 1, _) | (_, VerticalMean::Fitted) => self.degree + 1,
+            (_, VerticalMean::Constant) => 1,
+            (_, VerticalMean::Zero) => 0,
+        }
+    }
+
+    /// Index of component `c`'s first coefficient.
+    pub fn offset(&self, c: usize) -> usize {
+        (0..c).map(|k| self.count(k)).sum()
+    }
+
+    /// The component and polynomial order of coefficient `k`.
+    pub fn coefficient(&self, k: usize) -> (usize, usize) {
+        let mut c = 0;
+        while c < 2 && k >= self.offset(c + 1) {
+            c += 1;
+        }
+        (c, k - self.offset(c))
     }
 
     /// Coefficients in all.
     pub fn len(&self) -> usize {
-        self.components() * self.per_component()
+        self.offset(3)
     }
 
-    /// Always false: a basis has at least the constant.
+    /// Always false: a basis has at least the horizontal constants.
     pub fn is_empty(&self) -> bool {
         false
     }
@@ -49,6 +88,27 @@ impl MeanBasis {
         let [lo, hi] = self.height;
         let zeta = 2.0 * (height - lo) / (hi - lo).max(1e-9) - 1.0;
         legendre_values(zeta, self.degree)
+    }
+
+    /// The branch (U_N, U_E, U_D) at `height` with coefficients `beta`.
+    pub fn eval(&self, beta: &[f64], height: f64) -> [f64; 3] {
+        let v = self.values(height);
+        std::array::from_fn(|c| {
+            let o = self.offset(c);
+            (0..self.count(c)).map(|a| v[a] * beta[o + a]).sum()
+        })
+    }
+
+    /// Writes the design of the observation at `height` (row `3 j + c` of a column-major
+    /// matrix with `rows` rows) into `z`.
+    fn fill_design(&self, z: &mut [f64], rows: usize, j: usize, height: f64) {
+        let v = self.values(height);
+        for c in 0..3 {
+            let o = self.offset(c);
+            for (a, &val) in v.iter().take(self.count(c)).enumerate() {
+                z[(o + a) * rows + 3 * j + c] = val;
+            }
+        }
     }
 }
 
@@ -87,11 +147,6 @@ pub struct Posterior {
     beta_cov: Vec<f64>,
     /// The restricted log likelihood of the observations under the prior.
     pub reml: f64,
-}
-
-/// The design row block of one observation: 3 rows (components) by `basis.len()` columns.
-fn design(basis: &MeanBasis, height: f64) -> Vec<f64> {
-    basis.values(height)
 }
 
 /// Fills the 3n x 3n column-major covariance of `pts` (prior plus the observation error: the
@@ -172,16 +227,10 @@ impl Posterior {
         let chol = Cholesky::new(&k, n)?;
         drop(k);
         let np = basis.len();
-        let m = basis.per_component();
         // Z = L^-1 H, b = L^-1 y.
         let mut z = vec![0.0; n * np];
         for (j, &h) in heights.iter().enumerate() {
-            let v = design(&basis, h);
-            for c in 0..basis.components() {
-                for (a, &val) in v.iter().enumerate() {
-                    z[(c * m + a) * n + 3 * j + c] = val;
-                }
-            }
+            basis.fill_design(&mut z, n, j, h);
         }
         chol.solve_lower(&mut z);
         let mut b: Vec<f64> = data.wind.iter().flatten().copied().collect();
@@ -256,16 +305,7 @@ impl Posterior {
 
     /// The mean branch at `height` (U_N, U_E, U_D).
     pub fn mean_branch(&self, height: f64) -> [f64; 3] {
-        let v = self.basis.values(height);
-        let m = self.basis.per_component();
-        std::array::from_fn(|c| match c < self.basis.components() {
-            true => v
-                .iter()
-                .enumerate()
-                .map(|(a, x)| x * self.beta[c * m + a])
-                .sum(),
-            false => 0.0,
-        })
+        self.basis.eval(&self.beta, height)
     }
 
     /// The posterior mean at `p` of the prior `parts` plus the mean branch.
@@ -361,7 +401,6 @@ impl Posterior {
             return vec![[f64::NAN; 3]; points.len()];
         };
         let np = self.basis.len();
-        let mc = self.basis.per_component();
         // Every point's 3 columns k_p at once (n x 3P, column-major): the two triangular
         // solves then run as matrix solves.
         let cols = 3 * points.len();
@@ -383,12 +422,7 @@ impl Posterior {
         // h_p - Z^T (L^-1 k_p), with no second solve per point.
         let mut z = vec![0.0; n * np];
         for (j, &jj) in idx.iter().enumerate() {
-            let hv = self.basis.values(self.heights[jj]);
-            for c in 0..self.basis.components() {
-                for (a, &h) in hv.iter().enumerate() {
-                    z[(c * mc + a) * n + 3 * j + c] = h;
-                }
-            }
+            self.basis.fill_design(&mut z, n, j, self.heights[jj]);
         }
         chol.solve_lower(&mut z);
         let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
@@ -404,7 +438,8 @@ impl Posterior {
                     let reduced = own[c][c] - dot(vc, vc);
                     let r: Vec<f64> = (0..np)
                         .map(|k| {
-                            let own_h = if k / mc == c { hp[k % mc] } else { 0.0 };
+                            let (kc, ka) = self.basis.coefficient(k);
+                            let own_h = if kc == c { hp[ka] } else { 0.0 };
                             own_h - dot(&z[k * n..(k + 1) * n], vc)
                         })
                         .collect();
@@ -474,15 +509,19 @@ mod tests {
         MeanBasis {
             degree: 3,
             height: [0.0, 1000.0],
-            vertical: true,
+            vertical: VerticalMean::Fitted,
         }
     }
 
     #[test]
     fn local_std_equals_the_exact_one_with_every_observation_and_widens_with_fewer() {
         let data = track(60);
-        // With U_D's mean branch and with it zero (no coefficients for U_D).
-        for vertical in [true, false] {
+        // With U_D's polynomial, its constant and with it zero (no coefficients for U_D).
+        for vertical in [
+            VerticalMean::Fitted,
+            VerticalMean::Constant,
+            VerticalMean::Zero,
+        ] {
             let bas = MeanBasis {
                 vertical,
                 ..basis()
@@ -495,7 +534,7 @@ mod tests {
             for (a, e) in all.iter().zip(&exact) {
                 for c in 0..3 {
                     let e = e[c].sqrt();
-                    assert!((a[c] - e).abs() < 1e-6 * e, "{vertical}: {a:?} vs {e:?}");
+                    assert!((a[c] - e).abs() < 1e-6 * e, "{vertical:?}: {a:?} vs {e:?}");
                 }
             }
             let few = post.std(&pts, 10);
@@ -511,11 +550,11 @@ mod tests {
     fn a_zero_vertical_mean_has_no_vertical_coefficients_and_answers_zero() {
         let data = track(40);
         let bas = MeanBasis {
-            vertical: false,
+            vertical: VerticalMean::Zero,
             ..basis()
         };
         let post = Posterior::new(prior(), bas, &data).unwrap();
-        assert_eq!(post.beta.len(), 2 * bas.per_component());
+        assert_eq!(post.beta.len(), 2 * (bas.degree + 1));
         for h in [0.0, 250.0, 900.0] {
             assert_eq!(post.mean_branch(h)[2], 0.0);
         }
@@ -528,6 +567,94 @@ mod tests {
         }
     }
 
+    #[test]
+    fn the_mean_branch_degree_follows_the_height_the_observations_span() {
+        let cfg = crate::oi::OiConfig::default();
+        let degree = |lo: f64, hi: f64| {
+            let hs = (0..50).map(|i| lo + (hi - lo) * i as f64 / 49.0);
+            MeanBasis::for_observations(&cfg, [0.0, 1010.0], hs).degree
+        };
+        // A hover at 10 m: one constant, which cannot swing between heights it never saw.
+        assert_eq!(degree(9.6, 10.4), 0);
+        assert_eq!(degree(10.0, 260.0), 2);
+        assert_eq!(degree(5.0, 1003.0), cfg.degree);
+        let hover = MeanBasis::for_observations(&cfg, [0.0, 1010.0], [10.0, 10.2].into_iter());
+        assert_eq!(hover.len(), 3);
+        assert_eq!(hover.height, [0.0, 1010.0]);
+    }
+
+    #[test]
+    fn a_constant_vertical_mean_is_one_coefficient_the_same_at_every_height() {
+        let data = track(40);
+        let bas = MeanBasis {
+            vertical: VerticalMean::Constant,
+            ..basis()
+        };
+        assert_eq!(bas.len(), 2 * (bas.degree + 1) + 1);
+        assert_eq!(bas.coefficient(bas.len() - 1), (2, 0));
+        assert_eq!(bas.coefficient(bas.degree + 1), (1, 0));
+        let post = Posterior::new(prior(), bas, &data).unwrap();
+        let w = post.mean_branch(0.0)[2];
+        assert!(w != 0.0);
+        for h in [250.0, 900.0] {
+            assert_eq!(post.mean_branch(h)[2], w);
+        }
+        // The horizontal branches are the full polynomial still.
+        let fitted = Posterior::new(prior(), basis(), &data).unwrap();
+        assert_eq!(post.beta.len() + bas.degree, fitted.beta.len());
+    }
+
+    #[test]
+    fn with_one_vertical_constant_the_posterior_mean_is_divergence_free() {
+        // Equal sigmas in every component and height: each column of the isotropic tensor is
+        // then divergence-free, the layers and gust are horizontally uniform, and a mean
+        // varying with height only keeps continuity when dU_D/dz = 0.
+        let mut pr = prior();
+        pr.sigma = SigmaProfile {
+            heights: vec![0.0, 1000.0],
+            horizontal: vec![0.5, 0.5],
+            vertical: vec![0.5, 0.5],
+        };
+        let mut data = track(40);
+        for (p, w) in data.points.iter().zip(&mut data.wind) {
+            w[2] += 0.002 * p[2];
+        }
+        let pts = [
+            [5.0, 2.0, 60.0, 20.0],
+            [-10.0, 8.0, 40.0, 15.0],
+            [0.0, -3.0, 80.0, 30.0],
+        ];
+        // (|divergence|, sum of its terms' magnitudes) per point, NED: dU_D/dd = -dU_D/dz.
+        let divergence = |vertical| {
+            let bas = MeanBasis {
+                vertical,
+                ..basis()
+            };
+            let post = Posterior::new(pr.clone(), bas, &data).unwrap();
+            let step = 0.25;
+            pts.map(|p| {
+                let d = |axis: usize| {
+                    let (mut a, mut b) = (p, p);
+                    a[axis] += step;
+                    b[axis] -= step;
+                    let m = post.mean(&[a, b]);
+                    (m[0][axis] - m[1][axis]) / (2.0 * step)
+                };
+                let terms = [d(0), d(1), -d(2)];
+                (
+                    terms.iter().sum::<f64>().abs(),
+                    terms.iter().map(|t| t.abs()).sum::<f64>(),
+                )
+            })
+        };
+        let constant = divergence(VerticalMean::Constant);
+        let fitted = divergence(VerticalMean::Fitted);
+        for ((dc, sc), (df, _)) in constant.iter().zip(&fitted) {
+            assert!(*dc < 0.02 * sc, "constant: divergence {dc} of terms {sc}");
+            assert!(*df > 10.0 * dc, "fitted: divergence {df} against {dc}");
+        }
+    }
+
     /// Universal-kriging variance with every observation, written out independently as the
     /// kriging system [[K, H], [H^T, 0]] [lambda; mu] = [k_p; h_p] solved by LU:
     /// var = k_pp - k_p^T lambda - h_p^T mu.
@@ -537,7 +664,7 @@ mod tests {
         let obs: Vec<PriorPoint> = data.points.iter().map(|&p| pr.point(p)).collect();
         let n = 3 * obs.len();
         let bas = post.basis;
-        let (np, m) = (bas.len(), bas.per_component());
+        let np = bas.len();
         let size = n + np;
         let mut a = faer::Mat::<f64>::zeros(size, size);
         for (i, p) in obs.iter().enumerate() {
@@ -551,12 +678,11 @@ mod tests {
             }
             for c in 0..3 {
                 a[(3 * i + c, 3 * i + c)] += data.noise[i][c].powi(2);
-                if c >= bas.components() {
-                    continue;
-                }
-                for (k, v) in bas.values(data.points[i][2]).iter().enumerate() {
-                    a[(3 * i + c, n + c * m + k)] = *v;
-                    a[(n + c * m + k, 3 * i + c)] = *v;
+                let o = n + bas.offset(c);
+                let v = bas.values(data.points[i][2]);
+                for (k, v) in v.iter().take(bas.count(c)).enumerate() {
+                    a[(3 * i + c, o + k)] = *v;
+                    a[(o + k, 3 * i + c)] = *v;
                 }
             }
         }
@@ -572,10 +698,9 @@ mod tests {
                             rhs[(3 * j + ia, 0)] = blk[ia][c];
                         }
                     }
-                    if c < bas.components() {
-                        for (k, v) in bas.values(p[2]).iter().enumerate() {
-                            rhs[(n + c * m + k, 0)] = *v;
-                        }
+                    let o = n + bas.offset(c);
+                    for (k, v) in bas.values(p[2]).iter().take(bas.count(c)).enumerate() {
+                        rhs[(o + k, 0)] = *v;
                     }
                     let sol = lu.solve(&rhs);
                     let own = pr.block(&pp, &pp, Parts::All)[c][c];

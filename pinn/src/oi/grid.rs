@@ -225,7 +225,7 @@ mod tests {
         let basis = MeanBasis {
             degree: 3,
             height: [0.0, 200.0],
-            vertical: true,
+            vertical: crate::oi::VerticalMean::Fitted,
         };
         Posterior::new(prior, basis, &c).unwrap()
     }

@@ -60,27 +60,18 @@ pub fn thin(data: &Conditioning, every_s: f64) -> Conditioning {
 /// The mean branch fitted by weighted least squares (each observation at its noise), per
 /// component; None with too few distinct heights.
 fn least_squares_mean(data: &Conditioning, basis: &MeanBasis) -> Option<Vec<f64>> {
-    let m = basis.per_component();
     let rows: Vec<Vec<f64>> = data.points.iter().map(|p| basis.values(p[2])).collect();
     let mut beta = Vec::with_capacity(basis.len());
-    for c in 0..basis.components() {
+    for c in (0..3).filter(|&c| basis.count(c) > 0) {
+        let m = basis.count(c);
         let it = rows
             .iter()
             .zip(&data.wind)
             .zip(&data.noise)
-            .map(|((r, w), s)| (r.as_slice(), w[c], 1.0 / s[c].max(1e-3).powi(2)));
+            .map(|((r, w), s)| (&r[..m], w[c], 1.0 / s[c].max(1e-3).powi(2)));
         beta.extend(weighted_least_squares(it, m)?);
     }
     Some(beta)
-}
-
-fn eval_mean(basis: &MeanBasis, beta: &[f64], height: f64) -> [f64; 3] {
-    let v = basis.values(height);
-    let m = basis.per_component();
-    std::array::from_fn(|c| match c < basis.components() {
-        true => v.iter().enumerate().map(|(a, x)| x * beta[c * m + a]).sum(),
-        false => 0.0,
-    })
 }
 
 /// The horizontal mean wind of the least-squares mean, averaged over the observed heights:
@@ -91,7 +82,7 @@ fn advection_of(basis: &MeanBasis, beta: &[f64], heights: [f64; 2]) -> [f64; 2] 
     let mut s = [0.0; 2];
     for i in 0..n {
         let h = heights[0] + (heights[1] - heights[0]) * (i as f64 + 0.5) / n as f64;
-        let w = eval_mean(basis, beta, h);
+        let w = basis.eval(beta, h);
         s[0] += w[0] / n as f64;
         s[1] += w[1] / n as f64;
     }
@@ -120,7 +111,7 @@ pub fn sigma_profile(
         if bands.len() <= k {
             bands.resize(k + 1, [0.0; 5]);
         }
-        let m = eval_mean(basis, beta, p[2]);
+        let m = basis.eval(beta, p[2]);
         let r: [f64; 3] = std::array::from_fn(|c| w[c] - m[c]);
         let b = &mut bands[k];
         b[0] += p[2];
@@ -197,11 +188,7 @@ pub fn advection_estimate(
     cfg: &OiConfig,
 ) -> Option<[f64; 2]> {
     let data = thin(&super::conditioning(obs, cfg.default_noise), cfg.every_s);
-    let basis = MeanBasis {
-        degree: cfg.degree,
-        height: window.height,
-        vertical: cfg.vertical_mean,
-    };
+    let basis = MeanBasis::for_observations(cfg, window.height, data.points.iter().map(|p| p[2]));
     let beta = least_squares_mean(&data, &basis)?;
     let hs = data.points.iter().map(|p| p[2]);
     let heights = [
@@ -404,7 +391,7 @@ mod tests {
         let basis = MeanBasis {
             degree: 1,
             height: [0.0, 1000.0],
-            vertical: true,
+            vertical: crate::oi::VerticalMean::Fitted,
         };
         let cfg = |gust| OiConfig {
             gust,
@@ -535,7 +522,7 @@ mod tests {
         MeanBasis {
             degree: 1,
             height: [0.0, 1000.0],
-            vertical: true,
+            vertical: crate::oi::VerticalMean::Fitted,
         }
     }
 

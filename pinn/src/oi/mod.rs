@@ -24,13 +24,15 @@ use prior::Prior;
 /// How the interpolation runs. Defaults are documented per field.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct OiConfig {
-    /// Degree of the mean branch's Legendre polynomial in height. Default 3 (the cubic of the
+    /// Degree of the mean branch's Legendre polynomial in height, at most: lowered to what the
+    /// observed heights span ([`fit::HEIGHT_SPAN_PER_DEGREE`]). Default 3 (the cubic of the
     /// PINN's default mean branch).
     pub degree: usize,
-    /// Whether U_D's mean branch is the polynomial too (`--oi-vertical-mean`); false: zero,
-    /// as continuity asks of a mean varying with height only above flat ground. Default:
-    /// see [`Default`] (chosen on the tuning seeds, pinn/docs/oi.md).
-    pub vertical_mean: bool,
+    /// U_D's mean branch (`--oi-vertical-mean`): the polynomial, a constant or zero. Default
+    /// the constant: the prior is then divergence-free, mean included, and on the tuning
+    /// seeds it lowered the mean part's (c) on U_D from 0.051 to 0.031 m/s with every other
+    /// score within 0.003 (pinn/docs/oi.md).
+    pub vertical_mean: VerticalMean,
     /// Observations conditioned on: one every `every_s` s of each vehicle's estimates. Default
     /// 1 s: a 10 Hz estimate is strongly correlated with its neighbours.
     pub every_s: f64,
@@ -90,7 +92,7 @@ impl Default for OiConfig {
     fn default() -> Self {
         Self {
             degree: 3,
-            vertical_mean: true,
+            vertical_mean: VerticalMean::Constant,
             every_s: 1.0,
             likelihood_every_s: 4.0,
             likelihood_sweeps: 2,
@@ -110,19 +112,50 @@ impl Default for OiConfig {
     }
 }
 
-/// U_D's mean branch, as the command line names it ([`OiConfig::vertical_mean`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+/// U_D's mean branch ([`OiConfig::vertical_mean`]). A mean that varies with height only is
+/// horizontally uniform, so continuity asks dU_D/dz = 0 of it: a polynomial U_D is the one
+/// part of the prior that is not divergence-free.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum VerticalMean {
     /// The same polynomial in height as U_N and U_E.
     Fitted,
-    /// Zero: continuity over flat ground.
+    /// One constant for the column: divergence-free, and free to measure a mean vertical
+    /// wind over a real site (a slope, subsidence).
+    Constant,
+    /// Zero: continuity over flat ground (w = 0 there).
     Zero,
 }
 
 impl VerticalMean {
-    /// Whether the mean branch has a U_D polynomial.
-    pub fn fitted(self) -> bool {
-        self == Self::Fitted
+    /// The text reports print.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Fitted => "fitted",
+            Self::Constant => "constant",
+            Self::Zero => "zero",
+        }
+    }
+}
+
+/// Reads the name, or the bool of reports from before the constant existed (true: fitted).
+impl<'de> Deserialize<'de> for VerticalMean {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Stored {
+            Old(bool),
+            Name(String),
+        }
+        match Stored::deserialize(d)? {
+            Stored::Old(true) => Ok(Self::Fitted),
+            Stored::Old(false) => Ok(Self::Zero),
+            Stored::Name(n) => <Self as clap::ValueEnum>::from_str(&n, false).map_err(|_| {
+                serde::de::Error::custom(format!(
+                    "vertical_mean `{n}`: expected fitted, constant or zero"
+                ))
+            }),
+        }
     }
 }
 
@@ -189,22 +222,18 @@ pub fn interpolate(
         every_s *= data.points.len().div_ceil(cfg.max_observations.max(1)) as f64;
         data = hyper::thin(&all, every_s);
     }
+    let basis = MeanBasis::for_observations(cfg, window.height, data.points.iter().map(|p| p[2]));
     anyhow::ensure!(
-        data.points.len() > cfg.degree,
+        data.points.len() > basis.degree,
         "optimal interpolation: {} observations at one per {} s, fewer than the mean branch's {} coefficients per component",
         data.points.len(),
         every_s,
-        cfg.degree + 1
+        basis.degree + 1
     );
-    let basis = MeanBasis {
-        degree: cfg.degree,
-        height: window.height,
-        vertical: cfg.vertical_mean,
-    };
     let estimated = hyper::estimate(&data, &basis, cfg).ok_or_else(|| {
         anyhow::anyhow!(
             "optimal interpolation: the mean branch cannot be fitted (fewer than {} distinct heights)",
-            cfg.degree + 1
+            basis.degree + 1
         )
     })?;
     let prior = Prior::new(
@@ -223,4 +252,24 @@ pub fn interpolate(
         local_observations: cfg.local_observations,
         fit_s: started.elapsed().as_secs_f64(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::VerticalMean;
+
+    #[test]
+    fn the_vertical_mean_reads_its_name_and_the_bool_of_older_reports() {
+        let read = |s: &str| serde_json::from_str::<VerticalMean>(s);
+        assert_eq!(read("true").unwrap(), VerticalMean::Fitted);
+        assert_eq!(read("false").unwrap(), VerticalMean::Zero);
+        assert_eq!(read("\"constant\"").unwrap(), VerticalMean::Constant);
+        let e = read("\"cubic\"").unwrap_err().to_string();
+        assert!(
+            e.contains("cubic") && e.contains("fitted, constant or zero"),
+            "{e}"
+        );
+        let back = serde_json::to_string(&VerticalMean::Constant).unwrap();
+        assert_eq!(read(&back).unwrap(), VerticalMean::Constant);
+    }
 }

@@ -9,7 +9,7 @@ use sim_host::atmosphere::WindNed;
 
 use super::hyper::Estimated;
 use super::stats::{TurbulenceStats, turbulence_stats};
-use super::{Interpolation, OiConfig};
+use super::{Interpolation, OiConfig, VerticalMean};
 use crate::data::Observation;
 use crate::scores::{Calibration, Metrics, TruthGrid, calibration, metrics};
 
@@ -31,10 +31,15 @@ pub struct OiReport {
     /// Whether the prior was periodic with the synthetic box (analysis only, never a
     /// campaign's answer).
     pub periodic: bool,
-    /// Whether U_D had a mean branch (false: zero; [`OiConfig::vertical_mean`]). Reports from
-    /// before the option had one.
-    #[serde(default = "yes")]
-    pub vertical_mean: bool,
+    /// Degree of the mean branch's polynomial as fitted: the configured one, lowered where the
+    /// observations span too little height ([`super::fit::HEIGHT_SPAN_PER_DEGREE`]). Reports
+    /// from before it was recorded had the cubic.
+    #[serde(default = "cubic")]
+    pub mean_degree: usize,
+    /// U_D's mean branch ([`OiConfig::vertical_mean`]). Reports from before the option had
+    /// the polynomial.
+    #[serde(default = "fitted")]
+    pub vertical_mean: VerticalMean,
     /// Whether the prior had the horizontally uniform gust ([`OiConfig::gust`]).
     #[serde(default)]
     pub gust: bool,
@@ -48,8 +53,12 @@ pub struct OiReport {
     pub predict_s: f64,
 }
 
-fn yes() -> bool {
-    true
+fn cubic() -> usize {
+    3
+}
+
+fn fitted() -> VerticalMean {
+    VerticalMean::Fitted
 }
 
 fn winds(v: Vec<[f64; 3]>) -> Vec<WindNed<f64>> {
@@ -82,6 +91,7 @@ pub fn oi_report(
         turbulence: turbulence_stats(oi, grid, 2.0 * cfg.band_m),
         n_conditioned: oi.conditioned.points.len(),
         periodic: cfg.periodic.is_some(),
+        mean_degree: oi.posterior.basis.degree,
         vertical_mean: cfg.vertical_mean,
         gust: cfg.gust,
         vehicle_bias: cfg.vehicle_bias,
@@ -94,13 +104,14 @@ pub fn oi_report(
 pub fn print_oi(r: &OiReport) {
     let p = &r.estimated.params;
     println!(
-        "optimal interpolation ({} prior, U_D mean {}{}): {} observations conditioned, fit {:.1} s, scoring {:.1} s",
+        "optimal interpolation ({} prior, mean degree {}, U_D mean {}{}): {} observations conditioned, fit {:.1} s, scoring {:.1} s",
         if r.periodic {
             "PERIODIC-box"
         } else {
             "open-domain"
         },
-        if r.vertical_mean { "fitted" } else { "zero" },
+        r.mean_degree,
+        r.vertical_mean.label(),
         if r.gust { ", gust" } else { "" },
         r.n_conditioned,
         r.fit_s,

@@ -307,7 +307,8 @@ mod tests {
         };
         let c = a.train.config();
         assert_eq!(c.methods, vec![Method::Oi, Method::Pinn]);
-        assert!(c.oi.gust && c.oi.periodic.is_some() && !c.oi.vertical_mean);
+        assert!(c.oi.gust && c.oi.periodic.is_some());
+        assert_eq!(c.oi.vertical_mean, pinn::oi::VerticalMean::Zero);
         assert_eq!(c.oi.layer_time_scale_s, None);
         let plain = Cli::parse_from(["pinn", "reconstruct", "--mission", "m", "--out", "r"]);
         let Command::Reconstruct(p) = plain.command else {
