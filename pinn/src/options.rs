@@ -156,7 +156,7 @@ pub struct OiArgs {
     #[arg(long = "oi-periodic", alias = "periodic")]
     pub periodic: bool,
     /// Optimal interpolation: U_D's mean branch, `fitted` (the same polynomial as U_N and U_E),
-    /// `constant` (divergence-free) or `zero` (continuity over flat ground).
+    /// `constant` (divergence-free; the default) or `zero` (continuity over flat ground).
     #[arg(long = "oi-vertical-mean")]
     pub vertical_mean: Option<VerticalMean>,
     /// Optimal interpolation: add the horizontally uniform gust in time to the prior (off by
