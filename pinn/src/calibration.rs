@@ -8,6 +8,8 @@
 //! the swarm is what tells it. The comparison is made where the vehicles flew within
 //! `radius_m` of the mast and `height_tol_m` of its height.
 
+use std::path::Path;
+
 use anyhow::bail;
 use serde::{Deserialize, Serialize};
 use sim_host::atmosphere::WindNed;
@@ -156,6 +158,13 @@ pub fn beside_mast(
         observations,
         vehicles,
     })
+}
+
+/// [`beside_mast`] with the mast record read from `path` and the default parameters.
+pub fn beside_mast_file(obs: &[Observation], path: &Path) -> anyhow::Result<MastCalibration> {
+    let mast = MastRecord::read(path)?;
+    let label = path.display().to_string();
+    beside_mast(obs, &mast, &CalibrationParams::default(), &label)
 }
 
 /// The mean of `d` (time, difference) and its 1-sigma from `block_s` block means.

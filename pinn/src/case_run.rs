@@ -14,9 +14,9 @@ use sim_host::blob_choice::WeightsBlob;
 use sim_host::eval::replay::ReplayedSample;
 use sim_host::flight::{FlightPlan, FlightSummary, fly_to_csv};
 use sim_host::formats::flight_log::FlightLog;
-use sim_host::formats::mast::{MastParams, MastRecord, sample_mast};
+use sim_host::formats::mast::{MastParams, sample_mast};
 
-use crate::calibration::{CalibrationParams, MastCalibration, beside_mast};
+use crate::calibration::{MastCalibration, beside_mast_file};
 use crate::data::{Observation, ObservationSource, estimate_log};
 use crate::figures::{FigureCuts, write_figures};
 use crate::reconstruct::{
@@ -103,13 +103,10 @@ impl CaseRun<'_> {
         let (samples, observations) =
             estimate_log(&log, period, self.observations, self.weights, Some(config))?;
         let calibration = match self.mast {
-            Some(_) => {
-                let path = self.dir.join(MAST_RECORD);
-                let mast = MastRecord::read(&path)?;
-                let label = path.display().to_string();
-                let p = CalibrationParams::default();
-                Some(beside_mast(&observations, &mast, &p, &label)?)
-            }
+            Some(_) => Some(beside_mast_file(
+                &observations,
+                &self.dir.join(MAST_RECORD),
+            )?),
             None => None,
         };
         Ok(Estimates {

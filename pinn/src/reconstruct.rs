@@ -7,11 +7,10 @@ use std::time::Instant;
 use anyhow::Context;
 use serde::Serialize;
 use sim_host::atmosphere::{Atmosphere, Domain, Regime};
-use sim_host::formats::mast::MastRecord;
 use sim_host::output::write_atomic;
 
 use crate::baseline::{HeightProfile, ProfileOf};
-use crate::calibration::{CalibrationParams, MastCalibration, beside_mast};
+use crate::calibration::{MastCalibration, beside_mast_file};
 use crate::data::{Observation, ObservationSource, Scaling, Window, read_observations};
 use crate::io::{ReconGrid, truth_atmosphere, write_recon_netcdf};
 use crate::loss::LossTerms;
@@ -219,16 +218,7 @@ pub fn reconstruct(o: &ReconstructOptions) -> anyhow::Result<ReconstructReport> 
         o.input.vehicle.as_ref(),
     )?;
     let mast = match &o.input.mast {
-        Some(path) => {
-            let record = MastRecord::read(path)?;
-            let label = path.display().to_string();
-            Some(beside_mast(
-                &obs,
-                &record,
-                &CalibrationParams::default(),
-                &label,
-            )?)
-        }
+        Some(path) => Some(beside_mast_file(&obs, path)?),
         None => None,
     };
     let atmo = truth_atmosphere(o.input.truth.as_deref(), o.input.regime, o.input.seed)?;

@@ -426,6 +426,8 @@ impl Posterior {
         }
         chol.solve_lower(&mut z);
         let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+        let coefficients: Vec<(usize, usize)> =
+            (0..np).map(|k| self.basis.coefficient(k)).collect();
         points
             .iter()
             .enumerate()
@@ -438,7 +440,7 @@ impl Posterior {
                     let reduced = own[c][c] - dot(vc, vc);
                     let r: Vec<f64> = (0..np)
                         .map(|k| {
-                            let (kc, ka) = self.basis.coefficient(k);
+                            let (kc, ka) = coefficients[k];
                             let own_h = if kc == c { hp[ka] } else { 0.0 };
                             own_h - dot(&z[k * n..(k + 1) * n], vc)
                         })
