@@ -18,6 +18,7 @@ fn prior() -> Prior {
             layer_fraction: 0.3,
             layer_time_scale: 120.0,
             layer_height_scale: 50.0,
+            layer_shape: pinn::oi::LayerShape::Matern32,
             gust_sigma: 0.1,
             gust_time_scale: 60.0,
             noise_scale: 1.0,

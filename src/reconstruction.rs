@@ -144,11 +144,14 @@ mod tests {
             "zero",
             "--oi-layer-time-scale",
             "90",
+            "--oi-layer-shape",
+            "exponential",
         ]);
         let c = a.pinn.config();
         assert!(c.oi.gust && c.oi.periodic.is_some());
         assert_eq!(c.oi.vertical_mean, pinn::oi::VerticalMean::Zero);
         assert_eq!(c.oi.layer_time_scale_s, Some(90.0));
+        assert_eq!(c.oi.layer_shape, pinn::oi::LayerShape::Exponential);
         let d = Cli::parse_from(["run"]).pinn.config();
         assert_eq!(d.oi, OiConfig::default());
         assert_eq!(

@@ -7,7 +7,7 @@
 
 use crate::loss::LossConfig;
 use crate::model::{Activation, MeanBranch, PinnConfig};
-use crate::oi::{OiConfig, VehicleBias, VerticalMean};
+use crate::oi::{LayerShape, OiConfig, VehicleBias, VerticalMean};
 use crate::training::TrainConfig;
 
 /// Network, loss and training options (unset: the configuration's default).
@@ -169,6 +169,10 @@ pub struct OiArgs {
     /// several times). Default: held for the mission (OiConfig::layer_time_scale_s).
     #[arg(long = "oi-layer-time-scale", value_parser = parse_layer_time_scale)]
     pub layer_time_scale: Option<LayerTimeScaleArg>,
+    /// Optimal interpolation: the layers' correlation in height, `matern32` ((1 + r) e^-r;
+    /// the default) or `exponential` (e^-r; the default before).
+    #[arg(long = "oi-layer-shape")]
+    pub layer_shape: Option<LayerShape>,
     /// Optimal interpolation: a constant error per vehicle (its sensors' biases), `estimate`
     /// (its 1-sigma with the other constants; the default) or `none`.
     #[arg(long = "oi-vehicle-bias")]
@@ -183,6 +187,7 @@ impl OiArgs {
         OiConfig {
             periodic: self.periodic.then_some([0.0, 0.0]),
             vertical_mean: self.vertical_mean.unwrap_or(d.vertical_mean),
+            layer_shape: self.layer_shape.unwrap_or(d.layer_shape),
             gust: self.gust || d.gust,
             vehicle_bias: self
                 .vehicle_bias

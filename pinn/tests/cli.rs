@@ -203,10 +203,14 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
     assert_eq!(report()["oi"]["gust"], false);
     assert_eq!(report()["oi"]["vehicle_bias"], true);
     assert_eq!(report()["oi"]["estimated"]["params"]["gust_sigma"], 0.0);
-    // The layers held for the mission by default.
+    // The layers held for the mission by default, Matern 3/2 in height.
     assert_eq!(
         report()["oi"]["estimated"]["params"]["layer_time_scale"],
         1e6
+    );
+    assert_eq!(
+        report()["oi"]["estimated"]["params"]["layer_shape"],
+        "matern32"
     );
 
     // The interpolation's options reach its prior: U_D's mean zero (the mean part's (c) on
@@ -224,6 +228,8 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
             "--oi-gust",
             "--oi-layer-time-scale",
             "90",
+            "--oi-layer-shape",
+            "exponential",
             "--oi-vehicle-bias",
             "none",
         ],
@@ -234,6 +240,10 @@ fn reconstruct_names_its_estimator_and_needs_noise_only_for_the_shipped_default(
         90.0
     );
     assert_eq!(report()["oi"]["vertical_mean"], "zero");
+    assert_eq!(
+        report()["oi"]["estimated"]["params"]["layer_shape"],
+        "exponential"
+    );
     assert_eq!(report()["oi"]["gust"], true);
     assert_eq!(report()["oi"]["vehicle_bias"], false);
     assert_eq!(report()["oi"]["estimated"]["params"]["vehicle_bias"], 0.0);

@@ -194,6 +194,7 @@ mod tests {
                 layer_fraction: 0.3,
                 layer_time_scale: 120.0,
                 layer_height_scale: 50.0,
+                layer_shape: crate::oi::prior::LayerShape::Exponential,
                 gust_sigma: 0.2,
                 gust_time_scale: 60.0,
                 noise_scale: 1.0,

@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 use crate::data::{Observation, Window};
 use fit::{Conditioning, MeanBasis, Posterior};
 use hyper::Estimated;
+pub use prior::LayerShape;
 use prior::Prior;
 
 /// How the interpolation runs. Defaults are documented per field.
@@ -59,6 +60,12 @@ pub struct OiConfig {
     /// and holding the layers lowered (b) on the 210 m box by 5-6 % without changing the
     /// 840 m box's (pinn/docs/oi.md).
     pub layer_time_scale_s: Option<f64>,
+    /// The layers' correlation in height (`--oi-layer-shape`). Default the Matern 3/2: on
+    /// each of the 7 tuning seeds the likelihood preferred it to the exponential, and it
+    /// lowered (b) over the grid by 2-3 %, at a cost of up to 11 % on the mean part's (c)
+    /// (pinn/docs/oi.md).
+    #[serde(default = "prior::exponential")]
+    pub layer_shape: LayerShape,
     /// Time scale of the gust's correlation, s. Default 60 (the truth's gust periods are
     /// 60-300 s; a sinusoid's correlation over a sixth of a period stays above 0.5).
     pub gust_time_scale_s: f64,
@@ -100,6 +107,7 @@ impl Default for OiConfig {
             gust: false,
             layers: true,
             layer_time_scale_s: Some(1e6),
+            layer_shape: LayerShape::Matern32,
             gust_time_scale_s: 60.0,
             local_observations: 250,
             max_observations: 2500,

@@ -22,8 +22,13 @@ pub struct PriorParams {
     /// so one scale for both would misplace the vertical level).
     pub vertical_sigma_scale: f64,
     /// Standard deviation of the horizontally uniform layers, as a fraction of the local
-    /// horizontal turbulence sigma; their correlation is exp(-|dz| / H - |dt| / T).
+    /// horizontal turbulence sigma; their correlation is [`LayerShape`]'s in height times
+    /// exp(-|dt| / T) in time.
     pub layer_fraction: f64,
+    /// The layers' correlation in height (the configuration's, not estimated: recorded so a
+    /// report says which prior it had). Reports from before it had the exponential.
+    #[serde(default = "exponential")]
+    pub layer_shape: LayerShape,
     /// H of the layers, m: their correlation length in height.
     pub layer_height_scale: f64,
     /// T of the layers, s: an eddy larger than the patch is advected out of it in time;
@@ -52,6 +57,43 @@ pub struct PriorParams {
 
 fn one() -> f64 {
     1.0
+}
+
+/// What a report or configuration from before [`LayerShape`] had.
+pub(crate) fn exponential() -> LayerShape {
+    LayerShape::Exponential
+}
+
+/// The layers' correlation in height at a separation r = |dz| / H ([`PriorParams::layer_shape`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LayerShape {
+    /// exp(-r): a profile of the layers is continuous but rough at every scale.
+    Exponential,
+    /// (1 + r) exp(-r), the Matern 3/2: a profile once differentiable, as the plane mean of
+    /// von Karman turbulence is (its spectrum in height falls as k^-11/3: Matern smoothness
+    /// 4/3). On each of the 7 tuning seeds the likelihood preferred it to the exponential
+    /// (pinn/docs/oi.md).
+    Matern32,
+}
+
+impl LayerShape {
+    /// The correlation at `r` = |dz| / H >= 0.
+    #[inline]
+    pub fn correlation(self, r: f64) -> f64 {
+        match self {
+            Self::Exponential => (-r).exp(),
+            Self::Matern32 => (1.0 + r) * (-r).exp(),
+        }
+    }
+
+    /// The text reports print.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Exponential => "exponential",
+            Self::Matern32 => "matern32",
+        }
+    }
 }
 
 impl PriorParams {
@@ -220,7 +262,8 @@ impl Prior {
         let pr = &self.params;
         pr.layer_fraction
             * pr.layer_fraction
-            * (-dz.abs() / pr.layer_height_scale - dt.abs() / pr.layer_time_scale).exp()
+            * pr.layer_shape.correlation(dz.abs() / pr.layer_height_scale)
+            * (-dt.abs() / pr.layer_time_scale).exp()
     }
 
     /// The turbulence's correlation tensor between `p` and `q` (before their sigmas), in the
@@ -278,6 +321,7 @@ mod tests {
                 layer_fraction: 0.0,
                 layer_time_scale: 120.0,
                 layer_height_scale: 50.0,
+                layer_shape: LayerShape::Exponential,
                 gust_sigma: 0.0,
                 gust_time_scale: 60.0,
                 noise_scale: 1.0,
@@ -325,5 +369,54 @@ mod tests {
         }
         let open = prior(None).block(&p, &q2, Parts::All);
         assert!(open[0][0] < 0.1 * a[0][0], "{open:?} {a:?}");
+    }
+
+    /// The layers' covariance by shape: the exponential's falls linearly from zero lag (a
+    /// rough profile), the Matern 3/2's flat (a differentiable one), both e^-1 or 2 e^-1 at
+    /// one height scale and uniform across a plane.
+    #[test]
+    fn the_layers_covariance_follows_its_shape_in_height() {
+        let with = |shape| {
+            let mut pr = prior(None);
+            pr.params.layer_fraction = 0.5;
+            pr.params.layer_shape = shape;
+            pr
+        };
+        let (e, m) = (with(LayerShape::Exponential), with(LayerShape::Matern32));
+        let var = 0.25;
+        assert!((e.layer(0.0, 0.0) - var).abs() < 1e-15);
+        assert!((m.layer(0.0, 0.0) - var).abs() < 1e-15);
+        assert!((e.layer(50.0, 0.0) - var * (-1.0f64).exp()).abs() < 1e-12);
+        assert!((m.layer(-50.0, 0.0) - 2.0 * var * (-1.0f64).exp()).abs() < 1e-12);
+        // The slope at zero lag, per metre of height, by a one-sided difference over 0.01 m.
+        let slope = |pr: &Prior| (pr.layer(0.01, 0.0) - pr.layer(0.0, 0.0)) / 0.01;
+        assert!((slope(&e) + var / 50.0).abs() < 1e-6, "{}", slope(&e));
+        assert!(slope(&m).abs() < 1e-6, "{}", slope(&m));
+        // Uniform across a plane: two points 80 m apart at one height share the layers.
+        let p = m.point([0.0, 0.0, 500.0, 0.0]);
+        let (q, q_far) = (
+            m.point([0.0, 0.0, 530.0, 0.0]),
+            m.point([80.0, 0.0, 530.0, 0.0]),
+        );
+        let (near, far) = (m.block(&p, &q, Parts::All), m.block(&p, &q_far, Parts::All));
+        let turbulence = |x: &Prior, a, b| x.correlation(a, b)[0][0];
+        let layer_part = |c: [[f64; 3]; 3], a, b| c[0][0] - turbulence(&m, a, b);
+        assert!((layer_part(near, &p, &q) - m.layer(30.0, 0.0)).abs() < 1e-12);
+        assert!((layer_part(far, &p, &q_far) - m.layer(30.0, 0.0)).abs() < 1e-12);
+    }
+
+    /// Reports from before the shape was recorded had the exponential; the names read back.
+    #[test]
+    fn the_layer_shape_reads_its_name_and_defaults_to_the_exponential_of_older_reports() {
+        let mut v = serde_json::to_value(prior(None).params).unwrap();
+        assert_eq!(v["layer_shape"], "exponential");
+        v["layer_shape"] = "matern32".into();
+        let p: PriorParams = serde_json::from_value(v.clone()).unwrap();
+        assert_eq!(p.layer_shape, LayerShape::Matern32);
+        v.as_object_mut().unwrap().remove("layer_shape");
+        let old: PriorParams = serde_json::from_value(v.clone()).unwrap();
+        assert_eq!(old.layer_shape, LayerShape::Exponential);
+        v["layer_shape"] = "gaussian".into();
+        assert!(serde_json::from_value::<PriorParams>(v).is_err());
     }
 }

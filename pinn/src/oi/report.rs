@@ -118,12 +118,13 @@ pub fn print_oi(r: &OiReport) {
         r.predict_s
     );
     println!(
-        "  prior from the observations: L {:.0} +- {:.0} m, sigma scale {:.2} (vertical {:.2}), layers {:.2} (H {:.0} m, T {:.0} s), gust {:.2} m/s, noise scale {:.2} (vertical {:.2}), advection ({:.2}, {:.2}) m/s",
+        "  prior from the observations: L {:.0} +- {:.0} m, sigma scale {:.2} (vertical {:.2}), layers {:.2} ({}, H {:.0} m, T {:.0} s), gust {:.2} m/s, noise scale {:.2} (vertical {:.2}), advection ({:.2}, {:.2}) m/s",
         p.length_scale,
         r.estimated.length_scale_sigma,
         p.sigma_scale,
         p.vertical_sigma_scale,
         p.layer_fraction,
+        p.layer_shape.label(),
         p.layer_height_scale,
         p.layer_time_scale,
         p.gust_sigma,

@@ -215,6 +215,7 @@ impl CaseResult {
             crate::method::Method::Oi => self.oi.as_ref().is_some_and(|o| {
                 o.periodic == spec.reconstruct.oi.periodic.is_some()
                     && o.vertical_mean == spec.reconstruct.oi.vertical_mean
+                    && o.estimated.params.layer_shape == spec.reconstruct.oi.layer_shape
                     && o.vehicle_bias == spec.reconstruct.oi.vehicle_bias
             }),
             crate::method::Method::Pinn => self.pinn.is_some(),

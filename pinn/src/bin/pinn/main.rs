@@ -301,6 +301,8 @@ mod tests {
             "--oi-gust",
             "--oi-layer-time-scale",
             "estimate",
+            "--oi-layer-shape",
+            "exponential",
         ]);
         let Command::Reconstruct(a) = cli.command else {
             panic!("not reconstruct");
@@ -310,6 +312,7 @@ mod tests {
         assert!(c.oi.gust && c.oi.periodic.is_some());
         assert_eq!(c.oi.vertical_mean, pinn::oi::VerticalMean::Zero);
         assert_eq!(c.oi.layer_time_scale_s, None);
+        assert_eq!(c.oi.layer_shape, pinn::oi::LayerShape::Exponential);
         let plain = Cli::parse_from(["pinn", "reconstruct", "--mission", "m", "--out", "r"]);
         let Command::Reconstruct(p) = plain.command else {
             panic!("not reconstruct");
