@@ -5,10 +5,12 @@
 
 mod check;
 mod fly;
+mod sensitivity;
 mod table;
 
 pub use check::{CheckRow, check_cell, check_csv, check_markdown};
 pub use fly::{FlyError, IDENTIFY_MISSION, fly_one, fly_through, mission};
+pub use sensitivity::{IdentificationError, Sensitivity, sensitivity, sensitivity_markdown};
 pub use table::{ResultRow, read_csv, summary_markdown, write_csv};
 
 use crate::atmosphere::Regime;
@@ -322,23 +324,43 @@ fn smooth(samples: &[ReplayedSample]) -> Vec<Option<[f64; 3]>> {
 /// Header of [`identification_row`].
 pub const IDENTIFICATION_HEADER: &str = "seed,cell,thrust_scale,thrust_scale_true,drag_xy_per_mass,drag_xy_per_mass_true,drag_z_per_mass,drag_z_per_mass_true,motor_tau,motor_tau_true,motor_tau_resolved";
 
-/// What `identify` returned for `cell` beside the truth it should return: thrust scale
-/// `s m_paper / m`, drag per unit mass `rho C_d / (2 m)`, the motor lag.
-pub fn identification_row(seed: u64, cell: &Cell, id: &Identification) -> String {
+/// The constants `identify` should return for `cell`: thrust scale `s m_paper / m`, drag per
+/// unit mass `rho C_d / (2 m)` horizontally and vertically, the motor lag.
+fn true_constants(cell: &Cell) -> [f64; 4] {
     let c = cell.config(NoiseMode::Typical);
-    let (a, r) = (c.airframe, &id.identification);
+    let a = c.airframe;
     let per_mass = |cd: f64| 0.5 * a.air_density * cd / a.mass;
+    [
+        c.thrust_scale * AirframeParams::PAPER.mass / a.mass,
+        per_mass(a.cd_xy),
+        per_mass(a.cd_z),
+        a.motor_tau,
+    ]
+}
+
+/// What `identify` returned for `cell` beside the truth it should return ([`true_constants`]).
+pub fn identification_row(seed: u64, cell: &Cell, id: &Identification) -> String {
+    let [s, xy, z, tau] = true_constants(cell);
+    let r = &id.identification;
     format!(
-        "{seed},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.4},{:.4},{}",
+        "{seed},{},{:.6},{s:.6},{:.6},{xy:.6},{:.6},{z:.6},{:.4},{tau:.4},{}",
         cell.name,
         r.thrust_scale,
-        c.thrust_scale * AirframeParams::PAPER.mass / a.mass,
         r.drag_xy_per_mass,
-        per_mass(a.cd_xy),
         r.drag_z_per_mass,
-        per_mass(a.cd_z),
         r.motor_tau,
-        a.motor_tau,
         r.motor_tau_resolved
     )
+}
+
+/// The errors of `id` that the sensitivity fit reads ([`sensitivity`]), per cent of the truth.
+pub fn identification_error(seed: u64, cell: &Cell, id: &Identification) -> IdentificationError {
+    let [s, xy, ..] = true_constants(cell);
+    let r = &id.identification;
+    IdentificationError {
+        seed,
+        cell: cell.name.into(),
+        drag_xy_pct: 100.0 * (r.drag_xy_per_mass / xy - 1.0),
+        thrust_scale_pct: 100.0 * (r.thrust_scale / s - 1.0),
+    }
 }

@@ -6,8 +6,8 @@ use sim_host::blob_choice::WeightsBlob;
 use sim_host::output::write_atomic;
 use sim_host::protocol::SeedSets;
 use sim_host::robustness::{
-    CELLS, IDENTIFICATION_HEADER, check_cell, check_csv, check_markdown, identification_row,
-    identify_cell, run_cell, summary_markdown, write_csv,
+    CELLS, IDENTIFICATION_HEADER, check_cell, check_csv, check_markdown, identification_error,
+    identification_row, identify_cell, run_cell, sensitivity_markdown, summary_markdown, write_csv,
 };
 use std::path::PathBuf;
 
@@ -44,6 +44,7 @@ pub fn run(args: RobustnessArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     type CellResult = (
         String,
+        sim_host::robustness::IdentificationError,
         Vec<sim_host::robustness::ResultRow>,
         Vec<sim_host::robustness::CheckRow>,
     );
@@ -57,15 +58,21 @@ pub fn run(args: RobustnessArgs) -> anyhow::Result<()> {
                 .map_err(|e| anyhow::anyhow!("seed {seed}, {}: {e}", cell.name))?;
             let checks = check_cell(cell, seed, &id)
                 .map_err(|e| anyhow::anyhow!("seed {seed}, {}: {e}", cell.name))?;
-            Ok((identification_row(seed, cell, &id), rows, checks))
+            Ok((
+                identification_row(seed, cell, &id),
+                identification_error(seed, cell, &id),
+                rows,
+                checks,
+            ))
         })
         .collect::<anyhow::Result<_>>()?;
     std::fs::create_dir_all(&args.out_dir)?;
     let mut ident = format!("{IDENTIFICATION_HEADER}\n");
-    let (mut rows, mut checks) = (Vec::new(), Vec::new());
-    for (line, r, c) in results {
+    let (mut errors, mut rows, mut checks) = (Vec::new(), Vec::new(), Vec::new());
+    for (line, e, r, c) in results {
         ident.push_str(&line);
         ident.push('\n');
+        errors.push(e);
         rows.extend(r);
         checks.extend(c);
     }
@@ -78,7 +85,9 @@ pub fn run(args: RobustnessArgs) -> anyhow::Result<()> {
     write("results.csv", &write_csv(&rows))?;
     write("identification.csv", &ident)?;
     write("check.csv", &check_csv(&checks))?;
-    let summary = summary_markdown(&rows, &cells) + &check_markdown(&checks, &cells);
+    let summary = summary_markdown(&rows, &cells)
+        + &sensitivity_markdown(&rows, &errors)
+        + &check_markdown(&checks, &cells);
     write("summary.md", &summary)?;
     println!(
         "robustness: {} cells x {} seeds ({}) in {:.0} s -> {}",
