@@ -164,3 +164,51 @@ fn an_extra_network_gets_a_column_beside_the_shipped_one() {
         "{md}"
     );
 }
+
+/// The command on one seed of the tuning set writes its four files, and summary.md carries
+/// the cost table fitted over its 12 flights, between the RMSE tables and the check table.
+#[test]
+fn the_command_writes_the_tables_and_the_cost_of_an_identification_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_sim-host"))
+        .args([
+            "robustness",
+            "--seed-set",
+            "identification-tuning",
+            "--seeds",
+            "1",
+        ])
+        .arg("--out-dir")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let read = |f: &str| std::fs::read_to_string(dir.path().join(f)).unwrap();
+    let rows = read_csv(&read("results.csv"), "results.csv").unwrap();
+    assert!(rows.iter().all(|r| r.seed == 30000));
+    assert_eq!(read("identification.csv").lines().count(), 1 + CELLS.len());
+    let md = read("summary.md");
+    let (vertical, cost, check) = (
+        md.find("vertical (D)").unwrap(),
+        md.find("What an identification error costs").unwrap(),
+        md.find("Self-consistency").unwrap(),
+    );
+    assert!(vertical < cost && cost < check, "{md}");
+    for line in [
+        "| horizontal | drag per unit mass |",
+        "| vertical | thrust scale |",
+    ] {
+        let row = md
+            .lines()
+            .find(|l| l.starts_with(line))
+            .unwrap_or_else(|| panic!("{md}"));
+        let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+        assert_eq!(cells[5], CELLS.len().to_string(), "{row}");
+        let k: f64 = cells[3].parse().unwrap();
+        assert!(k.is_finite() && k > 0.0, "{row}");
+    }
+}
