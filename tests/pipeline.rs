@@ -115,9 +115,14 @@ fn same_seed_same_outputs() {
     );
     // As two separate runs of the command: burn seeds its weight initialisation through one
     // process-wide generator, which the other tests of this binary share while they train.
+    // The short profile runs every stage, the interpolation on a quarter of the observations.
+    let mission =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/missions/short_profile.toml");
     let windswarm = |dir: &Path| {
         let out = Command::new(env!("CARGO_BIN_EXE_windswarm"))
             .args(["run", "--weights", "physics", "--truth-stride", "4"])
+            .arg("--mission")
+            .arg(&mission)
             .args([
                 "--truth-t-step",
                 "100",
