@@ -56,10 +56,7 @@ pub fn sensitivity(
                     && r.estimator == "physics"
                     && r.model == model
             })
-            .map(|r| match horizontal {
-                true => ((r.rmse[0].powi(2) + r.rmse[1].powi(2)) / 2.0).sqrt(),
-                false => r.rmse[2],
-            })
+            .map(|r| r.error(horizontal))
     };
     let points: Vec<(f64, f64, f64)> = errors
         .iter()
@@ -97,8 +94,8 @@ pub fn sensitivity(
 
 /// The section of summary.md: both fits and what the target asks.
 pub fn sensitivity_markdown(rows: &[ResultRow], errors: &[IdentificationError]) -> String {
-    let mut s = String::from(
-        "What an identification error costs: each flight's added error with exact states (drag inversion, `identified^2 - true^2`) fitted as `(k e)^2`, e the identified constant's error in %; the allowed error is the RMS e that keeps the mean within 1.1 times the true airframe's RMSE.\n\n| error | constant | k, m/s per % | correlation | flights | RMS error of the flights, % | true airframe's RMSE, m/s | allowed RMS error, % |\n|---|---|---|---|---|---|---|---|\n",
+    let mut s = format!(
+        "What an identification error costs: each flight's added error with exact states (drag inversion, `identified^2 - true^2`) fitted as `(k e)^2`, e the identified constant's error in %; the allowed error is the RMS e that keeps the mean within {TARGET_RATIO} times the true airframe's RMSE.\n\n| error | constant | k, m/s per % | correlation | flights | RMS error of the flights, % | true airframe's RMSE, m/s | allowed RMS error, % |\n|---|---|---|---|---|---|---|---|\n",
     );
     for (horizontal, what, constant) in [
         (true, "horizontal", "drag per unit mass"),

@@ -19,6 +19,16 @@ pub struct ResultRow {
     pub rmse: [f64; 3],
 }
 
+impl ResultRow {
+    /// The horizontal RMSE, sqrt((N^2 + E^2) / 2) (`horizontal`), or the vertical one, m/s.
+    pub fn error(&self, horizontal: bool) -> f64 {
+        match horizontal {
+            true => ((self.rmse[0].powi(2) + self.rmse[1].powi(2)) / 2.0).sqrt(),
+            false => self.rmse[2],
+        }
+    }
+}
+
 const HEADER: &str = "seed,cell,noise,estimator,model,rmse_n,rmse_e,rmse_d";
 
 /// The rows as CSV (header first).
@@ -97,11 +107,7 @@ fn columns(rows: &[ResultRow]) -> Vec<(&str, &str)> {
 fn means(rows: &[ResultRow], horizontal: bool) -> BTreeMap<(String, String, String, String), f64> {
     let mut sums: BTreeMap<_, (f64, usize)> = BTreeMap::new();
     for r in rows {
-        let v = if horizontal {
-            ((r.rmse[0].powi(2) + r.rmse[1].powi(2)) / 2.0).sqrt()
-        } else {
-            r.rmse[2]
-        };
+        let v = r.error(horizontal);
         let e = sums
             .entry((
                 r.cell.clone(),
