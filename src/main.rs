@@ -53,7 +53,11 @@ enum Command {
     },
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
+    sim_host::cli_error::exit_code(try_main())
+}
+
+fn try_main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Run {
             flight,

@@ -260,11 +260,17 @@ fn cli_refuses_bad_weights_naming_the_file() {
     let out = Command::new(env!("CARGO_BIN_EXE_windswarm"))
         .args(["run", "--weights", bad.to_str().expect("utf8"), "--out-dir"])
         .arg(dir.path().join("out"))
+        // A developer's shell: the refusal still prints no stack trace (sim_host::cli_error).
+        .env("RUST_BACKTRACE", "1")
         .output()
         .expect("run windswarm");
     assert!(!out.status.success());
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("garbage.bin"), "{stderr}");
+    assert!(
+        stderr.starts_with("Error: ") && !stderr.contains("backtrace"),
+        "{stderr}"
+    );
     assert!(
         !dir.path().join("out").join("flight.csv").exists(),
         "nothing should be flown on a bad blob"

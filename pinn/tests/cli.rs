@@ -303,3 +303,22 @@ fn a_mast_enters_the_interpolation_and_a_flight_that_never_came_near_is_refused(
     );
     assert!(!out.exists());
 }
+
+/// A refused input prints `Error:` and its causes, never a stack trace, even where
+/// `RUST_BACKTRACE=1` is set: `sim_host::cli_error`.
+#[test]
+fn a_refused_input_prints_its_message_without_a_backtrace() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(PINN)
+        .args(["reconstruct", "--weights", "physics", "--mission"])
+        .arg(dir.path().join("missing.csv"))
+        .arg("--out")
+        .arg(dir.path().join("recon.nc"))
+        .env("RUST_BACKTRACE", "1")
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.starts_with("Error: ") && e.contains("missing.csv"), "{e}");
+    assert!(!e.contains("backtrace"), "{e}");
+}

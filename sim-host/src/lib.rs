@@ -11,6 +11,7 @@
 pub mod atmosphere;
 pub mod blob_choice;
 pub mod blob_upgrade;
+pub mod cli_error;
 pub mod consistency;
 pub mod dataset;
 pub mod estimator_setup;

@@ -266,3 +266,23 @@ fn fly_defaults_are_the_pipelines() {
     ok(&sim_host(&b, None));
     assert!(std::fs::read(&plain).unwrap() == std::fs::read(&explicit).unwrap());
 }
+
+/// A refused input prints `Error:` and its causes, never a stack trace, even where
+/// `RUST_BACKTRACE=1` is set (developers' shells): `sim_host::cli_error`.
+#[test]
+fn a_refused_input_prints_its_message_without_a_backtrace() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("missing.csv");
+    let out = Command::new(env!("CARGO_BIN_EXE_sim-host"))
+        .args(["identify", "--log", s(&missing), "--out"])
+        .arg(dir.path().join("a.toml"))
+        .env("RUST_BACKTRACE", "1")
+        .output()
+        .unwrap();
+    let e = err(&out);
+    assert!(
+        e.starts_with("Error: cannot read ") && e.contains("missing.csv"),
+        "{e}"
+    );
+    assert!(!e.contains("backtrace"), "{e}");
+}

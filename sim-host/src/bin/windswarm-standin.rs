@@ -40,7 +40,11 @@ struct Args {
     airframe: AirframeArgs,
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
+    sim_host::cli_error::exit_code(try_main())
+}
+
+fn try_main() -> anyhow::Result<()> {
     let args = Args::parse();
     let blob = args.weights.as_deref().map(WeightsBlob::read).transpose()?;
     let config = args.airframe.load()?;

@@ -167,7 +167,11 @@ struct ReconstructArgs {
     quiet: bool,
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
+    sim_host::cli_error::exit_code(try_main())
+}
+
+fn try_main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Reconstruct(a) => {
             // Truth observations run no estimator, so they need no weights (nor --noise).

@@ -45,7 +45,11 @@ enum Command {
     UpgradeBlob(upgrade_blob::UpgradeBlobArgs),
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
+    sim_host::cli_error::exit_code(try_main())
+}
+
+fn try_main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Wind(args) => wind::run(args),

@@ -72,7 +72,11 @@ enum Command {
     },
 }
 
-fn main() -> Result<()> {
+fn main() -> std::process::ExitCode {
+    sim_host::cli_error::exit_code(try_main())
+}
+
+fn try_main() -> Result<()> {
     match Cli::parse().command {
         Command::Train {
             data,
