@@ -48,7 +48,7 @@ pub struct PinnStageOptions {
     #[arg(long = "pinn-lambda-taylor")]
     pub lambda_taylor: Option<f64>,
     /// PINN: the height-only mean branch M(z) of U = M(z) + u', as `pinn reconstruct
-    /// --mean-branch` takes it: legendre:D, mlp:W[xD], power-law or none (default: pinn's).
+    /// --mean-branch` takes it: legendre:D, `mlp:W[xD]`, power-law or none (default: pinn's).
     #[arg(long = "pinn-mean-branch", value_parser = pinn::options::parse_mean_branch)]
     pub mean_branch: Option<pinn::options::MeanBranchArg>,
     /// PINN: weight of the turbulent part's mean square, 0 for off (default: pinn's).

@@ -73,13 +73,13 @@ impl Arch {
         }
     }
 
-    /// f32 values of one (layer, direction): W_ih [4h, in], b_ih [4h], W_hh [4h, h], b_hh [4h].
+    /// f32 values of one (layer, direction): W_ih `[4h, in]`, b_ih `[4h]`, W_hh `[4h, h]`, b_hh `[4h]`.
     pub const fn direction_params(&self, layer: usize) -> usize {
         let g = 4 * self.h();
         g * self.layer_inputs(layer) + g + g * self.h() + g
     }
 
-    /// f32 values of the head: W1 [head, 2h], b1 [head], W2 [3, head], b2 [3].
+    /// f32 values of the head: W1 `[head, 2h]`, b1 `[head]`, W2 `[3, head]`, b2 `[3]`.
     pub const fn head_params(&self) -> usize {
         let hh = self.head_hidden as usize;
         let o = self.outputs as usize;

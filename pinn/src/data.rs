@@ -203,7 +203,7 @@ pub fn observations_of_truth(log: &FlightLog) -> Vec<Observation> {
 
 /// The observations of replayed estimates: every fresh estimate (not warming up, not held),
 /// each placed at its sample ([`sim_host::eval::align`]) and carrying the one noise model of
-/// every core observation (see [`observation_sigma`]). Samples without a finite sigma (a
+/// every core observation (see `observation_sigma`). Samples without a finite sigma (a
 /// frame the inversion could not invert) are left out.
 pub fn observations_of(samples: &[ReplayedSample]) -> Vec<Observation> {
     samples

@@ -534,7 +534,7 @@ fn stack_jet((value, tangent): &(Tensor<3>, Option<Tensor<3>>)) -> Tensor<3> {
     }
 }
 
-/// P_0..P_d at `zeta` (Bonnet's recurrence, as [`legendre`]).
+/// P_0..P_d at `zeta` (Bonnet's recurrence, as `legendre`).
 pub fn legendre_values(zeta: f64, degree: usize) -> Vec<f64> {
     let mut p = vec![1.0, zeta];
     for m in 1..degree {

@@ -162,7 +162,7 @@ impl PowerLawProfile {
 }
 
 /// The branch's output in the network's output units ((M - wind_mean) / wind_scale) and its
-/// tangents, [1 + K, N, 3], from the parameters `p` [5] and the standardised height z_s with
+/// tangents, [1 + K, N, 3], from the 5 parameters `p` and the standardised height z_s with
 /// its tangents [1 + K, N, 1]; `height` is the height scaling (mean, std), m.
 pub fn power_law_jet(
     p: Tensor<1>,

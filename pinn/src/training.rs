@@ -277,7 +277,7 @@ impl BatchSource<'_> {
     }
 }
 
-/// The data misfit's per-component weights of every observation ([`sigma_weights`] over
+/// The data misfit's per-component weights of every observation (`sigma_weights` over
 /// all of them), for the least-squares fits of the mean branch.
 pub fn observation_weights(obs: &[Observation]) -> Vec<[f64; 3]> {
     sigma_weights(&obs.iter().collect::<Vec<_>>())

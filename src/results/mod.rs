@@ -2,7 +2,7 @@
 //! files.
 //!
 //! [`generate`] reads the files named in [`ESTIMATOR_REPORTS`], [`network_every::inputs`] and
-//! [`STUDY_DIR`] and returns one markdown table per [`Table`]; [`write`] puts each into
+//! [`STUDY_DIR`] and returns one markdown table per [`Table`]; [`write`](fn@write) puts each into
 //! `docs/results/<name>.md` and into every README (and [`DOCS`]) block `<!-- results:<name> -->` ...
 //! `<!-- /results -->`; [`check`] compares both with what [`generate`] gives and lists every
 //! difference. A number that changes is committed with the change that changed it: CI runs the

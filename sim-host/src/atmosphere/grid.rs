@@ -25,11 +25,11 @@ const REFINE: usize = 2;
 /// Turbulent velocity (u'_N, u'_E, u'_D) on `nx x ny x nz` points, already scaled per height.
 ///
 /// Holds the node values and the periodic cubic B-spline coefficients of every level on the
-/// grid refined [`REFINE`] times in north and east, with one ghost row before and two after (so interpolation never wraps an index);
+/// grid refined `REFINE` times in north and east, with one ghost row before and two after (so interpolation never wraps an index);
 /// heights run from 0 to `top` inclusive and are clamped outside. Levels are outermost, so the
 /// four east neighbours of a sample are 64 contiguous bytes (each coefficient holds four `f32`,
 /// the fourth zero), one or two cache lines, and a sample touches 8 to 16 lines (14 on average)
-/// on two levels. Both arrays are allocated by [`huge_page_vec`].
+/// on two levels. Both arrays are allocated by `huge_page_vec`.
 #[derive(Clone, Debug)]
 pub struct TurbulenceGrid {
     nx: usize,

@@ -338,7 +338,7 @@ fn true_constants(cell: &Cell) -> [f64; 4] {
     ]
 }
 
-/// What `identify` returned for `cell` beside the truth it should return ([`true_constants`]).
+/// What `identify` returned for `cell` beside the truth it should return (`true_constants`).
 pub fn identification_row(seed: u64, cell: &Cell, id: &Identification) -> String {
     let [s, xy, z, tau] = true_constants(cell);
     let r = &id.identification;
