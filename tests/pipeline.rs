@@ -211,10 +211,14 @@ fn weights_blob_runs_the_network_after_warm_up() {
     let dir = tempfile::tempdir().expect("tempdir");
     let blob = dir.path().join("weights.bin");
     untrained_blob(&blob);
-    let cfg = PipelineConfig {
+    let mut cfg = PipelineConfig {
         weights: WeightsChoice::File(blob),
         ..config(dir.path())
     };
+    // What this test checks ends at the estimates: the five PINN steps keep the reconstruction
+    // stage running without the interpolation's likelihood fit (about 20 s), which the default
+    // job's test above scores.
+    cfg.pinn.methods = vec![pinn::method::Method::Pinn];
     let report = run(&cfg).expect("pipeline with weights");
     let window = Arch::DEFAULT.window as usize;
     // Each of the five vehicles warms up for window - 1 frames, then the network answers; its
