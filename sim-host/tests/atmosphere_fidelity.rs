@@ -1,8 +1,8 @@
 //! What the interpolation and the advection do to the field at t > 0: the 1-D spectrum of the
 //! sampled truth against t = 0, and the divergence under each advection mode.
 
-use rustfft::FftPlanner;
 use rustfft::num_complex::Complex;
+use sim_host::atmosphere::fft::FftPlans;
 use sim_host::atmosphere::{Advection, Atmosphere, Regime, SamplePoint, WindConfig, WindNed};
 
 /// The case: moderate regime, seed 31337.
@@ -37,7 +37,7 @@ fn on_nodes(atmo: &Atmosphere, t: f64) -> Vec<WindNed<f64>> {
 fn spectrum_along_north(atmo: &Atmosphere, t: f64) -> Vec<f64> {
     let g = *atmo.geometry();
     let field = on_nodes(atmo, t);
-    let fft = FftPlanner::new().plan_fft_forward(g.nx);
+    let fft = FftPlans::new().forward(g.nx);
     let mut power = vec![0.0; g.nx / 2 + 1];
     let mut row = vec![Complex::new(0.0, 0.0); g.nx];
     for r in field.chunks_exact(g.nx) {
@@ -97,12 +97,12 @@ fn divergence_rms(atmo: &Atmosphere, t: f64) -> (f64, f64) {
     let g = *atmo.geometry();
     let f = on_nodes(atmo, t);
     let idx = |iz: usize, iy: usize, ix: usize| (iz * g.ny + iy) * g.nx + ix;
-    let mut planner = FftPlanner::new();
+    let mut planner = FftPlans::new();
     // d/du of a periodic sequence along one axis, spectrally; `get`/`put` address the line.
-    let derivative = |planner: &mut FftPlanner<f64>, line: &[f64], length: f64| -> Vec<f64> {
+    let derivative = |planner: &mut FftPlans, line: &[f64], length: f64| -> Vec<f64> {
         let n = line.len();
-        let fwd = planner.plan_fft_forward(n);
-        let inv = planner.plan_fft_inverse(n);
+        let fwd = planner.forward(n);
+        let inv = planner.inverse(n);
         let mut c: Vec<Complex<f64>> = line.iter().map(|&v| Complex::new(v, 0.0)).collect();
         fwd.process(&mut c);
         for (m, v) in c.iter_mut().enumerate() {

@@ -6,6 +6,7 @@
 
 mod config;
 mod error;
+pub mod fft;
 mod field;
 pub mod grid;
 pub mod mean;

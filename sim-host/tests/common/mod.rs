@@ -1,8 +1,8 @@
 //! Helpers shared by the atmosphere tests: an independent forward 3-D FFT of a synthesised field.
 #![allow(dead_code)]
 
-use rustfft::FftPlanner;
 use rustfft::num_complex::Complex;
+use sim_host::atmosphere::fft::FftPlans;
 use sim_host::atmosphere::synth::PeriodicBox;
 
 /// Forward 3-D DFT of a real field laid out `(ix * ny + iy) * nz + iz`, normalised by 1/N so
@@ -10,12 +10,12 @@ use sim_host::atmosphere::synth::PeriodicBox;
 pub fn forward_3d(field: &[f64], dims: PeriodicBox) -> Vec<Complex<f64>> {
     let PeriodicBox { nx, ny, nz, .. } = dims;
     let mut data: Vec<Complex<f64>> = field.iter().map(|&v| Complex::new(v, 0.0)).collect();
-    let mut planner = FftPlanner::<f64>::new();
+    let mut planner = FftPlans::new();
     // Along z (contiguous).
-    let fz = planner.plan_fft_forward(nz);
+    let fz = planner.forward(nz);
     fz.process(&mut data);
     // Along y and x through a gathered line.
-    let fy = planner.plan_fft_forward(ny);
+    let fy = planner.forward(ny);
     let mut line = vec![Complex::default(); ny.max(nx)];
     for ix in 0..nx {
         for iz in 0..nz {
@@ -28,7 +28,7 @@ pub fn forward_3d(field: &[f64], dims: PeriodicBox) -> Vec<Complex<f64>> {
             }
         }
     }
-    let fx = planner.plan_fft_forward(nx);
+    let fx = planner.forward(nx);
     for iy in 0..ny {
         for iz in 0..nz {
             for ix in 0..nx {
