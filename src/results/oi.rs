@@ -7,10 +7,11 @@ use anyhow::Context;
 use std::path::Path;
 
 /// The studies the table reads: (label, summary.csv relative to the root).
-pub const OI_STUDIES: [(&str, &str); 3] = [
+pub const OI_STUDIES: [(&str, &str); 4] = [
     ("exact states", "pinn/results/oi-none/summary.csv"),
     ("typical noise", "pinn/results/oi-typical/summary.csv"),
     ("exact states", "pinn/results/oi-wide/summary.csv"),
+    ("typical noise", "pinn/results/oi-wide-typical/summary.csv"),
 ];
 
 const FIELDS: [&str; 4] = ["oi", "oi_mean_part", "pinn", "profile_of_true_wind"];
