@@ -147,7 +147,7 @@ fn shards_skip_and_merge_agree_with_the_whole_study() {
     let merged = root.join("merged");
     let t_merged = write_summary(&[&a, &b], &merged).unwrap();
     assert_eq!(t_merged, t_whole);
-    for f in ["summary.csv", "summary.json"] {
+    for f in ["summary.csv", "summary.json", "turbulence.csv"] {
         let same = std::fs::read(merged.join(f)).unwrap() == std::fs::read(whole.join(f)).unwrap();
         assert!(
             same,
@@ -167,6 +167,23 @@ fn shards_skip_and_merge_agree_with_the_whole_study() {
     assert!(
         csv.contains(",mean_fit_of_estimates,c_mean_truth,"),
         "{csv}"
+    );
+    // The turbulence the swarm measured: per cell its bands' sigma_u, sigma_v, sigma_w, then L
+    // beside the truth's synthesis L.
+    let turb = std::fs::read_to_string(whole.join("turbulence.csv")).unwrap();
+    assert!(
+        turb.starts_with(pinn::study::turbulence::CSV_HEADER),
+        "{turb}"
+    );
+    assert_eq!(turb.matches(",length_scale,,,").count(), 2, "{turb}");
+    for q in ["sigma_u", "sigma_v", "sigma_w"] {
+        assert!(turb.contains(&format!(",{q},0,")), "{turb}");
+    }
+    assert!(
+        turb.lines()
+            .filter(|l| l.contains(",length_scale,"))
+            .all(|l| l.split(',').nth(12) == Some("100.000000")),
+        "{turb}"
     );
 
     // A result that disagrees with another directory's copy of the same case is refused.

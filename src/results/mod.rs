@@ -15,6 +15,7 @@ pub mod network_every;
 mod oi;
 mod pinn_weight;
 mod study;
+mod turbulence;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -97,6 +98,7 @@ pub fn generate(root: &Path) -> anyhow::Result<Vec<Table>> {
     let own: Vec<_> = reports.iter().map(|(_, m)| *m).collect();
     tables.push(network_every::table(root, &own)?);
     tables.push(oi::table(root)?);
+    tables.push(turbulence::table(root)?);
     tables.push(campaign::table(root)?);
     tables.push(pinn_weight::table(root)?);
     let summary = format!("{STUDY_DIR}/summary.csv");
@@ -121,6 +123,7 @@ pub fn inputs(root: &Path) -> Vec<PathBuf> {
         .chain(network_every::inputs().into_iter().map(PathBuf::from))
         .chain([PathBuf::from(STUDY_DIR).join("summary.csv")])
         .chain(oi::OI_STUDIES.iter().map(|s| PathBuf::from(s.1)))
+        .chain(turbulence::inputs().into_iter().map(|s| PathBuf::from(s.1)))
         .chain(
             campaign::CAMPAIGN_STUDIES
                 .iter()

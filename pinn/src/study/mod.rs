@@ -5,6 +5,7 @@
 
 pub mod case;
 pub mod summary;
+pub mod turbulence;
 
 use std::path::{Path, PathBuf};
 use std::str::FromStr;

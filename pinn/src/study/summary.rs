@@ -47,11 +47,12 @@ pub fn collect(dirs: &[&Path]) -> anyhow::Result<Vec<CaseResult>> {
             }
         }
     }
-    out.sort_by_key(|r| (key(r), r.case.seed));
+    out.sort_by_key(|r| (cell_key(r), r.case.seed));
     Ok(out)
 }
 
-fn key(r: &CaseResult) -> (u8, u8, usize, String, String) {
+/// What groups results into one cell: box, mission, swarm size, regime and observations.
+pub(super) fn cell_key(r: &CaseResult) -> (u8, u8, usize, String, String) {
     (
         r.case.box_kind as u8,
         r.case.mission as u8,
@@ -93,9 +94,9 @@ impl Spread {
     }
 }
 
-/// One cell of the study: a box, mission and swarm size over its seeds.
+/// Which cell of the study a row is: a box, mission and swarm size over its seeds.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct SummaryRow {
+pub struct StudyCell {
     /// Truth box.
     pub box_kind: BoxKind,
     /// Mission.
@@ -110,6 +111,43 @@ pub struct SummaryRow {
     pub observations: String,
     /// The seeds averaged.
     pub seeds: Vec<u64>,
+}
+
+impl StudyCell {
+    /// The cell of `group`, results of one cell (as [`collect`] sorts them), `first` its first.
+    pub(super) fn of(first: &CaseResult, group: &[CaseResult]) -> Self {
+        Self {
+            box_kind: first.case.box_kind,
+            mission: first.case.mission,
+            vehicles: first.case.vehicles,
+            formation: first.case.formation.clone(),
+            regime: first.regime.clone(),
+            observations: observations_label(first),
+            seeds: group.iter().map(|r| r.case.seed).collect(),
+        }
+    }
+
+    /// The CSV columns `box,mission,vehicles,formation,regime,observations,seeds` (the count).
+    pub(super) fn csv(&self) -> String {
+        format!(
+            "{},{},{},{},{},{},{}",
+            self.box_kind.name(),
+            self.mission.name(),
+            self.vehicles,
+            self.formation,
+            self.regime,
+            self.observations,
+            self.seeds.len()
+        )
+    }
+}
+
+/// One cell of the study: a box, mission and swarm size over its seeds.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SummaryRow {
+    /// The cell.
+    #[serde(flatten)]
+    pub cell: StudyCell,
     /// Mean repeat period of the box (length over advection speed), s.
     pub repeat_period_s: f64,
     /// Paper Table 1 (N, E, D, overall), m/s, where it has this size; compares to (c).
@@ -170,7 +208,7 @@ const METRICS: [(&str, ScoreOf); 8] = [
 /// Groups sorted results (as [`collect`] returns them) into summary rows.
 pub fn summarize(results: &[CaseResult]) -> Vec<SummaryRow> {
     let mut rows = Vec::new();
-    for group in results.chunk_by(|a, b| key(a) == key(b)) {
+    for group in results.chunk_by(|a, b| cell_key(a) == cell_key(b)) {
         let Some(first) = group.first() else { continue };
         let n = group.len() as f64;
         let mut scores = Vec::new();
@@ -192,13 +230,7 @@ pub fn summarize(results: &[CaseResult]) -> Vec<SummaryRow> {
             }
         }
         rows.push(SummaryRow {
-            box_kind: first.case.box_kind,
-            mission: first.case.mission,
-            vehicles: first.case.vehicles,
-            formation: first.case.formation.clone(),
-            regime: first.regime.clone(),
-            observations: observations_label(first),
-            seeds: group.iter().map(|r| r.case.seed).collect(),
+            cell: StudyCell::of(first, group),
             repeat_period_s: group.iter().map(|r| r.repeat_period_s).sum::<f64>() / n,
             paper: paper_reconstruction(first.case.vehicles)
                 .filter(|_| first.regime == "moderate")
@@ -214,17 +246,18 @@ pub fn table(rows: &[SummaryRow]) -> String {
     let mut s = String::new();
     let pm = |sp: &Spread, c: usize| format!("{:.3}+-{:.3}", sp.mean[c], sp.std[c]);
     for r in rows {
+        let c = &r.cell;
         let _ = writeln!(
             s,
             "{} box (repeat period {:.0} s), {} mission, {} UAS ({}), {}, observations {}, seeds {:?}",
-            r.box_kind.name(),
+            c.box_kind.name(),
             r.repeat_period_s,
-            r.mission.name(),
-            r.vehicles,
-            r.formation,
-            r.regime,
-            r.observations,
-            r.seeds
+            c.mission.name(),
+            c.vehicles,
+            c.formation,
+            c.regime,
+            c.observations,
+            c.seeds
         );
         let _ = writeln!(
             s,
@@ -263,17 +296,11 @@ pub fn csv(rows: &[SummaryRow]) -> String {
         let paper = r.paper.map_or(",,,".to_string(), |p| {
             format!("{},{},{},{}", p[0], p[1], p[2], p[3])
         });
+        let cell = r.cell.csv();
         for (field, metric, sp) in &r.scores {
             let _ = writeln!(
                 s,
-                "{},{},{},{},{},{},{},{:.3},{field},{metric},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{paper}",
-                r.box_kind.name(),
-                r.mission.name(),
-                r.vehicles,
-                r.formation,
-                r.regime,
-                r.observations,
-                r.seeds.len(),
+                "{cell},{:.3},{field},{metric},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{paper}",
                 r.repeat_period_s,
                 sp.mean[0],
                 sp.std[0],
@@ -289,7 +316,8 @@ pub fn csv(rows: &[SummaryRow]) -> String {
     s
 }
 
-/// Joins `dirs`, writes `out/summary.csv` and `out/summary.json`, and returns the table.
+/// Joins `dirs`, writes `out/summary.csv` and `out/summary.json` (and `out/turbulence.csv`
+/// where a cell ran the interpolation), and returns the table.
 pub fn write_summary(dirs: &[&Path], out: &Path) -> anyhow::Result<String> {
     let results = collect(dirs)?;
     anyhow::ensure!(
@@ -301,11 +329,19 @@ pub fn write_summary(dirs: &[&Path], out: &Path) -> anyhow::Result<String> {
             .join(", ")
     );
     let rows = summarize(&results);
+    let turbulence = super::turbulence::summarize(&results)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    for (name, bytes) in [
+    let mut files = vec![
         ("summary.csv", csv(&rows).into_bytes()),
         ("summary.json", serde_json::to_vec_pretty(&rows)?),
-    ] {
+    ];
+    if !turbulence.is_empty() {
+        files.push((
+            "turbulence.csv",
+            super::turbulence::csv(&turbulence).into_bytes(),
+        ));
+    }
+    for (name, bytes) in files {
         let p = out.join(name);
         write_atomic(&p, &bytes).with_context(|| format!("cannot write {}", p.display()))?;
     }

@@ -56,7 +56,8 @@ struct StudyArgs {
     /// A set of seeds.toml by name (e.g. reconstruction-report): its first seed and count.
     #[arg(long)]
     seed_set: Option<String>,
-    /// Output directory: <out>/<case>/result.json per case, summary.csv and summary.json.
+    /// Output directory: <out>/<case>/result.json per case, summary.csv and summary.json
+    /// (and turbulence.csv: the turbulence statistics, where the interpolation ran).
     #[arg(long)]
     out: PathBuf,
     /// Estimator weight blob for `--observations core` (as `trainer export` writes), or
@@ -205,7 +206,10 @@ fn study(a: StudyArgs) -> anyhow::Result<()> {
     if !a.merge.is_empty() {
         let dirs: Vec<&Path> = a.merge.iter().map(PathBuf::as_path).collect();
         print!("{}", write_summary(&dirs, &a.out)?);
-        println!("wrote {}/summary.csv and summary.json", a.out.display());
+        println!(
+            "wrote {}/summary.csv and summary.json (turbulence.csv where the interpolation ran)",
+            a.out.display()
+        );
         return Ok(());
     }
     let sets = SeedSets::shipped();
@@ -256,7 +260,10 @@ fn study(a: StudyArgs) -> anyhow::Result<()> {
         cases.len()
     );
     print!("{}", write_summary(&[a.out.as_path()], &a.out)?);
-    println!("wrote {}/summary.csv and summary.json", a.out.display());
+    println!(
+        "wrote {}/summary.csv and summary.json (turbulence.csv where the interpolation ran)",
+        a.out.display()
+    );
     Ok(())
 }
 
