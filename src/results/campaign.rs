@@ -3,7 +3,7 @@
 //! from `pinn study --method oi` summaries on reporting seeds (exact states).
 
 use super::study::{Case, parse};
-use super::{Table, markdown, ms, ned};
+use super::{Table, markdown, ms, ned, sources};
 use anyhow::Context;
 use std::path::Path;
 
@@ -144,12 +144,12 @@ pub(super) fn table(root: &Path) -> anyhow::Result<Table> {
              exact states, reporting seeds: RMSE in m/s (N / E / D), mean over seeds; \
              calibration is achieved RMSE over mean predicted standard deviation; the last \
              column is (b) over the grid over the true-wind profile's. From {}.\n\n{}\n{}\n",
-            CAMPAIGN_STUDIES
-                .iter()
-                .filter(|s| root.join(s.1).exists())
-                .map(|s| format!("`{}`", s.1))
-                .collect::<Vec<_>>()
-                .join(" and "),
+            sources(
+                CAMPAIGN_STUDIES
+                    .iter()
+                    .map(|s| s.1)
+                    .filter(|f| root.join(f).exists())
+            ),
             markdown(&header, &rows),
             answer
         ),

@@ -4,7 +4,7 @@ use sim_host::atmosphere::Regime;
 use sim_host::formats::csv::parse_records;
 use sim_host::formats::reference::paper_local_estimation;
 
-use super::{EstimatorReport, Table, markdown, ned};
+use super::{EstimatorReport, Table, markdown, ned, sources};
 
 /// The estimators a table shows, as `metrics.csv` names them, and their column titles.
 const ESTIMATORS: [(&str, &str); 3] = [
@@ -85,16 +85,12 @@ pub(super) fn headline(reports: &[(EstimatorReport, Rmse)]) -> Table {
             row
         })
         .collect();
-    let sources: Vec<String> = reports
-        .iter()
-        .map(|(r, _)| format!("`{}`", r.metrics))
-        .collect();
     Table {
         name: "local-estimation".into(),
         text: format!(
             "Local wind estimation: RMSE in m/s (N / E / D) against the labels (the centred \
              21-sample median of the true wind), scored through the estimator core. From {}.\n\n{}",
-            sources.join(" and "),
+            sources(reports.iter().map(|(r, _)| r.metrics)),
             markdown(&header, &rows)
         ),
     }

@@ -282,6 +282,15 @@ fn ms(x: f64) -> String {
     format!("{x:.3}")
 }
 
+/// The files a table was made from, as its caption names them: `a` and `b`.
+fn sources<S: AsRef<str>>(files: impl IntoIterator<Item = S>) -> String {
+    files
+        .into_iter()
+        .map(|f| format!("`{}`", f.as_ref()))
+        .collect::<Vec<_>>()
+        .join(" and ")
+}
+
 /// N / E / D to 3 decimals.
 fn ned(v: [f64; 3]) -> String {
     format!("{} / {} / {}", ms(v[0]), ms(v[1]), ms(v[2]))

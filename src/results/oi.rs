@@ -2,7 +2,7 @@
 //! `pinn study --method oi,pinn` summaries on reporting seeds (exact states, typical noise).
 
 use super::study::{field_title, metric_title, parse};
-use super::{Table, markdown, ned};
+use super::{Table, markdown, ned, sources};
 use anyhow::Context;
 use std::path::Path;
 
@@ -67,12 +67,12 @@ pub(super) fn table(root: &Path) -> anyhow::Result<Table> {
              profile, moderate regime, cross5, reporting seeds (the 840 m box: the central 210 m scored): RMSE in m/s (N / E / D), mean \
              over seeds; calibration is achieved RMSE over mean predicted standard deviation. \
              From {}.\n\n{}",
-            OI_STUDIES
-                .iter()
-                .filter(|s| root.join(s.1).exists())
-                .map(|s| format!("`{}`", s.1))
-                .collect::<Vec<_>>()
-                .join(" and "),
+            sources(
+                OI_STUDIES
+                    .iter()
+                    .map(|s| s.1)
+                    .filter(|f| root.join(f).exists())
+            ),
             markdown(&header, &rows)
         )
     };

@@ -6,7 +6,7 @@ use sim_host::formats::csv::parse_records;
 use std::path::Path;
 
 use super::oi::OI_STUDIES;
-use super::{Table, markdown, ms};
+use super::{Table, markdown, ms, sources};
 
 /// The files the table reads: each interpolation study's `turbulence.csv`, with its label.
 pub fn inputs() -> Vec<(&'static str, String)> {
@@ -18,6 +18,7 @@ pub fn inputs() -> Vec<(&'static str, String)> {
 
 const COLUMNS: [&str; 13] = [
     "box",
+    "mission",
     "vehicles",
     "seeds",
     "quantity",
@@ -29,7 +30,6 @@ const COLUMNS: [&str; 13] = [
     "ratio_mean",
     "ratio_std",
     "z_rms",
-    "mission",
 ];
 
 /// One line of the file: a quantity of a band (or the length scale) in a cell.
@@ -44,13 +44,13 @@ struct Line {
 fn parse(text: &str, file: &str) -> anyhow::Result<Vec<Line>> {
     let mut lines = Vec::new();
     parse_records(text, file, &COLUMNS, |r| -> anyhow::Result<()> {
-        let vehicles: usize = r.parse(1, "a vehicle count")?;
-        let seeds: usize = r.parse(2, "a seed count")?;
-        let band = match (r.text(4), r.text(5)) {
+        let vehicles: usize = r.parse(2, "a vehicle count")?;
+        let seeds: usize = r.parse(3, "a seed count")?;
+        let band = match (r.text(5), r.text(6)) {
             ("", "") => None,
-            _ => Some([r.finite(4)?, r.finite(5)?]),
+            _ => Some([r.finite(5)?, r.finite(6)?]),
         };
-        let quantity = r.text(3).to_string();
+        let quantity = r.text(4).to_string();
         anyhow::ensure!(
             ["sigma_u", "sigma_v", "sigma_w", "length_scale"].contains(&quantity.as_str()),
             "{file}:{}: quantity {quantity:?}, expected sigma_u, sigma_v, sigma_w or length_scale",
@@ -64,13 +64,13 @@ fn parse(text: &str, file: &str) -> anyhow::Result<Vec<Line>> {
         );
         let mut values = [0.0; 6];
         for (k, v) in values.iter_mut().enumerate() {
-            *v = r.finite(6 + k)?;
+            *v = r.finite(7 + k)?;
         }
         lines.push(Line {
             case: format!(
                 "{} box, {}, {vehicles} UAS, {seeds} seeds",
                 r.text(0),
-                r.text(12)
+                r.text(1)
             ),
             quantity,
             band,
@@ -190,11 +190,7 @@ pub(super) fn table(root: &Path) -> anyhow::Result<Table> {
              synthesised with. Swarm over truth and the standard deviation of that ratio are \
              over seeds; the last column is about 1 where the 1-sigma says how far the swarm \
              is from the truth. From {}.\n\n{}",
-            found
-                .iter()
-                .map(|f| format!("`{f}`"))
-                .collect::<Vec<_>>()
-                .join(" and "),
+            sources(&found),
             markdown(&header, &rows)
         )
     };
