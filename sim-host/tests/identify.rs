@@ -2,14 +2,15 @@
 //! (seeded) are identified within the targets in moderate wind with typical sensor noise;
 //! in still air with exact states they are identified exactly (the fit's model is the
 //! simulator's, so the errors above come from the turbulence); a hover is refused, naming
-//! what is missing; the written file loads as a flight config.
+//! what is missing; several flights, each in its own wind, identify one airframe together;
+//! the written file loads as a flight config.
 
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use sim_host::atmosphere::{Regime, WindConfig};
 use sim_host::flight::config::FlightConfig;
 use sim_host::flight::sensors::NoiseMode;
-use sim_host::identify::{IdentifyError, IdentifyOptions, identify};
+use sim_host::identify::{FlightRows, IdentifyError, IdentifyOptions, identify, identify_flights};
 use sim_host::robustness::{IDENTIFY_MISSION, fly_one, fly_through, mission};
 use std::process::Command;
 
@@ -105,6 +106,45 @@ fn in_still_air_the_constants_are_identified_exactly() {
     assert!(e.iter().all(|e| *e < 1e-3), "errors {e:?}, {r:?}");
 }
 
+/// Two still-air flights on different days (different mean winds, shears and veers),
+/// identified together, give the airframe exactly: each flight has its own wind, the
+/// constants are shared.
+#[test]
+fn two_flights_in_their_own_winds_identify_one_airframe_exactly() {
+    let m = mission(IDENTIFY_MISSION, "identify.toml").unwrap();
+    let paper = FlightConfig::default();
+    let still = |seed: u64| {
+        let mut wind = WindConfig::draw(Regime::Moderate, seed);
+        wind.turbulence.intensity_factor = 0.0;
+        wind.mean.gust_amplitude = 0.0;
+        fly_through(&paper, &m, &wind, seed).unwrap()
+    };
+    let (a, b) = (still(SEED), still(SEED + 7));
+    let flights = [
+        FlightRows {
+            rows: &a,
+            name: "monday.csv",
+        },
+        FlightRows {
+            rows: &b,
+            name: "tuesday.csv",
+        },
+    ];
+    let id = identify_flights(&flights, &paper, &IdentifyOptions::default()).unwrap();
+    let r = &id.identification;
+    assert_eq!((r.flights, r.log.as_str()), (2, "monday.csv + tuesday.csv"));
+    assert!(r.samples > 2 * 7000, "{r:?}");
+    let air = paper.airframe;
+    let per_mass = |cd: f64| 0.5 * air.air_density * cd / air.mass;
+    let err = |x: f64, y: f64| (x / y - 1.0).abs();
+    let e = [
+        err(r.thrust_scale, 1.0),
+        err(r.drag_xy_per_mass, per_mass(air.cd_xy)),
+        err(r.drag_z_per_mass, per_mass(air.cd_z)),
+    ];
+    assert!(e.iter().all(|e| *e < 1e-3), "errors {e:?}, {r:?}");
+}
+
 /// A hover in wind cannot separate drag from wind: refused, saying so.
 #[test]
 fn a_hover_is_refused_naming_the_missing_motion() {
@@ -173,6 +213,7 @@ fn the_cli_writes_a_loadable_flight_config() {
     let s = ident["thrust_scale"].as_float().unwrap();
     assert!((config.airframe.mass - 2.59 / s).abs() < 1e-9, "{text}");
     assert!(ident["samples"].as_integer().unwrap() > 7000);
+    assert_eq!(ident["flights"].as_integer(), Some(1));
     // A misspelt key in [identification] is refused, naming it.
     let bad = dir.path().join("bad.toml");
     std::fs::write(&bad, text.replace("residual_rms", "residual_rsm")).unwrap();
@@ -180,5 +221,42 @@ fn the_cli_writes_a_loadable_flight_config() {
     assert!(
         e.contains("identification") && e.contains("residual_rsm"),
         "{e}"
+    );
+    // Two flights together: one airframe, both logs named.
+    let second = dir.path().join("id2.csv");
+    let o = Command::new(exe)
+        .args([
+            "fly", "--regime", "moderate", "--seed", "30014", "--noise", "typical",
+        ])
+        .arg("--formation")
+        .arg(root.join("examples/formations/single.toml"))
+        .arg("--mission")
+        .arg(root.join("examples/missions/identify.toml"))
+        .arg("--out")
+        .arg(&second)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let both = dir.path().join("both.toml");
+    let o = Command::new(exe)
+        .arg("identify")
+        .arg("--log")
+        .arg(&csv)
+        .arg("--log")
+        .arg(&second)
+        .arg("--out")
+        .arg(&both)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    FlightConfig::from_toml_file(&both).unwrap();
+    let table: toml::Table = toml::from_str(&std::fs::read_to_string(&both).unwrap()).unwrap();
+    let ident = table["identification"].as_table().unwrap();
+    assert_eq!(ident["flights"].as_integer(), Some(2));
+    assert!(ident["samples"].as_integer().unwrap() > 14000);
+    let log = ident["log"].as_str().unwrap();
+    assert!(
+        log.contains("id.csv + ") && log.ends_with("id2.csv"),
+        "{log}"
     );
 }

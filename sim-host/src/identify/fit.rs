@@ -5,10 +5,11 @@
 //! `r = a + s T zb / m - g e_D + c |V| V`, `c = (c_xy, c_xy, c_z)`, zero for the model
 //! that flew. `T` is the lagged thrust from the logged command with the start airframe, `m`
 //! its mass, so `s` is the thrust the vehicle gave over the thrust that model predicts.
+//! Each flight has its own wind (flights on other days share the airframe, not the air):
 //! `w(t)` is piecewise linear in time between knots `knot_s` apart, each knot a free 3-vector,
 //! consecutive knots tied by a weak prior (differences of [`KNOT_STEP_SIGMA`]) so a knot with
-//! no samples near it stays defined. Horizontal and vertical residuals are weighted by
-//! their own RMS (two rounds).
+//! no samples near it stays defined, plus a linear shear of the horizontal wind with height.
+//! Horizontal and vertical residuals are weighted by their own RMS (two rounds).
 
 use super::samples::Sample;
 use nalgebra::{DMatrix, DVector};
@@ -25,32 +26,80 @@ pub const KNOT_STEP_SIGMA_D: f64 = 0.1;
 /// Lags over which the residuals' autocorrelation is summed for the sigma inflation (10 s).
 const MAX_CORRELATION_LAG: usize = 100;
 
-/// The constants a fit estimates: `[s, c_xy, c_z, shear_n, shear_e]`, then three wind
-/// components per knot.
-pub const N_CONSTANTS: usize = 5;
+/// The airframe constants every flight shares, first in `theta`: `[s, c_xy, c_z]`.
+pub const N_SHARED: usize = 3;
 
-/// Jacobian entries per residual: 5 constants, 2 knots x 3 components.
-const ROW: usize = N_CONSTANTS + 6;
+/// Each flight's own constants, first in its block: the horizontal wind's linear shear with
+/// height `[shear_n, shear_e]`; then three wind components per knot.
+pub const N_PER_FLIGHT: usize = 2;
 
-/// What the fit works on.
-pub struct Problem<'a> {
+/// Jacobian entries per residual: 3 shared constants, the shear, 2 knots x 3 components.
+const ROW: usize = N_SHARED + N_PER_FLIGHT + 6;
+
+/// One flight of the vehicle: its samples, its own wind (knots and shear), its place in
+/// `theta`. Flights on other days share the airframe, not the wind.
+pub struct Flight<'a> {
     pub samples: &'a [Sample],
-    /// The samples used (settled, not saturated).
+    /// The samples used (settled).
     pub used: &'a [usize],
     /// Lagged thrust per sample, N.
-    pub thrust: &'a [f64],
-    pub mass: f64,
-    pub gravity: f64,
+    pub thrust: Vec<f64>,
     /// Knot times, s, increasing, spanning every used sample.
     pub knots: &'a [f64],
     /// Height the shear is referred to, m.
     pub h_ref: f64,
+    /// Index of the flight's first parameter (`shear_n`) in `theta`.
+    pub offset: usize,
+}
+
+impl Flight<'_> {
+    /// Knot index and the weight of the next knot at time `t`.
+    fn knot(&self, t: f64) -> (usize, f64) {
+        let k = self.knots;
+        let j = k.partition_point(|&x| x <= t).clamp(1, k.len() - 1) - 1;
+        let u = ((t - k[j]) / (k[j + 1] - k[j])).clamp(0.0, 1.0);
+        (j, u)
+    }
+
+    /// Index in `theta` of component `axis` of knot `j`.
+    fn knot_index(&self, j: usize, axis: usize) -> usize {
+        self.offset + N_PER_FLIGHT + 3 * j + axis
+    }
+
+    /// Parameters of this flight (shear and knots).
+    pub fn n_params(&self) -> usize {
+        N_PER_FLIGHT + 3 * self.knots.len()
+    }
+
+    /// The fitted wind at sample `i`, NED, m/s.
+    pub fn wind(&self, theta: &DVector<f64>, i: usize) -> [f64; 3] {
+        let s = &self.samples[i];
+        let (j, u) = self.knot(s.t);
+        let dh = s.height - self.h_ref;
+        std::array::from_fn(|axis| {
+            let shear = if axis < 2 {
+                dh * theta[self.offset + axis]
+            } else {
+                0.0
+            };
+            (1.0 - u) * theta[self.knot_index(j, axis)]
+                + u * theta[self.knot_index(j + 1, axis)]
+                + shear
+        })
+    }
+}
+
+/// What the fit works on.
+pub struct Problem<'a> {
+    pub flights: &'a [Flight<'a>],
+    pub mass: f64,
+    pub gravity: f64,
 }
 
 /// A converged fit.
 #[derive(Clone, Debug)]
 pub struct Fit {
-    /// `[s, c_xy, c_z, w_0n, w_0e, w_0d, w_1n, ...]`.
+    /// `[s, c_xy, c_z]`, then per flight `[shear_n, shear_e, w_0n, w_0e, w_0d, w_1n, ...]`.
     pub theta: DVector<f64>,
     /// Weighted sum of squared residuals (with the weights the fit used).
     pub cost: f64,
@@ -65,38 +114,27 @@ pub struct Fit {
 }
 
 impl Problem<'_> {
-    /// Knot index and the weight of the next knot at time `t`.
-    fn knot(&self, t: f64) -> (usize, f64) {
-        let k = self.knots;
-        let j = k.partition_point(|&x| x <= t).clamp(1, k.len() - 1) - 1;
-        let u = ((t - k[j]) / (k[j + 1] - k[j])).clamp(0.0, 1.0);
-        (j, u)
-    }
-
     pub fn n_params(&self) -> usize {
-        N_CONSTANTS + 3 * self.knots.len()
+        N_SHARED + self.flights.iter().map(Flight::n_params).sum::<usize>()
     }
 
-    /// Residual of sample `i` and its Jacobian entries `(column, d r / d theta)` per axis.
+    /// Residual of sample `i` of flight `f` and its Jacobian entries `(column, d r / d theta)`
+    /// per axis.
     fn residual(
         &self,
         theta: &DVector<f64>,
+        f: &Flight,
         i: usize,
         jac: &mut [[(usize, f64); ROW]; 3],
     ) -> [f64; 3] {
-        let s = &self.samples[i];
-        let (j, u) = self.knot(s.t);
-        let dh = s.height - self.h_ref;
-        let w = |axis: usize| {
-            let shear = if axis < 2 { dh * theta[3 + axis] } else { 0.0 };
-            (1.0 - u) * theta[N_CONSTANTS + 3 * j + axis]
-                + u * theta[N_CONSTANTS + 3 * (j + 1) + axis]
-                + shear
-        };
-        let v: [f64; 3] = std::array::from_fn(|k| s.vel[k] - w(k));
+        let s = &f.samples[i];
+        let (j, u) = f.knot(s.t);
+        let dh = s.height - f.h_ref;
+        let w = f.wind(theta, i);
+        let v: [f64; 3] = std::array::from_fn(|k| s.vel[k] - w[k]);
         let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt().max(1e-6);
         let c = [theta[1], theta[1], theta[2]];
-        let thrust_per_mass = self.thrust[i] / self.mass;
+        let thrust_per_mass = f.thrust[i] / self.mass;
         let mut r = [0.0; 3];
         for a in 0..3 {
             let gravity = if a == 2 { self.gravity } else { 0.0 };
@@ -110,10 +148,11 @@ impl Problem<'_> {
                 let delta = if a == b { speed } else { 0.0 };
                 let d = -c[a] * (delta + v[a] * v[b] / speed);
                 if b < 2 {
-                    row[3 + b] = (3 + b, dh * d);
+                    row[N_SHARED + b] = (f.offset + b, dh * d);
                 }
-                row[N_CONSTANTS + b] = (N_CONSTANTS + 3 * j + b, (1.0 - u) * d);
-                row[N_CONSTANTS + 3 + b] = (N_CONSTANTS + 3 * (j + 1) + b, u * d);
+                let k = N_SHARED + N_PER_FLIGHT;
+                row[k + b] = (f.knot_index(j, b), (1.0 - u) * d);
+                row[k + 3 + b] = (f.knot_index(j + 1, b), u * d);
             }
         }
         r
@@ -126,36 +165,38 @@ impl Problem<'_> {
         let mut g = DVector::<f64>::zeros(p);
         let mut cost = 0.0;
         let mut jac = [[(0usize, 0.0f64); ROW]; 3];
-        for &i in self.used {
-            let r = self.residual(theta, i, &mut jac);
-            for a in 0..3 {
-                let wa = weight[usize::from(a == 2)];
-                cost += wa * r[a] * r[a];
-                for &(ci, vi) in &jac[a] {
-                    g[ci] += wa * vi * r[a];
-                    for &(cj, vj) in &jac[a] {
-                        h[(ci, cj)] += wa * vi * vj;
+        for f in self.flights {
+            for &i in f.used {
+                let r = self.residual(theta, f, i, &mut jac);
+                for a in 0..3 {
+                    let wa = weight[usize::from(a == 2)];
+                    cost += wa * r[a] * r[a];
+                    for &(ci, vi) in &jac[a] {
+                        g[ci] += wa * vi * r[a];
+                        for &(cj, vj) in &jac[a] {
+                            h[(ci, cj)] += wa * vi * vj;
+                        }
                     }
                 }
             }
-        }
-        for k in 0..self.knots.len() - 1 {
-            for a in 0..3 {
-                let step = if a == 2 {
-                    KNOT_STEP_SIGMA_D
-                } else {
-                    KNOT_STEP_SIGMA
-                };
-                let prior = 1.0 / (step * step);
-                let (x, y) = (N_CONSTANTS + 3 * k + a, N_CONSTANTS + 3 * (k + 1) + a);
-                let d = theta[y] - theta[x];
-                cost += prior * d * d;
-                g[x] -= prior * d;
-                g[y] += prior * d;
-                h[(x, x)] += prior;
-                h[(y, y)] += prior;
-                h[(x, y)] -= prior;
-                h[(y, x)] -= prior;
+            for k in 0..f.knots.len() - 1 {
+                for a in 0..3 {
+                    let step = if a == 2 {
+                        KNOT_STEP_SIGMA_D
+                    } else {
+                        KNOT_STEP_SIGMA
+                    };
+                    let prior = 1.0 / (step * step);
+                    let (x, y) = (f.knot_index(k, a), f.knot_index(k + 1, a));
+                    let d = theta[y] - theta[x];
+                    cost += prior * d * d;
+                    g[x] -= prior * d;
+                    g[y] += prior * d;
+                    h[(x, x)] += prior;
+                    h[(y, y)] += prior;
+                    h[(x, y)] -= prior;
+                    h[(y, x)] -= prior;
+                }
             }
         }
         (h, g, cost)
@@ -193,27 +234,41 @@ impl Problem<'_> {
 
     /// Residual RMS per axis and the variance inflation of correlated residuals at `theta`:
     /// `1 + 2 sum_k rho_k` over lags up to [`MAX_CORRELATION_LAG`] (stopping at the first
-    /// negative `rho_k`), the mean over the axes; `rho_k` within contiguous samples only.
+    /// negative `rho_k`), the mean over the axes; `rho_k` within contiguous samples of one
+    /// flight only.
     fn residual_stats(&self, theta: &DVector<f64>) -> ([f64; 3], f64) {
         let mut jac = [[(0usize, 0.0f64); ROW]; 3];
-        let rs: Vec<(usize, [f64; 3])> = self
-            .used
+        let rs: Vec<Vec<(usize, [f64; 3])>> = self
+            .flights
             .iter()
-            .map(|&i| (i, self.residual(theta, i, &mut jac)))
+            .map(|f| {
+                f.used
+                    .iter()
+                    .map(|&i| (i, self.residual(theta, f, i, &mut jac)))
+                    .collect()
+            })
             .collect();
-        let n = rs.len().max(1) as f64;
-        let rms =
-            std::array::from_fn(|a| (rs.iter().map(|(_, r)| r[a] * r[a]).sum::<f64>() / n).sqrt());
+        let n = rs.iter().map(Vec::len).sum::<usize>().max(1) as f64;
+        let rms = std::array::from_fn(|a| {
+            (rs.iter().flatten().map(|(_, r)| r[a] * r[a]).sum::<f64>() / n).sqrt()
+        });
+        let longest = rs.iter().map(Vec::len).max().unwrap_or(0);
         let mut inflation = 0.0;
         for (a, rms_a) in rms.iter().enumerate() {
             let den = rms_a * rms_a * n;
             let mut sum = 0.0;
-            for lag in 1..=MAX_CORRELATION_LAG.min(rs.len().saturating_sub(1)) {
-                let num: f64 = rs
+            for lag in 1..=MAX_CORRELATION_LAG.min(longest.saturating_sub(1)) {
+                let num: f64 = self
+                    .flights
                     .iter()
-                    .zip(&rs[lag..])
-                    .filter(|(x, y)| y.0 == x.0 + lag && self.samples[y.0].since_start >= lag)
-                    .map(|(x, y)| x.1[a] * y.1[a])
+                    .zip(&rs)
+                    .map(|(f, r)| {
+                        r.iter()
+                            .zip(r.get(lag..).unwrap_or(&[]))
+                            .filter(|(x, y)| y.0 == x.0 + lag && f.samples[y.0].since_start >= lag)
+                            .map(|(x, y)| x.1[a] * y.1[a])
+                            .sum::<f64>()
+                    })
                     .sum();
                 let rho = if den > 0.0 { num / den } else { 0.0 };
                 if rho < 0.0 {

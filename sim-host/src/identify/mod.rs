@@ -16,7 +16,7 @@ mod samples;
 use crate::flight::config::FlightConfig;
 use crate::formats::flight_log::FlightLogRow;
 use estimator_core::AirframeParams;
-use fit::{Fit, N_CONSTANTS, Problem};
+use fit::{Fit, Flight, N_PER_FLIGHT, N_SHARED, Problem};
 use nalgebra::DVector;
 use samples::{SETTLE_SAMPLES, Sample};
 use serde::{Deserialize, Serialize};
@@ -87,9 +87,12 @@ pub enum IdentifyError {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IdentificationRecord {
-    /// The log identified.
+    /// The log identified (several joined by ` + `).
     pub log: String,
-    /// Samples the fit used.
+    /// Flights the fit used: each with its own wind, all with the one airframe.
+    #[serde(default = "one_flight")]
+    pub flights: usize,
+    /// Samples the fit used, over all flights.
     pub samples: usize,
     /// The start airframe's mass the ratios refer to, kg.
     pub start_mass: f64,
@@ -113,8 +116,21 @@ pub struct IdentificationRecord {
     pub variance_inflation: f64,
     /// Wind knot spacing, s.
     pub wind_knot_s: f64,
-    /// Mean of the fitted wind over the used samples (N, E, D), m/s.
+    /// Mean of the fitted wind over the used samples of every flight (N, E, D), m/s.
     pub mean_wind: [f64; 3],
+}
+
+/// A record written before several flights could be identified together came from one.
+fn one_flight() -> usize {
+    1
+}
+
+/// One flight log of the vehicle: its rows (time order; gaps split segments) and the name
+/// errors and the record give it.
+#[derive(Clone, Copy, Debug)]
+pub struct FlightRows<'a> {
+    pub rows: &'a [FlightLogRow],
+    pub name: &'a str,
 }
 
 /// What `identify` returns: the airframe for the drag inversion and the record.
@@ -145,35 +161,104 @@ pub fn identify(
     opts: &IdentifyOptions,
     source_name: &str,
 ) -> Result<Identification, IdentifyError> {
+    identify_flights(
+        &[FlightRows {
+            rows,
+            name: source_name,
+        }],
+        start,
+        opts,
+    )
+}
+
+/// Identifies one airframe from several flights of the vehicle, each with its own wind: the
+/// turbulence of independent flights averages out of the constants (sim-host/docs/identify.md).
+pub fn identify_flights(
+    flights: &[FlightRows],
+    start: &FlightConfig,
+    opts: &IdentifyOptions,
+) -> Result<Identification, IdentifyError> {
+    let source_name = flights
+        .iter()
+        .map(|f| f.name)
+        .collect::<Vec<_>>()
+        .join(" + ");
     let a0 = start.airframe;
-    let all = samples::samples(rows, opts.period);
-    let used: Vec<usize> = (0..all.len())
-        .filter(|&i| all[i].since_start >= SETTLE_SAMPLES)
-        .collect();
-    check_excitation(&all, &used, source_name)?;
-    let knots = knots(&all, &used, opts.knot_s);
-    let h_ref = used.iter().map(|&i| all[i].height).sum::<f64>() / used.len() as f64;
     let unresolved = |what: String| IdentifyError::Unresolved {
-        source_name: source_name.to_string(),
+        source_name: source_name.clone(),
         what,
     };
-    let fit_at = |tau: f64, theta: DVector<f64>, sigma: Option<[f64; 2]>| {
-        let thrust = samples::lagged_thrust(&all, &a0, tau, opts.period);
+    if flights.is_empty() {
+        return Err(unresolved("no flight log given".into()));
+    }
+    let all: Vec<Vec<Sample>> = flights
+        .iter()
+        .map(|f| samples::samples(f.rows, opts.period))
+        .collect();
+    let used: Vec<Vec<usize>> = all
+        .iter()
+        .map(|a| {
+            (0..a.len())
+                .filter(|&i| a[i].since_start >= SETTLE_SAMPLES)
+                .collect()
+        })
+        .collect();
+    for (f, u) in flights.iter().zip(&used) {
+        if u.is_empty() {
+            return Err(IdentifyError::NoExcitation {
+                source_name: f.name.to_string(),
+                what: format!(
+                    "no usable samples (10 Hz, {SETTLE_SAMPLES} left out after each gap)"
+                ),
+            });
+        }
+    }
+    let pooled: Vec<&Sample> = all
+        .iter()
+        .zip(&used)
+        .flat_map(|(a, u)| u.iter().map(|&i| &a[i]))
+        .collect();
+    check_excitation(&pooled, &source_name)?;
+    let knots: Vec<Vec<f64>> = all
+        .iter()
+        .zip(&used)
+        .map(|(a, u)| knots(a, u, opts.knot_s))
+        .collect();
+    let mut offset = N_SHARED;
+    let layout: Vec<(f64, usize)> = (0..flights.len())
+        .map(|k| {
+            let h_ref =
+                used[k].iter().map(|&i| all[k][i].height).sum::<f64>() / used[k].len() as f64;
+            let here = offset;
+            offset += N_PER_FLIGHT + 3 * knots[k].len();
+            (h_ref, here)
+        })
+        .collect();
+    let flights_at = |tau: f64| -> Vec<Flight> {
+        (0..flights.len())
+            .map(|k| Flight {
+                samples: &all[k],
+                used: &used[k],
+                thrust: samples::lagged_thrust(&all[k], &a0, tau, opts.period),
+                knots: &knots[k],
+                h_ref: layout[k].0,
+                offset: layout[k].1,
+            })
+            .collect()
+    };
+    let fit_at = |flights: &[Flight], theta: DVector<f64>, sigma: Option<[f64; 2]>| {
         let problem = Problem {
-            samples: &all,
-            used: &used,
-            thrust: &thrust,
+            flights,
             mass: a0.mass,
             gravity: a0.gravity,
-            knots: &knots,
-            h_ref,
         };
         problem.fit(theta, sigma)
     };
     let failed =
         || unresolved("the least-squares fit did not converge (singular normal equations)".into());
-    let theta0 = initial_theta(&all, &used, &a0, &knots, opts.period);
-    let first = fit_at(a0.motor_tau, theta0, None).ok_or_else(failed)?;
+    let start_flights = flights_at(a0.motor_tau);
+    let theta0 = initial_theta(&start_flights, &a0, offset);
+    let first = fit_at(&start_flights, theta0, None).ok_or_else(failed)?;
     let inflation = first.inflation;
     // The lag: the cost on a grid with the first fit's weights, a parabola through the
     // lowest three; resolved when the minimum is inside the grid and the 1-sigma (cost up by
@@ -181,13 +266,23 @@ pub fn identify(
     let costs: Vec<f64> = TAU_GRID
         .iter()
         .map(|&tau| {
-            fit_at(tau, first.theta.clone(), Some(first.sigma)).map_or(f64::INFINITY, |f| f.cost)
+            fit_at(&flights_at(tau), first.theta.clone(), Some(first.sigma))
+                .map_or(f64::INFINITY, |f| f.cost)
         })
         .collect();
     let lag = resolve_lag(&costs, inflation);
-    let tau = lag.map_or(a0.motor_tau, |(tau, _)| tau);
-    let fit = fit_at(tau, first.theta.clone(), None).ok_or_else(failed)?;
-    record(&fit, &all, &used, &a0, lag, inflation, opts, source_name).map_err(unresolved)
+    let final_flights = flights_at(lag.map_or(a0.motor_tau, |(tau, _)| tau));
+    let fit = fit_at(&final_flights, first.theta.clone(), None).ok_or_else(failed)?;
+    record(
+        &fit,
+        &final_flights,
+        &a0,
+        lag,
+        inflation,
+        opts,
+        &source_name,
+    )
+    .map_err(unresolved)
 }
 
 /// The motor lag and its 1-sigma from the grid costs, if resolved.
@@ -220,57 +315,49 @@ fn knots(all: &[Sample], used: &[usize], knot_s: f64) -> Vec<f64> {
     (0..=n).map(|k| t0 + k as f64 * knot_s).collect()
 }
 
-/// Start values: the start airframe's constants, each knot's wind the mean drag inversion
-/// of the start airframe over the samples nearest it (0 where none).
-fn initial_theta(
-    all: &[Sample],
-    used: &[usize],
-    a0: &AirframeParams,
-    knots: &[f64],
-    period: f64,
-) -> DVector<f64> {
+/// Start values: the start airframe's constants, no shear, each knot's wind the mean drag
+/// inversion of the start airframe over the samples nearest it (0 where none).
+fn initial_theta(flights: &[Flight], a0: &AirframeParams, n_params: usize) -> DVector<f64> {
     let c = [a0.cd_xy, a0.cd_z].map(|cd| 0.5 * a0.air_density * cd / a0.mass);
-    let thrust = samples::lagged_thrust(all, a0, a0.motor_tau, period);
-    let mut theta = DVector::zeros(N_CONSTANTS + 3 * knots.len());
+    let mut theta = DVector::zeros(n_params);
     theta[0] = 1.0;
     theta[1] = c[0];
     theta[2] = c[1];
-    let step = knots.get(1).map_or(1.0, |k1| k1 - knots[0]);
-    let mut sum = vec![[0.0; 3]; knots.len()];
-    let mut n = vec![0usize; knots.len()];
-    for &i in used {
-        let s = &all[i];
-        let f: [f64; 3] = std::array::from_fn(|k| {
-            s.acc[k] + thrust[i] / a0.mass * s.zb[k] - if k == 2 { a0.gravity } else { 0.0 }
-        });
-        let q = [f[0] / c[0], f[1] / c[0], f[2] / c[1]];
-        let speed = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt().sqrt();
-        if speed > 0.0 {
-            let j = (((s.t - knots[0]) / step).round() as usize).min(knots.len() - 1);
-            for k in 0..3 {
-                sum[j][k] += s.vel[k] + q[k] / speed;
+    for f in flights {
+        let knots = f.knots;
+        let step = knots.get(1).map_or(1.0, |k1| k1 - knots[0]);
+        let mut sum = vec![[0.0; 3]; knots.len()];
+        let mut n = vec![0usize; knots.len()];
+        for &i in f.used {
+            let s = &f.samples[i];
+            let force: [f64; 3] = std::array::from_fn(|k| {
+                s.acc[k] + f.thrust[i] / a0.mass * s.zb[k] - if k == 2 { a0.gravity } else { 0.0 }
+            });
+            let q = [force[0] / c[0], force[1] / c[0], force[2] / c[1]];
+            let speed = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt().sqrt();
+            if speed > 0.0 {
+                let j = (((s.t - knots[0]) / step).round() as usize).min(knots.len() - 1);
+                for k in 0..3 {
+                    sum[j][k] += s.vel[k] + q[k] / speed;
+                }
+                n[j] += 1;
             }
-            n[j] += 1;
         }
-    }
-    for j in 0..knots.len() {
-        for k in 0..3 {
-            theta[N_CONSTANTS + 3 * j + k] = if n[j] > 0 {
-                sum[j][k] / n[j] as f64
-            } else {
-                0.0
-            };
+        for j in 0..knots.len() {
+            for k in 0..3 {
+                theta[f.offset + N_PER_FLIGHT + 3 * j + k] = if n[j] > 0 {
+                    sum[j][k] / n[j] as f64
+                } else {
+                    0.0
+                };
+            }
         }
     }
     theta
 }
 
 /// Refuses a log without the motion the constants need, naming what is missing.
-fn check_excitation(
-    all: &[Sample],
-    used: &[usize],
-    source_name: &str,
-) -> Result<(), IdentifyError> {
+fn check_excitation(used: &[&Sample], source_name: &str) -> Result<(), IdentifyError> {
     let none = |what: String| IdentifyError::NoExcitation {
         source_name: source_name.to_string(),
         what,
@@ -282,9 +369,8 @@ fn check_excitation(
         )));
     }
     let n = used.len() as f64;
-    let moving: Vec<&Sample> = used
+    let moving: Vec<&&Sample> = used
         .iter()
-        .map(|&i| &all[i])
         .filter(|s| s.ground_speed() > MOVING_SPEED)
         .collect();
     let fraction = moving.len() as f64 / n;
@@ -308,7 +394,7 @@ fn check_excitation(
     }
     let climbing = used
         .iter()
-        .filter(|&&i| all[i].vel[2].abs() > CLIMBING_SPEED)
+        .filter(|s| s.vel[2].abs() > CLIMBING_SPEED)
         .count() as f64
         / n;
     if climbing < MIN_CLIMBING_FRACTION {
@@ -325,8 +411,7 @@ fn check_excitation(
 #[allow(clippy::too_many_arguments)]
 fn record(
     fit: &Fit,
-    all: &[Sample],
-    used: &[usize],
+    flights: &[Flight],
     a0: &AirframeParams,
     lag: Option<(f64, f64)>,
     inflation: f64,
@@ -350,18 +435,14 @@ fn record(
         }
     }
     let mass = a0.mass / value(0);
+    let samples: usize = flights.iter().map(|f| f.used.len()).sum();
     let mut mean_wind = [0.0; 3];
-    let knots = (fit.theta.len() - N_CONSTANTS) / 3;
-    let step = opts.knot_s;
-    let t0 = all[used[0]].t;
-    for &i in used {
-        let x = ((all[i].t - t0) / step).clamp(0.0, (knots - 1) as f64);
-        let j = (x.floor() as usize).min(knots.saturating_sub(2));
-        let u = x - j as f64;
-        for (k, m) in mean_wind.iter_mut().enumerate() {
-            *m += ((1.0 - u) * fit.theta[N_CONSTANTS + 3 * j + k]
-                + u * fit.theta[N_CONSTANTS + 3 * (j + 1) + k])
-                / used.len() as f64;
+    for f in flights {
+        for &i in f.used {
+            let w = f.wind(&fit.theta, i);
+            for (m, wk) in mean_wind.iter_mut().zip(w) {
+                *m += wk / samples as f64;
+            }
         }
     }
     let airframe = AirframeParams {
@@ -375,7 +456,8 @@ fn record(
         airframe,
         identification: IdentificationRecord {
             log: source_name.to_string(),
-            samples: used.len(),
+            flights: flights.len(),
+            samples,
             start_mass: a0.mass,
             thrust_scale: value(0),
             thrust_scale_sigma: sigma(0),

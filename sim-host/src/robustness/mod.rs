@@ -22,7 +22,9 @@ use crate::flight::config::FlightConfig;
 use crate::flight::mission::Mission;
 use crate::flight::sensors::NoiseMode;
 use crate::formats::flight_log::{FlightLog, FlightLogRow};
-use crate::identify::{Identification, IdentifyError, IdentifyOptions, identify};
+use crate::identify::{
+    FlightRows, Identification, IdentifyError, IdentifyOptions, identify_flights,
+};
 use estimator_core::{AirframeParams, EstimatorParams, HostEstimator};
 
 /// A perturbation of the simulated vehicle (the estimator is not told).
@@ -176,16 +178,43 @@ pub enum StudyError {
 /// the evaluated flight's.
 const IDENTIFICATION_FLIGHT: u64 = 0x1d;
 
-/// The identification flight of `cell` for `seed` (moderate wind, typical noise) and what
-/// `identify` makes of it, starting from the paper's airframe.
-pub fn identify_cell(cell: &Cell, seed: u64) -> Result<Identification, StudyError> {
-    let rows = fly_identification_pattern(cell, seed, IDENTIFICATION_FLIGHT)?;
-    Ok(identify(
+/// The identification flights of `cell` for `seed` (moderate wind, typical noise; `flights`
+/// of them, each its own wind and noise draw) and what `identify` makes of them together,
+/// starting from the paper's airframe. The first flight is the same whatever `flights`.
+pub fn identify_cell(cell: &Cell, seed: u64, flights: usize) -> Result<Identification, StudyError> {
+    let logs: Vec<Vec<FlightLogRow>> = (0..flights.max(1))
+        .map(|k| identification_flight(cell, seed, k))
+        .collect::<Result<_, _>>()?;
+    let names: Vec<String> = (1..=logs.len())
+        .map(|k| match logs.len() {
+            1 => "identification flight".to_string(),
+            _ => format!("identification flight {k}"),
+        })
+        .collect();
+    let rows: Vec<FlightRows> = logs
+        .iter()
+        .zip(&names)
+        .map(|(rows, name)| FlightRows { rows, name })
+        .collect();
+    Ok(identify_flights(
         &rows,
         &FlightConfig::default(),
         &IdentifyOptions::default(),
-        "identification flight",
     )?)
+}
+
+/// Identification flight `k` of `cell` for `seed`: flight 0 on the stream
+/// `IDENTIFICATION_FLIGHT` (0x1d), each further one on a stream of its own.
+pub fn identification_flight(
+    cell: &Cell,
+    seed: u64,
+    k: usize,
+) -> Result<Vec<FlightLogRow>, StudyError> {
+    let stream = match k {
+        0 => IDENTIFICATION_FLIGHT,
+        k => crate::seed::derive(IDENTIFICATION_FLIGHT, k as u64),
+    };
+    fly_identification_pattern(cell, seed, stream)
 }
 
 /// The identification pattern flown by `cell`'s vehicle in moderate wind with typical noise,

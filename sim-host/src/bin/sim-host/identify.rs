@@ -1,21 +1,24 @@
 //! `sim-host identify`: the airframe constants the drag inversion needs, from a flight log
-//! (CSV or PX4 ULog), into a flight-config TOML that `--config` loads.
+//! (CSV or PX4 ULog), or from several flights of the vehicle together, into a flight-config
+//! TOML that `--config` loads.
 
 use sim_host::flight::config::FlightConfig;
 use sim_host::formats::flight_log::FlightLog;
-use sim_host::identify::{IdentifyOptions, identify};
+use sim_host::formats::flight_log::FlightLogRow;
+use sim_host::identify::{FlightRows, IdentifyOptions, identify_flights};
 use sim_host::output::write_atomic;
 use sim_host::px4::{ImportAirframe, import_ulog};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub struct IdentifyArgs {
-    /// Flight log (CSV, DESIGN.md schema), e.g. from `sim-host fly` or `import-ulog`.
-    #[arg(long, required_unless_present = "ulog", conflicts_with = "ulog")]
-    log: Option<PathBuf>,
-    /// PX4 ULog (.ulg), imported as `import-ulog` does (airborne samples only).
+    /// Flight log (CSV, DESIGN.md schema), e.g. from `sim-host fly` or `import-ulog`. Repeat
+    /// it (and --ulog) to identify one airframe from several flights, each with its own wind.
+    #[arg(long, required_unless_present = "ulog")]
+    log: Vec<PathBuf>,
+    /// PX4 ULog (.ulg), imported as `import-ulog` does (airborne samples only); repeatable.
     #[arg(long)]
-    ulog: Option<PathBuf>,
+    ulog: Vec<PathBuf>,
     /// The flight-config TOML to write (`[airframe]`, `[identification]`).
     #[arg(long)]
     out: PathBuf,
@@ -23,7 +26,7 @@ pub struct IdentifyArgs {
     /// ULog 4 k_T omega_max^2 scales the normalised thrust). Default: the paper's.
     #[arg(long)]
     airframe: Option<PathBuf>,
-    /// The vehicle to identify in a multi-vehicle log (default: the only one).
+    /// The vehicle to identify in a multi-vehicle log (default: the only one), in every --log.
     #[arg(long)]
     uas: Option<u32>,
     /// Wind knot spacing, s: the wind is fitted linear between knots this far apart.
@@ -41,45 +44,46 @@ pub fn run(args: IdentifyArgs) -> anyhow::Result<()> {
         "--knot-s {}: expected a spacing of at least 1 s",
         args.knot_s
     );
-    let (rows, name) = match (&args.log, &args.ulog) {
-        (Some(p), _) => {
-            let log = FlightLog::read(p)?;
-            let vehicles: Vec<u32> = log.vehicles();
-            let uas = match (args.uas, vehicles.as_slice()) {
-                (Some(u), v) if v.contains(&u) => u,
-                (Some(u), v) => anyhow::bail!("{}: no vehicle {u} (it has {v:?})", p.display()),
-                (None, [u]) => *u,
-                (None, v) => anyhow::bail!(
-                    "{}: {} vehicles {v:?}: name one with --uas",
-                    p.display(),
-                    v.len()
-                ),
-            };
-            (
-                log.vehicle(uas).copied().collect::<Vec<_>>(),
-                p.display().to_string(),
-            )
-        }
-        (None, Some(p)) => {
-            let a = start.airframe;
-            let air = ImportAirframe {
-                max_thrust_n: 4.0 * a.k_thrust * a.omega_max * a.omega_max,
-            };
-            (import_ulog(p, &air, 0)?.rows, p.display().to_string())
-        }
-        (None, None) => unreachable!("clap requires --log or --ulog"),
-    };
+    let mut logs: Vec<(Vec<FlightLogRow>, String)> = Vec::new();
+    for p in &args.log {
+        let log = FlightLog::read(p)?;
+        let vehicles: Vec<u32> = log.vehicles();
+        let uas = match (args.uas, vehicles.as_slice()) {
+            (Some(u), v) if v.contains(&u) => u,
+            (Some(u), v) => anyhow::bail!("{}: no vehicle {u} (it has {v:?})", p.display()),
+            (None, [u]) => *u,
+            (None, v) => anyhow::bail!(
+                "{}: {} vehicles {v:?}: name one with --uas",
+                p.display(),
+                v.len()
+            ),
+        };
+        logs.push((log.vehicle(uas).copied().collect(), p.display().to_string()));
+    }
+    for p in &args.ulog {
+        let a = start.airframe;
+        let air = ImportAirframe {
+            max_thrust_n: 4.0 * a.k_thrust * a.omega_max * a.omega_max,
+        };
+        logs.push((import_ulog(p, &air, 0)?.rows, p.display().to_string()));
+    }
+    let flights: Vec<FlightRows> = logs
+        .iter()
+        .map(|(rows, name)| FlightRows { rows, name })
+        .collect();
     let opts = IdentifyOptions {
         knot_s: args.knot_s,
         period: 1.0 / start.integration.log_rate_hz,
     };
-    let id = identify(&rows, &start, &opts, &name)?;
+    let id = identify_flights(&flights, &start, &opts)?;
     write_atomic(&args.out, id.to_toml().as_bytes())
         .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", args.out.display()))?;
     let r = &id.identification;
     println!(
-        "identified {} from {} samples -> {}: thrust scale {:.4} +- {:.4}, drag/mass xy {:.5} +- {:.5} 1/m, z {:.5} +- {:.5} 1/m, motor lag {} ; residual RMS {:.3} / {:.3} / {:.3} m/s^2",
-        name,
+        "identified {} ({} flight{}, {} samples) -> {}: thrust scale {:.4} +- {:.4}, drag/mass xy {:.5} +- {:.5} 1/m, z {:.5} +- {:.5} 1/m, motor lag {} ; residual RMS {:.3} / {:.3} / {:.3} m/s^2",
+        r.log,
+        r.flights,
+        if r.flights == 1 { "" } else { "s" },
         r.samples,
         args.out.display(),
         r.thrust_scale,

@@ -26,6 +26,11 @@ pub struct RobustnessArgs {
     /// airframe randomised: `sim-host dataset --randomise-airframe`).
     #[arg(long)]
     extra_weights: Option<PathBuf>,
+    /// Identification flights per vehicle, each in its own wind and noise draw, identified
+    /// together (`sim-host identify --log a.csv --log b.csv ...`); the first is the same for
+    /// any number.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=10))]
+    identification_flights: u32,
 }
 
 pub fn run(args: RobustnessArgs) -> anyhow::Result<()> {
@@ -52,7 +57,7 @@ pub fn run(args: RobustnessArgs) -> anyhow::Result<()> {
         .par_iter()
         .map(|&(seed, c)| {
             let cell = &CELLS[c];
-            let id = identify_cell(cell, seed)
+            let id = identify_cell(cell, seed, args.identification_flights as usize)
                 .map_err(|e| anyhow::anyhow!("seed {seed}, {}: {e}", cell.name))?;
             let rows = run_cell(cell, seed, &id, extra.as_ref())
                 .map_err(|e| anyhow::anyhow!("seed {seed}, {}: {e}", cell.name))?;
@@ -85,7 +90,14 @@ pub fn run(args: RobustnessArgs) -> anyhow::Result<()> {
     write("results.csv", &write_csv(&rows))?;
     write("identification.csv", &ident)?;
     write("check.csv", &check_csv(&checks))?;
-    let summary = summary_markdown(&rows, &cells)
+    let flights = match args.identification_flights {
+        1 => String::new(),
+        n => format!(
+            "Each vehicle identified from {n} identification flights together, each its own wind and noise draw.\n\n"
+        ),
+    };
+    let summary = flights
+        + &summary_markdown(&rows, &cells)
         + &sensitivity_markdown(&rows, &errors)
         + &check_markdown(&checks, &cells);
     write("summary.md", &summary)?;
