@@ -62,7 +62,7 @@ impl Flight<'_> {
     }
 
     /// Index in `theta` of component `axis` of knot `j`.
-    fn knot_index(&self, j: usize, axis: usize) -> usize {
+    pub fn knot_index(&self, j: usize, axis: usize) -> usize {
         self.offset + N_PER_FLIGHT + 3 * j + axis
     }
 
@@ -74,8 +74,11 @@ impl Flight<'_> {
     /// The fitted wind at sample `i`, NED, m/s.
     pub fn wind(&self, theta: &DVector<f64>, i: usize) -> [f64; 3] {
         let s = &self.samples[i];
-        let (j, u) = self.knot(s.t);
-        let dh = s.height - self.h_ref;
+        self.wind_between(theta, self.knot(s.t), s.height - self.h_ref)
+    }
+
+    /// The wind between knots `j` and `j + 1` at weight `u` of the next, `dh` above `h_ref`.
+    fn wind_between(&self, theta: &DVector<f64>, (j, u): (usize, f64), dh: f64) -> [f64; 3] {
         std::array::from_fn(|axis| {
             let shear = if axis < 2 {
                 dh * theta[self.offset + axis]
@@ -130,7 +133,7 @@ impl Problem<'_> {
         let s = &f.samples[i];
         let (j, u) = f.knot(s.t);
         let dh = s.height - f.h_ref;
-        let w = f.wind(theta, i);
+        let w = f.wind_between(theta, (j, u), dh);
         let v: [f64; 3] = std::array::from_fn(|k| s.vel[k] - w[k]);
         let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt().max(1e-6);
         let c = [theta[1], theta[1], theta[2]];

@@ -224,16 +224,14 @@ pub fn identify_flights(
         .zip(&used)
         .map(|(a, u)| knots(a, u, opts.knot_s))
         .collect();
-    let mut offset = N_SHARED;
-    let layout: Vec<(f64, usize)> = (0..flights.len())
-        .map(|k| {
-            let h_ref =
-                used[k].iter().map(|&i| all[k][i].height).sum::<f64>() / used[k].len() as f64;
-            let here = offset;
-            offset += N_PER_FLIGHT + 3 * knots[k].len();
-            (h_ref, here)
-        })
-        .collect();
+    // Each flight's reference height for its shear and the index of its block in theta.
+    let mut layout: Vec<(f64, usize)> = Vec::with_capacity(flights.len());
+    let mut n_params = N_SHARED;
+    for k in 0..flights.len() {
+        let h_ref = used[k].iter().map(|&i| all[k][i].height).sum::<f64>() / used[k].len() as f64;
+        layout.push((h_ref, n_params));
+        n_params += N_PER_FLIGHT + 3 * knots[k].len();
+    }
     let flights_at = |tau: f64| -> Vec<Flight> {
         (0..flights.len())
             .map(|k| Flight {
@@ -257,7 +255,7 @@ pub fn identify_flights(
     let failed =
         || unresolved("the least-squares fit did not converge (singular normal equations)".into());
     let start_flights = flights_at(a0.motor_tau);
-    let theta0 = initial_theta(&start_flights, &a0, offset);
+    let theta0 = initial_theta(&start_flights, &a0, n_params);
     let first = fit_at(&start_flights, theta0, None).ok_or_else(failed)?;
     let inflation = first.inflation;
     // The lag: the cost on a grid with the first fit's weights, a parabola through the
@@ -345,7 +343,7 @@ fn initial_theta(flights: &[Flight], a0: &AirframeParams, n_params: usize) -> DV
         }
         for j in 0..knots.len() {
             for k in 0..3 {
-                theta[f.offset + N_PER_FLIGHT + 3 * j + k] = if n[j] > 0 {
+                theta[f.knot_index(j, k)] = if n[j] > 0 {
                     sum[j][k] / n[j] as f64
                 } else {
                     0.0

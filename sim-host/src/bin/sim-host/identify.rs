@@ -60,11 +60,11 @@ pub fn run(args: IdentifyArgs) -> anyhow::Result<()> {
         };
         logs.push((log.vehicle(uas).copied().collect(), p.display().to_string()));
     }
+    let a = start.airframe;
+    let air = ImportAirframe {
+        max_thrust_n: 4.0 * a.k_thrust * a.omega_max * a.omega_max,
+    };
     for p in &args.ulog {
-        let a = start.airframe;
-        let air = ImportAirframe {
-            max_thrust_n: 4.0 * a.k_thrust * a.omega_max * a.omega_max,
-        };
         logs.push((import_ulog(p, &air, 0)?.rows, p.display().to_string()));
     }
     let flights: Vec<FlightRows> = logs
