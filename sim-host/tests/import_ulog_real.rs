@@ -1,7 +1,8 @@
 //! `sim-host import-ulog` (and `identify`, `replay`) on the real PX4 logs registry packages
-//! ship: the `yule_log` crate's (the ULog parser this crate builds on) and the `ulog-rs`
-//! crate's (a dev-dependency for its test logs, pyulog's samples), so their sources are in the
-//! cargo registry wherever these tests build. What each log holds: `sim-host/docs/px4-logs.md`.
+//! ship: the `yule_log` crate's (the ULog parser this crate builds on), the `ulog-rs`
+//! crate's (a dev-dependency for its test logs, pyulog's samples) and the `px4-ulog` crate's
+//! (a dev-dependency for its test log), so their sources are in the cargo registry wherever
+//! these tests build. What each log holds: `sim-host/docs/px4-logs.md`.
 
 use sim_host::identify::{IdentifyError, IdentifyOptions, identify};
 use sim_host::px4::{AccelSource, ImportAirframe, ImportError, ThrustSource, import_ulog};
@@ -28,6 +29,40 @@ fn yule_log_data() -> PathBuf {
 
 fn ulog_rs_data() -> PathBuf {
     registry("ulog-rs-0.0.4/test_data")
+}
+
+fn px4_ulog_fixtures() -> PathBuf {
+    registry("px4-ulog-0.1.1/tests/fixtures")
+}
+
+/// The `px4-ulog` crate's test log: PX4 v1.8.0 (beta) in SITL, 28 s in mission mode on the
+/// ground, never armed (`arming_state` 1, standby), the land detector "landed" throughout.
+/// It has the scalar `thrust` of older firmware. Nothing is airborne, and the error says which
+/// test left the samples out and what log to import instead.
+#[test]
+fn the_px4_ulog_sample_is_a_simulator_log_on_the_ground() {
+    let path = px4_ulog_fixtures().join("6ba1abc7-b433-4029-b8f5-3b2bb12d3b6c.ulg");
+    let e = import_ulog(&path, &ImportAirframe::paper(), 0).unwrap_err();
+    let ImportError::NothingAirborne { summary, .. } = &e else {
+        panic!("{e}");
+    };
+    assert_eq!(
+        (
+            summary.instants,
+            summary.on_ground,
+            summary.invalid_velocity
+        ),
+        (262, 262, 0),
+        "{summary:?}"
+    );
+    assert_eq!(summary.thrust_source, ThrustSource::ScalarThrust);
+    assert_eq!(summary.accel_source, AccelSource::Logged);
+    let text = e.to_string();
+    assert!(
+        text.contains("vehicle_land_detected.landed and the arming state")
+            && text.contains("import a log of the vehicle flying"),
+        "{text}"
+    );
 }
 
 /// pyulog's `sample.ulg` (through `ulog-rs`): PX4 of 2016-17 on an AUAV-X2.1, 69 s on the

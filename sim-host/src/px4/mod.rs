@@ -153,7 +153,7 @@ pub enum ImportError {
     },
     /// No sample is airborne with a valid velocity.
     #[error(
-        "{file}: no airborne sample with a valid velocity in {} instants at 10 Hz: {} on the ground or disarmed (by {}), {} with vehicle_local_position.v_xy_valid / v_z_valid false (no position fix: fly with GPS or another velocity source), {} in dropouts",
+        "{file}: no airborne sample with a valid velocity in {} instants at 10 Hz: {} on the ground or disarmed (by {}), {} with vehicle_local_position.v_xy_valid / v_z_valid false (no position fix: fly with GPS or another velocity source), {} in dropouts; import a log of the vehicle flying (armed, off the ground, with a position fix)",
         summary.instants, summary.on_ground, summary.airborne_source, summary.invalid_velocity, summary.dropouts
     )]
     NothingAirborne {
