@@ -10,7 +10,7 @@
 //! `cargo run --release -p sim-host --example identify_flights -- FIRST_SEED N FLIGHTS`
 
 use sim_host::flight::config::FlightConfig;
-use sim_host::identify::{FlightRows, IdentifyOptions, identify_flights};
+use sim_host::identify::{FlightRows, IdentifyOptions, drag_per_mass, identify_flights};
 use sim_host::robustness::{CELLS, identification_flight};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -22,8 +22,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let cell = &CELLS[0];
     let start = FlightConfig::default();
     let opts = IdentifyOptions::default();
-    let truth = start.airframe;
-    let per_mass = |cd: f64| 0.5 * truth.air_density * cd / truth.mass;
+    let [true_xy, true_z] = drag_per_mass(&start.airframe);
     for seed in first..first + n {
         let logs = (0..flights)
             .map(|k| identification_flight(cell, seed, k))
@@ -43,8 +42,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let r = identify_flights(&set, &start, &opts)?.identification;
             println!(
                 "{seed},{flights},{which},{:.3},{:.3},{:.3}",
-                100.0 * (r.drag_xy_per_mass / per_mass(truth.cd_xy) - 1.0),
-                100.0 * (r.drag_z_per_mass / per_mass(truth.cd_z) - 1.0),
+                100.0 * (r.drag_xy_per_mass / true_xy - 1.0),
+                100.0 * (r.drag_z_per_mass / true_z - 1.0),
                 100.0 * (r.thrust_scale - 1.0),
             );
         }

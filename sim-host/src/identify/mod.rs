@@ -283,6 +283,12 @@ pub fn identify_flights(
     .map_err(unresolved)
 }
 
+/// Drag per unit mass `rho C_d / (2 m)` of airframe `a`, horizontal and vertical, 1/m: the
+/// constants the fit identifies.
+pub fn drag_per_mass(a: &AirframeParams) -> [f64; 2] {
+    [a.cd_xy, a.cd_z].map(|cd| 0.5 * a.air_density * cd / a.mass)
+}
+
 /// The motor lag and its 1-sigma from the grid costs, if resolved.
 fn resolve_lag(costs: &[f64], inflation: f64) -> Option<(f64, f64)> {
     let k = (0..costs.len()).min_by(|&i, &j| costs[i].total_cmp(&costs[j]))?;
@@ -316,7 +322,7 @@ fn knots(all: &[Sample], used: &[usize], knot_s: f64) -> Vec<f64> {
 /// Start values: the start airframe's constants, no shear, each knot's wind the mean drag
 /// inversion of the start airframe over the samples nearest it (0 where none).
 fn initial_theta(flights: &[Flight], a0: &AirframeParams, n_params: usize) -> DVector<f64> {
-    let c = [a0.cd_xy, a0.cd_z].map(|cd| 0.5 * a0.air_density * cd / a0.mass);
+    let c = drag_per_mass(a0);
     let mut theta = DVector::zeros(n_params);
     theta[0] = 1.0;
     theta[1] = c[0];

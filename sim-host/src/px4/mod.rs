@@ -71,7 +71,11 @@ pub struct ImportAirframe {
 impl ImportAirframe {
     /// The paper's vehicle.
     pub fn paper() -> Self {
-        let a = estimator_core::AirframeParams::PAPER;
+        Self::of(&estimator_core::AirframeParams::PAPER)
+    }
+
+    /// The collective thrust of airframe `a` at full command, `4 k_T omega_max^2`.
+    pub fn of(a: &estimator_core::AirframeParams) -> Self {
         Self {
             max_thrust_n: 4.0 * a.k_thrust * a.omega_max * a.omega_max,
         }

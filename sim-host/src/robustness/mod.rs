@@ -358,11 +358,11 @@ pub const IDENTIFICATION_HEADER: &str = "seed,cell,thrust_scale,thrust_scale_tru
 fn true_constants(cell: &Cell) -> [f64; 4] {
     let c = cell.config(NoiseMode::Typical);
     let a = c.airframe;
-    let per_mass = |cd: f64| 0.5 * a.air_density * cd / a.mass;
+    let [xy, z] = crate::identify::drag_per_mass(&a);
     [
         c.thrust_scale * AirframeParams::PAPER.mass / a.mass,
-        per_mass(a.cd_xy),
-        per_mass(a.cd_z),
+        xy,
+        z,
         a.motor_tau,
     ]
 }

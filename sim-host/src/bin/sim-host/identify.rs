@@ -60,10 +60,7 @@ pub fn run(args: IdentifyArgs) -> anyhow::Result<()> {
         };
         logs.push((log.vehicle(uas).copied().collect(), p.display().to_string()));
     }
-    let a = start.airframe;
-    let air = ImportAirframe {
-        max_thrust_n: 4.0 * a.k_thrust * a.omega_max * a.omega_max,
-    };
+    let air = ImportAirframe::of(&start.airframe);
     for p in &args.ulog {
         logs.push((import_ulog(p, &air, 0)?.rows, p.display().to_string()));
     }
