@@ -19,6 +19,18 @@ const POSITION_SETPOINT: &str = "vehicle_local_position_setpoint";
 const LAND_DETECTED: &str = "vehicle_land_detected";
 const ARMED: &str = "actuator_armed";
 const STATUS: &str = "vehicle_status";
+/// Every topic the import subscribes to.
+const TOPICS: [&str; 9] = [
+    LOCAL_POSITION,
+    ATTITUDE,
+    THRUST,
+    ATTITUDE_SETPOINT,
+    TRAJECTORY,
+    POSITION_SETPOINT,
+    LAND_DETECTED,
+    ARMED,
+    STATUS,
+];
 
 /// `vehicle_status.arming_state` of an armed vehicle (PX4's `ARMING_STATE_ARMED`).
 const ARMING_STATE_ARMED: f64 = 2.0;
@@ -164,17 +176,7 @@ impl Topics {
         };
         let mut reader = QuietULog::new(std::io::BufReader::new(f));
         let parser = ULogParserBuilder::new(&mut reader)
-            .set_subscription_allow_list([
-                LOCAL_POSITION,
-                ATTITUDE,
-                THRUST,
-                ATTITUDE_SETPOINT,
-                TRAJECTORY,
-                POSITION_SETPOINT,
-                LAND_DETECTED,
-                ARMED,
-                STATUS,
-            ])
+            .set_subscription_allow_list(TOPICS)
             .build()
             .map_err(parse)?;
         let mut subscriptions: HashMap<u16, (String, u8)> = HashMap::new();
@@ -348,17 +350,5 @@ const ARMED_FROM_STATUS: &str = "vehicle_status.arming_state";
 
 /// The topic constant for a subscribed name, if the import reads it.
 fn topic_of(name: &str) -> Option<&'static str> {
-    [
-        LOCAL_POSITION,
-        ATTITUDE,
-        THRUST,
-        ATTITUDE_SETPOINT,
-        TRAJECTORY,
-        POSITION_SETPOINT,
-        LAND_DETECTED,
-        ARMED,
-        STATUS,
-    ]
-    .into_iter()
-    .find(|t| *t == name)
+    TOPICS.into_iter().find(|t| *t == name)
 }
