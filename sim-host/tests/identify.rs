@@ -80,6 +80,49 @@ fn perturbed_airframes_are_identified_within_the_targets() {
     }
 }
 
+/// The reported 1-sigmas say how far off the constants are: over ten realisations of the
+/// identification flight (the paper's airframe, moderate wind, typical noise) the RMS of
+/// error / 1-sigma is 0.5-1.5 for each constant (measured 0.78 / 0.96 / 0.92 for the thrust
+/// scale and the drag horizontally and vertically). The normal equations' sigmas alone
+/// (before the block jackknife) gave 2.03 on the horizontal drag, and without the
+/// accelerometer bias's term the thrust scale's gave 2.28.
+#[test]
+fn the_one_sigmas_cover_the_scatter_between_flights() {
+    let m = mission(IDENTIFY_MISSION, "identify.toml").unwrap();
+    let config = FlightConfig {
+        noise_mode: NoiseMode::Typical,
+        ..FlightConfig::default()
+    };
+    let a = config.airframe;
+    let truth = [
+        1.0,
+        0.5 * a.air_density * a.cd_xy / a.mass,
+        0.5 * a.air_density * a.cd_z / a.mass,
+    ];
+    let mut z2 = [0.0; 3];
+    let n = 10;
+    for k in 0..n {
+        let rows = fly_one(&config, &m, Regime::Moderate, SEED - 12 + k).unwrap();
+        let id = identify(&rows, &config, &IdentifyOptions::default(), "flight").unwrap();
+        let r = &id.identification;
+        assert!(r.jackknife_blocks >= 30, "{r:?}");
+        let value = [r.thrust_scale, r.drag_xy_per_mass, r.drag_z_per_mass];
+        let sigma = [
+            r.thrust_scale_sigma,
+            r.drag_xy_per_mass_sigma,
+            r.drag_z_per_mass_sigma,
+        ];
+        for c in 0..3 {
+            z2[c] += ((value[c] - truth[c]) / sigma[c]).powi(2) / n as f64;
+        }
+    }
+    let z = z2.map(f64::sqrt);
+    assert!(
+        z.iter().all(|z| (0.5..=1.5).contains(z)),
+        "RMS error / 1-sigma {z:?}"
+    );
+}
+
 /// With the turbulence and the gust off and exact states, only the mean wind (sheared and
 /// veering) is left for the slowly varying wind to follow: every constant comes out within
 /// 0.1 % (measured 0.005-0.05 % on the paper's airframe; 0.15-1.7 % in moderate turbulence on
@@ -259,4 +302,17 @@ fn the_cli_writes_a_loadable_flight_config() {
         log.contains("id.csv + ") && log.ends_with("id2.csv"),
         "{log}"
     );
+}
+
+/// A file `identify` wrote before the block jackknife (no `jackknife_blocks`, no
+/// `accel_bias_sigma`) still loads as a flight config; an unknown key in the table does not.
+#[test]
+fn a_record_from_before_the_jackknife_still_loads() {
+    let old = "[airframe]\nmass = 2.6\n\n[identification]\nlog = \"id.csv\"\nflights = 1\nsamples = 7236\nstart_mass = 2.59\nthrust_scale = 1.0\nthrust_scale_sigma = 0.001\ndrag_xy_per_mass = 0.017\ndrag_xy_per_mass_sigma = 0.0002\ndrag_z_per_mass = 0.024\ndrag_z_per_mass_sigma = 0.0004\nmotor_tau_resolved = true\nmotor_tau = 0.1\nmotor_tau_sigma = 0.003\nresidual_rms = [0.1, 0.1, 0.08]\nvariance_inflation = 17.7\nwind_knot_s = 20.0\nmean_wind = [0.7, -7.0, -0.2]\n";
+    let c = FlightConfig::from_toml_str(old, "old.toml").unwrap();
+    assert_eq!(c.airframe.mass, 2.6);
+    let e = FlightConfig::from_toml_str(&old.replace("flights = 1", "flight = 1"), "bad.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("bad.toml") && e.contains("flight"), "{e}");
 }

@@ -106,6 +106,7 @@ fn the_pyulog_small_sample_imports_and_replays_but_is_too_short_to_identify() {
     let opts = IdentifyOptions {
         knot_s: 20.0,
         period: 0.1,
+        ..IdentifyOptions::default()
     };
     let start = sim_host::flight::config::FlightConfig::default();
     let e = identify(&import.rows, &start, &opts, "sample-small.ulg").unwrap_err();

@@ -39,6 +39,11 @@ const MIN_HEADING_SECTORS: usize = 3;
 const MIN_SAMPLES: usize = 300;
 /// Largest relative 1-sigma of an identified constant.
 const MAX_RELATIVE_SIGMA: f64 = 0.2;
+/// Length of the blocks the jackknife leaves out, s (chosen on the `identification-tuning`
+/// seeds: 20, 30, 40 and 60 s tried; sim-host/docs/identify.md).
+const JACKKNIFE_BLOCK_S: f64 = 20.0;
+/// Fewest blocks for a jackknife; a shorter log keeps the normal equations' sigmas alone.
+const MIN_JACKKNIFE_BLOCKS: usize = 8;
 
 /// How to identify.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,6 +52,11 @@ pub struct IdentifyOptions {
     pub knot_s: f64,
     /// Log sample period, s.
     pub period: f64,
+    /// 1-sigma of the vertical accelerometer's bias left after the navigation filter, m/s^2:
+    /// constant over a flight, it passes for a thrust-scale error of `b / g` that no fit over
+    /// the flight can tell apart, so the thrust scale's 1-sigma carries it. Default: the
+    /// typical noise's residual bias (`SensorNoiseParams::TYPICAL`), 0.03 m/s^2.
+    pub accel_bias_sigma: f64,
 }
 
 impl Default for IdentifyOptions {
@@ -54,6 +64,10 @@ impl Default for IdentifyOptions {
         Self {
             knot_s: 20.0,
             period: 0.1,
+            accel_bias_sigma: crate::flight::sensors::SensorNoiseParams::TYPICAL
+                .acceleration
+                .bias
+                .z,
         }
     }
 }
@@ -82,8 +96,11 @@ pub enum IdentifyError {
 }
 
 /// The `[identification]` table: the constants with their 1-sigma and how they were found.
-/// Sigmas come from the weighted normal equations, their variance inflated by `1 + 2 sum rho_k`
-/// over the residuals' autocorrelation up to 10 s (turbulence is not white noise).
+/// Each sigma is the larger of a block jackknife (the fit repeated with each 20 s of a flight
+/// left out, `jackknife_blocks` of them) and the weighted normal equations' with their
+/// variance inflated by `1 + 2 sum rho_k` over the residuals' autocorrelation up to 10 s
+/// (turbulence is not white noise); the thrust scale's adds the accelerometer bias's
+/// `accel_bias_sigma / g` (over the square root of the flights) in quadrature.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IdentificationRecord {
@@ -112,8 +129,16 @@ pub struct IdentificationRecord {
     pub motor_tau_sigma: f64,
     /// Residual RMS of the acceleration balance per axis (N, E, D), m/s^2.
     pub residual_rms: [f64; 3],
-    /// The variance inflation the sigmas carry for the residuals' correlation in time.
+    /// The variance inflation the normal equations' sigmas carry for the residuals'
+    /// correlation in time.
     pub variance_inflation: f64,
+    /// Blocks the jackknife left out in turn (0: the log was too short for one, or the
+    /// record predates it, and the sigmas are the normal equations').
+    #[serde(default)]
+    pub jackknife_blocks: usize,
+    /// The vertical accelerometer bias 1-sigma the thrust scale's 1-sigma carries, m/s^2.
+    #[serde(default)]
+    pub accel_bias_sigma: f64,
     /// Wind knot spacing, s.
     pub wind_knot_s: f64,
     /// Mean of the fitted wind over the used samples of every flight (N, E, D), m/s.
@@ -271,16 +296,106 @@ pub fn identify_flights(
     let lag = resolve_lag(&costs, inflation);
     let final_flights = flights_at(lag.map_or(a0.motor_tau, |(tau, _)| tau));
     let fit = fit_at(&final_flights, first.theta.clone(), None).ok_or_else(failed)?;
+    let normal_sigma: [f64; 3] =
+        std::array::from_fn(|k| (fit.covariance[(k, k)] * inflation).sqrt());
+    let jackknife = jackknife(&fit, &final_flights, fit_at);
+    let mut sigma = match jackknife {
+        Some((jk, _)) => std::array::from_fn(|k| jk[k].max(normal_sigma[k])),
+        None => normal_sigma,
+    };
+    let bias = opts.accel_bias_sigma / a0.gravity / (flights.len() as f64).sqrt();
+    sigma[0] = sigma[0].hypot(bias);
+    let uncertainty = Uncertainty {
+        sigma,
+        inflation,
+        jackknife_blocks: jackknife.map_or(0, |(_, b)| b),
+    };
     record(
         &fit,
         &final_flights,
         &a0,
         lag,
-        inflation,
+        &uncertainty,
         opts,
         &source_name,
     )
     .map_err(unresolved)
+}
+
+/// The 1-sigmas of `[s, c_xy, c_z]` and what they were made of.
+struct Uncertainty {
+    sigma: [f64; 3],
+    inflation: f64,
+    jackknife_blocks: usize,
+}
+
+/// Block-jackknife 1-sigma of the shared constants `[s, c_xy, c_z]` and the number of blocks:
+/// the final fit repeated (with its weights, from its parameters) with each block of about
+/// [`JACKKNIFE_BLOCK_S`] of one flight left out. The turbulence the knots do not follow is
+/// correlated over seconds to minutes, which the normal equations' inflation (summed over
+/// 10 s) undercounts; a block this long carries it. None under [`MIN_JACKKNIFE_BLOCKS`]
+/// blocks or when a refit fails.
+fn jackknife<'a>(
+    fit: &Fit,
+    flights: &[Flight<'a>],
+    fit_at: impl Fn(&[Flight], DVector<f64>, Option<[f64; 2]>) -> Option<Fit>,
+) -> Option<([f64; 3], usize)> {
+    // Each used sample's block, per flight: the flight's span cut into equal blocks.
+    let block_of: Vec<Vec<usize>> = flights
+        .iter()
+        .map(|f| {
+            let t = |k: usize| f.samples[f.used[k]].t;
+            let (t0, t1) = (t(0), t(f.used.len() - 1));
+            let n = ((t1 - t0) / JACKKNIFE_BLOCK_S).round().max(1.0);
+            let len = ((t1 - t0) / n).max(f64::MIN_POSITIVE);
+            f.used
+                .iter()
+                .map(|&i| (((f.samples[i].t - t0) / len) as usize).min(n as usize - 1))
+                .collect()
+        })
+        .collect();
+    let blocks: Vec<(usize, usize)> = block_of
+        .iter()
+        .enumerate()
+        .flat_map(|(k, b)| (0..b.iter().max().map_or(0, |m| m + 1)).map(move |j| (k, j)))
+        .collect();
+    if blocks.len() < MIN_JACKKNIFE_BLOCKS {
+        return None;
+    }
+    let mut estimates: Vec<[f64; 3]> = Vec::with_capacity(blocks.len());
+    for &(left_flight, left_block) in &blocks {
+        let kept: Vec<Vec<usize>> = flights
+            .iter()
+            .zip(&block_of)
+            .enumerate()
+            .map(|(k, (f, b))| {
+                f.used
+                    .iter()
+                    .zip(b)
+                    .filter(|&(_, &j)| k != left_flight || j != left_block)
+                    .map(|(&i, _)| i)
+                    .collect()
+            })
+            .collect();
+        let without: Vec<Flight> = flights
+            .iter()
+            .zip(&kept)
+            .map(|(f, used)| Flight {
+                used,
+                thrust: f.thrust.clone(),
+                ..*f
+            })
+            .collect();
+        let refit = fit_at(&without, fit.theta.clone(), Some(fit.sigma))?;
+        estimates.push(std::array::from_fn(|k| refit.theta[k]));
+    }
+    let n = estimates.len() as f64;
+    let sigma = std::array::from_fn(|k| {
+        let mean = estimates.iter().map(|e| e[k]).sum::<f64>() / n;
+        let ss: f64 = estimates.iter().map(|e| (e[k] - mean).powi(2)).sum();
+        ((n - 1.0) / n * ss).sqrt()
+    });
+    Some((sigma, blocks.len()))
 }
 
 /// Drag per unit mass `rho C_d / (2 m)` of airframe `a`, horizontal and vertical, 1/m: the
@@ -418,12 +533,12 @@ fn record(
     flights: &[Flight],
     a0: &AirframeParams,
     lag: Option<(f64, f64)>,
-    inflation: f64,
+    uncertainty: &Uncertainty,
     opts: &IdentifyOptions,
     source_name: &str,
 ) -> Result<Identification, String> {
     let value = |k: usize| fit.theta[k];
-    let sigma = |k: usize| (fit.covariance[(k, k)] * inflation).sqrt();
+    let sigma = |k: usize| uncertainty.sigma[k];
     for (k, name) in [
         (0, "thrust_scale"),
         (1, "drag_xy_per_mass"),
@@ -473,7 +588,9 @@ fn record(
             motor_tau: airframe.motor_tau,
             motor_tau_sigma: lag.map_or(f64::NAN, |(_, s)| s),
             residual_rms: fit.rms,
-            variance_inflation: inflation,
+            variance_inflation: uncertainty.inflation,
+            jackknife_blocks: uncertainty.jackknife_blocks,
+            accel_bias_sigma: opts.accel_bias_sigma,
             wind_knot_s: opts.knot_s,
             mean_wind,
         },

@@ -10,7 +10,9 @@ mod table;
 
 pub use check::{CheckRow, check_cell, check_csv, check_markdown};
 pub use fly::{FlyError, IDENTIFY_MISSION, fly_one, fly_through, mission};
-pub use sensitivity::{IdentificationError, Sensitivity, sensitivity, sensitivity_markdown};
+pub use sensitivity::{
+    IdentificationError, Sensitivity, calibration_markdown, sensitivity, sensitivity_markdown,
+};
 pub use table::{ResultRow, read_csv, summary_markdown, write_csv};
 
 use crate::atmosphere::Regime;
@@ -351,7 +353,7 @@ fn smooth(samples: &[ReplayedSample]) -> Vec<Option<[f64; 3]>> {
 }
 
 /// Header of [`identification_row`].
-pub const IDENTIFICATION_HEADER: &str = "seed,cell,thrust_scale,thrust_scale_true,drag_xy_per_mass,drag_xy_per_mass_true,drag_z_per_mass,drag_z_per_mass_true,motor_tau,motor_tau_true,motor_tau_resolved";
+pub const IDENTIFICATION_HEADER: &str = "seed,cell,thrust_scale,thrust_scale_true,drag_xy_per_mass,drag_xy_per_mass_true,drag_z_per_mass,drag_z_per_mass_true,motor_tau,motor_tau_true,motor_tau_resolved,thrust_scale_sigma,drag_xy_per_mass_sigma,drag_z_per_mass_sigma";
 
 /// The constants `identify` should return for `cell`: thrust scale `s m_paper / m`, drag per
 /// unit mass `rho C_d / (2 m)` horizontally and vertically, the motor lag.
@@ -372,24 +374,34 @@ pub fn identification_row(seed: u64, cell: &Cell, id: &Identification) -> String
     let [s, xy, z, tau] = true_constants(cell);
     let r = &id.identification;
     format!(
-        "{seed},{},{:.6},{s:.6},{:.6},{xy:.6},{:.6},{z:.6},{:.4},{tau:.4},{}",
+        "{seed},{},{:.6},{s:.6},{:.6},{xy:.6},{:.6},{z:.6},{:.4},{tau:.4},{},{:.6},{:.6},{:.6}",
         cell.name,
         r.thrust_scale,
         r.drag_xy_per_mass,
         r.drag_z_per_mass,
         r.motor_tau,
-        r.motor_tau_resolved
+        r.motor_tau_resolved,
+        r.thrust_scale_sigma,
+        r.drag_xy_per_mass_sigma,
+        r.drag_z_per_mass_sigma
     )
 }
 
 /// The errors of `id` that the sensitivity fit reads ([`sensitivity`]), per cent of the truth.
 pub fn identification_error(seed: u64, cell: &Cell, id: &Identification) -> IdentificationError {
-    let [s, xy, ..] = true_constants(cell);
+    let [s, xy, z, _] = true_constants(cell);
     let r = &id.identification;
     IdentificationError {
         seed,
         cell: cell.name.into(),
         drag_xy_pct: 100.0 * (r.drag_xy_per_mass / xy - 1.0),
         thrust_scale_pct: 100.0 * (r.thrust_scale / s - 1.0),
+        drag_z_pct: 100.0 * (r.drag_z_per_mass / z - 1.0),
+        sigma_pct: [
+            r.thrust_scale_sigma / s,
+            r.drag_xy_per_mass_sigma / xy,
+            r.drag_z_per_mass_sigma / z,
+        ]
+        .map(|x| 100.0 * x),
     }
 }

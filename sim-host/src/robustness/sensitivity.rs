@@ -7,14 +7,17 @@ use std::fmt::Write;
 
 use super::table::ResultRow;
 
-/// One identification's errors beside its truth, per cent: drag per unit mass (horizontal)
-/// and thrust scale.
+/// One identification's errors beside its truth and its reported 1-sigmas, per cent of the
+/// truth.
 #[derive(Clone, Debug, PartialEq)]
 pub struct IdentificationError {
     pub seed: u64,
     pub cell: String,
     pub drag_xy_pct: f64,
     pub thrust_scale_pct: f64,
+    pub drag_z_pct: f64,
+    /// The reported 1-sigmas: thrust scale, drag per unit mass horizontally, vertically.
+    pub sigma_pct: [f64; 3],
 }
 
 /// The target's allowance: the identified airframe's RMSE at most this times the true one's.
@@ -113,6 +116,43 @@ pub fn sensitivity_markdown(rows: &[ResultRow], errors: &[IdentificationError]) 
     s
 }
 
+/// The section of summary.md on the reported 1-sigmas: per constant, the RMS of error over
+/// 1-sigma and the share of flights within one and two sigma (0.68 and 0.95 if calibrated).
+pub fn calibration_markdown(errors: &[IdentificationError]) -> String {
+    let mut s = String::from(
+        "The identification's 1-sigma against its error, over every identification of the study (a calibrated 1-sigma gives an RMS of error / 1-sigma of 1, 68 % of them within one sigma and 95 % within two).\n\n| constant | identifications | RMS error, % | mean 1-sigma, % | RMS of error / 1-sigma | within 1 sigma | within 2 sigma |\n|---|---|---|---|---|---|---|\n",
+    );
+    let n = errors.len() as f64;
+    if errors.is_empty() {
+        return s;
+    }
+    for (k, name) in [
+        "thrust scale",
+        "drag per unit mass, horizontal",
+        "drag per unit mass, vertical",
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let err = |e: &IdentificationError| [e.thrust_scale_pct, e.drag_xy_pct, e.drag_z_pct][k];
+        let z: Vec<f64> = errors.iter().map(|e| err(e) / e.sigma_pct[k]).collect();
+        let rms = |v: &mut dyn Iterator<Item = f64>| (v.map(|x| x * x).sum::<f64>() / n).sqrt();
+        let within = |m: f64| 100.0 * z.iter().filter(|z| z.abs() <= m).count() as f64 / n;
+        let _ = writeln!(
+            s,
+            "| {name} | {} | {:.2} | {:.2} | {:.2} | {:.0} % | {:.0} % |",
+            errors.len(),
+            rms(&mut errors.iter().map(err)),
+            errors.iter().map(|e| e.sigma_pct[k]).sum::<f64>() / n,
+            rms(&mut z.iter().copied()),
+            within(1.0),
+            within(2.0)
+        );
+    }
+    s.push('\n');
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -154,6 +194,8 @@ mod tests {
                 cell: "paper airframe".into(),
                 drag_xy_pct: d,
                 thrust_scale_pct: ts,
+                drag_z_pct: 2.0 * d,
+                sigma_pct: [0.1, 1.0, 1.0],
             });
         }
         let h = sensitivity(&rows, &errors, true).unwrap();
@@ -171,5 +213,17 @@ mod tests {
         );
         assert!(md.contains("| vertical | thrust scale | 0.5000 |"), "{md}");
         assert!(sensitivity(&rows[..2], &errors[..1], true).is_none());
+        // Errors 1, -2, 0.5 sigma on the drag (RMS sqrt(5.25 / 3)); 1, 3, -2 on the thrust.
+        let md = calibration_markdown(&errors);
+        assert!(
+            md.contains(
+                "| drag per unit mass, horizontal | 3 | 1.32 | 1.00 | 1.32 | 67 % | 100 % |"
+            ),
+            "{md}"
+        );
+        assert!(
+            md.contains("| thrust scale | 3 | 0.22 | 0.10 | 2.16 | 33 % | 67 % |"),
+            "{md}"
+        );
     }
 }

@@ -32,6 +32,11 @@ pub struct IdentifyArgs {
     /// Wind knot spacing, s: the wind is fitted linear between knots this far apart.
     #[arg(long, default_value_t = 20.0)]
     knot_s: f64,
+    /// 1-sigma of the vertical accelerometer's bias left after the navigation filter, m/s^2:
+    /// it passes for a thrust-scale error, so the thrust scale's 1-sigma carries it (default:
+    /// the simulator's typical noise; 0 for a log with exact states).
+    #[arg(long, default_value_t = IdentifyOptions::default().accel_bias_sigma)]
+    accel_bias_sigma: f64,
 }
 
 pub fn run(args: IdentifyArgs) -> anyhow::Result<()> {
@@ -43,6 +48,11 @@ pub fn run(args: IdentifyArgs) -> anyhow::Result<()> {
         args.knot_s.is_finite() && args.knot_s >= 1.0,
         "--knot-s {}: expected a spacing of at least 1 s",
         args.knot_s
+    );
+    anyhow::ensure!(
+        args.accel_bias_sigma.is_finite() && args.accel_bias_sigma >= 0.0,
+        "--accel-bias-sigma {}: expected a 1-sigma of at least 0 m/s^2",
+        args.accel_bias_sigma
     );
     let mut logs: Vec<(Vec<FlightLogRow>, String)> = Vec::new();
     for p in &args.log {
@@ -71,6 +81,7 @@ pub fn run(args: IdentifyArgs) -> anyhow::Result<()> {
     let opts = IdentifyOptions {
         knot_s: args.knot_s,
         period: 1.0 / start.integration.log_rate_hz,
+        accel_bias_sigma: args.accel_bias_sigma,
     };
     let id = identify_flights(&flights, &start, &opts)?;
     write_atomic(&args.out, id.to_toml().as_bytes())

@@ -6,8 +6,9 @@ use sim_host::blob_choice::WeightsBlob;
 use sim_host::output::write_atomic;
 use sim_host::protocol::SeedSets;
 use sim_host::robustness::{
-    CELLS, IDENTIFICATION_HEADER, check_cell, check_csv, check_markdown, identification_error,
-    identification_row, identify_cell, run_cell, sensitivity_markdown, summary_markdown, write_csv,
+    CELLS, IDENTIFICATION_HEADER, calibration_markdown, check_cell, check_csv, check_markdown,
+    identification_error, identification_row, identify_cell, run_cell, sensitivity_markdown,
+    summary_markdown, write_csv,
 };
 use std::path::PathBuf;
 
@@ -99,6 +100,7 @@ pub fn run(args: RobustnessArgs) -> anyhow::Result<()> {
     let summary = flights
         + &summary_markdown(&rows, &cells)
         + &sensitivity_markdown(&rows, &errors)
+        + &calibration_markdown(&errors)
         + &check_markdown(&checks, &cells);
     write("summary.md", &summary)?;
     println!(
